@@ -1,0 +1,29 @@
+# Entry points; the work is in tools/ so each step also runs by hand.
+PY := build/venv/bin/python
+
+.PHONY: setup test lint test-python test-native bench sanitize clean
+
+setup:  ## Debian packages, venv, torch, the project with its native module
+	bash tools/setup.sh
+
+test: setup lint test-native test-python  ## everything CI runs; pytest last, so its summary closes the log
+
+lint:
+	$(PY) -m ruff check .
+
+test-python:
+	$(PY) -m pytest
+
+test-native:  ## the C++ tests (PCL adapter, core error paths) through ctest
+	cmake -S . -B build/ctest -DCAD_BUILD_TESTS=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	cmake --build build/ctest -j2
+	ctest --test-dir build/ctest --output-on-failure
+
+bench: setup  ## pillarizer benchmark; figures go to docs/benchmarks.md by hand
+	$(PY) -m benchmarks.bench_pillarize
+
+sanitize: setup  ## the native tests and the Python tests of the native code under ASan + UBSan
+	bash tools/sanitize.sh
+
+clean:
+	rm -rf build/cp* build/ctest build/asan

@@ -1,0 +1,78 @@
+"""Multi-frame polar pillarization: the typed front of the native core.
+
+Feature layout (columns of ``PillarizedFrames.features``), all in the current sensor frame:
+
+====== ===========================================================
+x y z  point position after moving the frame into the current one
+intensity  the LiDAR intensity as given (no scaling)
+range  horizontal distance r = hypot(x, y) from the sensor axis
+dx dy  offset from the pillar centre (r_c cos phi_c, r_c sin phi_c)
+dr     r - r_c, with r_c = (i + 0.5) * dr the pillar's centre radius
+====== ===========================================================
+
+``pillar_index`` is ``(frame * num_radial + i) * num_directions + j`` and points come frame-major
+(current frame first), so ``scatter_reduce(..., reduce="amax")`` into a tensor of
+``(f + 1) * num_radial * num_directions`` rows gives F_p of shape (f+1, C_p, N_r, N_phi).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from cad_layer import _native
+from cad_layer.grid import GridSpec
+
+FEATURE_NAMES: tuple[str, ...] = tuple(_native.FEATURE_NAMES)
+
+
+@dataclass(frozen=True)
+class PillarizedFrames:
+    """Points kept by the pillarizer with their features and sector pillars."""
+
+    features: np.ndarray  # (M, len(FEATURE_NAMES)) float32
+    pillar_index: np.ndarray  # (M,) int64, frame-major
+    frame_counts: np.ndarray  # (f + 1,) int64, points kept per frame
+    grid: GridSpec
+
+    @property
+    def num_frames(self) -> int:
+        return len(self.frame_counts)
+
+    @property
+    def num_pillars(self) -> int:
+        """Rows of the dense pillar tensor the indices address: (f + 1) * N_r * N_phi."""
+        return self.num_frames * self.grid.num_radial * self.grid.num_directions
+
+
+def pillarize(
+    frames: Sequence[np.ndarray], poses: Sequence[np.ndarray] | np.ndarray, grid: GridSpec
+) -> PillarizedFrames:
+    """Pillarize the current frame ``frames[0]`` and its history ``frames[1:]``.
+
+    ``frames[k]`` is an (N_k, 4) float32 array (x, y, z, intensity) in its own sensor frame and
+    ``poses[k]`` its 4x4 sensor -> odom pose. Non-finite points and points outside the cylinder are
+    dropped. Raises ValueError on bad input.
+    """
+    if isinstance(frames, np.ndarray):
+        raise ValueError("pillarize: frames must be a sequence of (N, 4) arrays, one per frame")
+    points = [_as_points(frame, k) for k, frame in enumerate(frames)]
+    pose_list = [np.asarray(pose) for pose in poses]
+    for k, pose in enumerate(pose_list):
+        if pose.dtype.kind not in "fiu":
+            raise ValueError(f"frame {k}: pose must be a numeric 4x4 array, got dtype {pose.dtype}")
+    features, index, counts = _native._pillarize(points, pose_list, **grid.as_native_kwargs())
+    return PillarizedFrames(features, index, counts, grid)
+
+
+def _as_points(frame: object, k: int) -> np.ndarray:
+    """Checks dtype and shape strictly (a float64 cloud is a caller bug worth hearing about)."""
+    if not isinstance(frame, np.ndarray):
+        raise ValueError(f"frame {k}: points must be a numpy array, got {type(frame).__name__}")
+    if frame.dtype != np.float32:
+        raise ValueError(f"frame {k}: points must be float32, got dtype {frame.dtype}")
+    if frame.ndim != 2 or frame.shape[1] != 4:
+        raise ValueError(f"frame {k}: points must have shape (N, 4) for x, y, z, intensity, got {frame.shape}")
+    return np.ascontiguousarray(frame)

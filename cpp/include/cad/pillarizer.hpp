@@ -1,0 +1,34 @@
+// Multi-frame polar pillarization (CAD paper, "Points to Polar Feature Extraction").
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include "cad/buffer.hpp"
+#include "cad/grid_spec.hpp"
+#include "cad/point_view.hpp"
+
+namespace cad {
+
+// Per-point feature layout (columns of PillarBatch::features).
+enum Feature : int { kX, kY, kZ, kIntensity, kRange, kDx, kDy, kDr, kNumFeatures };
+inline constexpr std::array<std::string_view, kNumFeatures> kFeatureNames = {
+    "x", "y", "z", "intensity", "range", "dx", "dy", "dr"};
+
+// Points kept by the pillarizer, frame-major (all of frame 0 first, in input order, then frame 1 ...).
+struct PillarBatch {
+  Buffer<float> features;             // M x kNumFeatures, row-major
+  Buffer<std::int64_t> pillar_index;  // M; (frame * num_radial + i) * num_directions + j
+  Buffer<std::int64_t> frame_counts;  // points kept per frame; sums to M
+};
+
+// frames[0] is the current frame; the others are history. Every frame is moved into the current
+// sensor frame with T_k = inv(pose_0) * pose_k (poses must be rigid; the inverse is the rigid one),
+// in float32 arithmetic as the features are float32, and points that are non-finite or outside the cylinder
+// (min_radius <= r < radius, z_min <= z < z_max) are dropped, and each remaining point gets its
+// features and sector pillar. Throws std::invalid_argument on bad input.
+PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid);
+
+}  // namespace cad

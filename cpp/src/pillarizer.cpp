@@ -1,0 +1,241 @@
+#include "cad/pillarizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/LU>
+
+// The per-point maths is auto-vectorised; on x86-64 an AVX2 clone is picked at load time.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+#define CAD_VECTOR_CLONES [[gnu::target_clones("arch=x86-64-v3", "default")]]
+#else
+#define CAD_VECTOR_CLONES
+#endif
+
+namespace cad {
+
+namespace {
+
+constexpr int kBlock = 256;
+constexpr float kPiF = std::numbers::pi_v<float>;
+// Error bound of approx_atan2 (rad), with room for float rounding of its input.
+constexpr double kAtanError = 2e-5;
+
+// T_k in float32, computed from the poses in float64 with a fixed order of operations (the numpy
+// reference repeats it term by term, so both sides round identically).
+struct Transform {
+  float m[3][4];
+};
+
+Transform rigid_transform(const Eigen::Matrix4d& current, const Eigen::Matrix4d& history) {
+  double inv[3][4];  // inv(current) = [R^T, -R^T t] for a rigid pose
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) inv[r][c] = current(c, r);
+    inv[r][3] = -(current(0, r) * current(0, 3) + current(1, r) * current(1, 3) + current(2, r) * current(2, 3));
+  }
+  Transform t{};
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      double v = inv[r][0] * history(0, c) + inv[r][1] * history(1, c) + inv[r][2] * history(2, c);
+      if (c == 3) v = v + inv[r][3];
+      t.m[r][c] = static_cast<float>(v);
+    }
+  }
+  return t;
+}
+
+constexpr Transform kIdentity{{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}};
+
+// Unit vectors of the direction bin edges and centres, and the centre radius of every radial bin.
+struct PolarTables {
+  std::vector<double> edge_cos, edge_sin, centre_cos, centre_sin, centre_radius;
+
+  explicit PolarTables(const GridSpec& grid) {
+    const double step = grid.direction_step();
+    for (int j = 0; j <= grid.num_directions; ++j) {
+      edge_cos.push_back(std::cos(-std::numbers::pi + j * step));
+      edge_sin.push_back(std::sin(-std::numbers::pi + j * step));
+    }
+    for (int j = 0; j < grid.num_directions; ++j) {
+      centre_cos.push_back(std::cos(-std::numbers::pi + (j + 0.5) * step));
+      centre_sin.push_back(std::sin(-std::numbers::pi + (j + 0.5) * step));
+    }
+    for (int i = 0; i < grid.num_radial; ++i) centre_radius.push_back((i + 0.5) * grid.radial_step());
+  }
+
+  bool at_or_after_edge(int j, double x, double y) const { return edge_cos[j] * y - edge_sin[j] * x >= 0.0; }
+
+  // The guess is within one bin of the truth; two cross products with the edges settle it.
+  int exact_bin(int guess, double x, double y, int n) const {
+    if (!at_or_after_edge(guess, x, y)) return guess == 0 ? n - 1 : guess - 1;
+    if (at_or_after_edge(guess + 1, x, y)) return guess + 1 == n ? 0 : guess + 1;
+    return guess;
+  }
+};
+
+// Everything the vector pass needs, by value so no store in the loop can alias it.
+struct KernelConstants {
+  Transform t;
+  float radius, min_radius, z_min, z_max, radial_step, inv_direction_step;
+  float edge_margin;  // in bins: points nearer a direction edge than this get the exact test
+  int num_radial, num_directions;
+  const double *centre_cos, *centre_sin, *centre_radius;
+};
+
+// One block of points, structure-of-arrays, as the vector pass leaves it.
+struct Block {
+  alignas(64) float features[kNumFeatures][kBlock];
+  alignas(64) int pillar[kBlock];  // i * num_directions + j, from the direction guess
+  alignas(64) int direction[kBlock];
+  alignas(64) int keep[kBlock];
+  alignas(64) int near_edge[kBlock];
+};
+
+// Branch-free per-point maths: transform, crop, bins, features. Stride and intensity column are
+// template constants so the interleaved loads vectorise.
+template <int kStride, int kIntensityColumn>
+inline void point_kernel(const float* rows, int n, const KernelConstants& c, Block& b) {
+  for (int p = 0; p < n; ++p) {
+    const float* row = rows + p * kStride;
+    const float x = row[0], y = row[1], z = row[2], intensity = row[kIntensityColumn];
+    const float tx = c.t.m[0][0] * x + c.t.m[0][1] * y + c.t.m[0][2] * z + c.t.m[0][3];
+    const float ty = c.t.m[1][0] * x + c.t.m[1][1] * y + c.t.m[1][2] * z + c.t.m[1][3];
+    const float tz = c.t.m[2][0] * x + c.t.m[2][1] * y + c.t.m[2][2] * z + c.t.m[2][3];
+    const float r = std::sqrt(tx * tx + ty * ty);
+    // v * 0 == 0 is false exactly for NaN and +-inf, and vectorises where isfinite does not.
+    const int finite = (x * 0.0f == 0.0f) & (y * 0.0f == 0.0f) & (z * 0.0f == 0.0f) & (intensity * 0.0f == 0.0f);
+    const int keep = finite & (tz >= c.z_min) & (tz < c.z_max) & (r >= c.min_radius) & (r < c.radius);
+    // Rejected points continue with harmless values so every conversion below stays defined.
+    const float rs = keep ? r : 0.0f, xs = keep ? tx : 1.0f, ys = keep ? ty : 0.0f;
+    const int i = std::min(static_cast<int>(rs / c.radial_step), c.num_radial - 1);  // r < radius can round up
+    // atan2 to ~1e-5 rad; the emit step makes the bin exact for points near an edge.
+    const float ax = std::fabs(xs), ay = std::fabs(ys);
+    const float a = std::min(ax, ay) / std::max(std::max(ax, ay), 1e-30f);
+    const float s = a * a;
+    float phi = a * (0.9998660f + s * (-0.3302995f + s * (0.1801410f + s * (-0.0851330f + s * 0.0208351f))));
+    phi = ay > ax ? 0.5f * kPiF - phi : phi;
+    phi = xs < 0.0f ? kPiF - phi : phi;
+    phi = ys < 0.0f ? -phi : phi;
+    const float position = (phi + kPiF) * c.inv_direction_step;
+    const int j = std::min(std::max(static_cast<int>(position), 0), c.num_directions - 1);
+    const float within = position - static_cast<float>(j);
+    const double rc = c.centre_radius[i];
+    b.features[kX][p] = tx;
+    b.features[kY][p] = ty;
+    b.features[kZ][p] = tz;
+    b.features[kIntensity][p] = intensity;
+    b.features[kRange][p] = r;
+    b.features[kDx][p] = static_cast<float>(static_cast<double>(xs) - rc * c.centre_cos[j]);
+    b.features[kDy][p] = static_cast<float>(static_cast<double>(ys) - rc * c.centre_sin[j]);
+    b.features[kDr][p] = static_cast<float>(static_cast<double>(rs) - rc);
+    b.pillar[p] = i * c.num_directions + j;
+    b.direction[p] = j;
+    b.keep[p] = keep;
+    b.near_edge[p] = keep & ((within < c.edge_margin) | (within > 1.0f - c.edge_margin));
+  }
+}
+
+// Numpy's (N, 4) rows: the common case, vectorised.
+CAD_VECTOR_CLONES
+void kernel_xyzi(const float* rows, int n, const KernelConstants& c, Block& b) { point_kernel<4, 3>(rows, n, c, b); }
+
+// pcl::PointXYZI rows (x y z pad intensity pad pad pad).
+CAD_VECTOR_CLONES
+void kernel_pcl_xyzi(const float* rows, int n, const KernelConstants& c, Block& b) { point_kernel<8, 4>(rows, n, c, b); }
+
+// Fixes the few points whose direction guess may be off by one, in place in the block.
+void settle_edge_points(Block& b, int n, const KernelConstants& c, const PolarTables& tables) {
+  for (int p = 0; p < n; ++p) {
+    if (!b.near_edge[p]) continue;
+    const double x = b.features[kX][p], y = b.features[kY][p];
+    const int guess = b.direction[p];
+    const int j = tables.exact_bin(guess, x, y, c.num_directions);
+    if (j == guess) continue;
+    const int i = b.pillar[p] / c.num_directions;
+    const double rc = tables.centre_radius[i];
+    b.features[kDx][p] = static_cast<float>(x - rc * tables.centre_cos[j]);
+    b.features[kDy][p] = static_cast<float>(y - rc * tables.centre_sin[j]);
+    b.pillar[p] = i * c.num_directions + j;
+  }
+}
+
+// Appends the kept points; writes every point and advances only past kept ones (no branch to mispredict).
+void emit_kept(const Block& b, int n, std::int64_t frame_offset, float*& features, std::int64_t*& index) {
+  for (int p = 0; p < n; ++p) {
+    for (int f = 0; f < kNumFeatures; ++f) features[f] = b.features[f][p];
+    *index = frame_offset + b.pillar[p];
+    features += kNumFeatures * b.keep[p];
+    index += b.keep[p];
+  }
+}
+
+void validate_frames(const std::vector<Frame>& frames) {
+  if (frames.empty()) throw std::invalid_argument("pillarize: need at least one frame (the current one)");
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const Frame& frame = frames[k];
+    const std::string which = "frame " + std::to_string(k);
+    if (!frame.pose.allFinite()) throw std::invalid_argument("pillarize: pose of " + which + " is not finite");
+    const Eigen::RowVector4d bottom = frame.pose.row(3);
+    if ((bottom - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
+      throw std::invalid_argument("pillarize: pose of " + which + " is not homogeneous (last row must be 0 0 0 1)");
+    const Eigen::Matrix3d rotation = frame.pose.topLeftCorner<3, 3>();
+    if ((rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 ||
+        rotation.determinant() < 0.0)
+      throw std::invalid_argument("pillarize: pose of " + which + " is not rigid (rotation block must be orthonormal)");
+    const PointView& v = frame.points;
+    if (v.count > 0 && v.data == nullptr) throw std::invalid_argument("pillarize: " + which + " has points but no data");
+    if (!((v.stride == 4 && v.intensity_offset == 3) || (v.stride == 8 && v.intensity_offset == 4)))
+      throw std::invalid_argument("pillarize: " + which + " has an unsupported point layout (need x y z i, or PCL XYZI)");
+  }
+}
+
+}  // namespace
+
+PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid) {
+  grid.validate();
+  validate_frames(frames);
+  std::size_t total = 0;
+  for (const Frame& frame : frames) total += frame.points.count;
+
+  PillarBatch out;
+  // Sized for the worst case without initialisation (+1 row: emit_kept writes one row past the
+  // last kept point), trimmed at the end without reallocating.
+  out.features.resize((total + 1) * kNumFeatures);
+  out.pillar_index.resize(total + 1);
+  float* features = out.features.data();
+  std::int64_t* index = out.pillar_index.data();
+
+  const PolarTables tables(grid);
+  KernelConstants c{kIdentity, static_cast<float>(grid.radius), static_cast<float>(grid.min_radius),
+                    static_cast<float>(grid.z_min), static_cast<float>(grid.z_max),
+                    static_cast<float>(grid.radial_step()), static_cast<float>(1.0 / grid.direction_step()),
+                    // atan error plus float rounding of the bin position (< num_directions * 2^-23)
+                    static_cast<float>(kAtanError / grid.direction_step() + grid.num_directions * 0x1p-21),
+                    grid.num_radial, grid.num_directions, tables.centre_cos.data(), tables.centre_sin.data(),
+                    tables.centre_radius.data()};
+  auto block = std::make_unique<Block>();
+  const std::int64_t pillars_per_frame = static_cast<std::int64_t>(grid.num_radial) * grid.num_directions;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    // The current frame is the reference by definition: no round trip through its pose.
+    c.t = k == 0 ? kIdentity : rigid_transform(frames[0].pose, frames[k].pose);
+    const PointView& points = frames[k].points;
+    const auto kernel = points.stride == 4 ? kernel_xyzi : kernel_pcl_xyzi;
+    const std::int64_t* before = index;
+    for (std::size_t start = 0; start < points.count; start += kBlock) {
+      const int n = static_cast<int>(std::min<std::size_t>(kBlock, points.count - start));
+      kernel(points.data + start * points.stride, n, c, *block);
+      settle_edge_points(*block, n, c, tables);
+      emit_kept(*block, n, static_cast<std::int64_t>(k) * pillars_per_frame, features, index);
+    }
+    out.frame_counts.push_back(index - before);
+  }
+  out.pillar_index.resize(static_cast<std::size_t>(index - out.pillar_index.data()));
+  out.features.resize(out.pillar_index.size() * kNumFeatures);
+  return out;
+}
+
+}  // namespace cad

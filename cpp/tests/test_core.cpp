@@ -1,0 +1,81 @@
+// C++-side checks of what Python cannot reach: the PCL adapter and the core's own error paths.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "cad/pcl_adapters.hpp"
+#include "cad/pillarizer.hpp"
+#include "cad/pointcloud2.hpp"
+
+namespace {
+
+int failures = 0;
+
+void check(bool ok, const char* what) {
+  std::printf("%s %s\n", ok ? "ok  " : "FAIL", what);
+  if (!ok) ++failures;
+}
+
+template <typename F>
+bool throws_invalid_argument(F&& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument&) {
+    return true;
+  }
+  return false;
+}
+
+const cad::GridSpec kGrid{15.0, 128, 384, -3.0, 3.0, 0.0};
+
+// A point at the centre of pillar (i, j) lands there with zero offsets, through a PCL cloud.
+void pcl_cloud_bins_like_numpy_rows() {
+  const int i = 40, j = 100;
+  const double r = (i + 0.5) * kGrid.radial_step();
+  const double phi = -std::numbers::pi + (j + 0.5) * kGrid.direction_step();
+  pcl::PointCloud<pcl::PointXYZI> cloud;
+  pcl::PointXYZI p;
+  p.x = static_cast<float>(r * std::cos(phi));
+  p.y = static_cast<float>(r * std::sin(phi));
+  p.z = 0.25f;
+  p.intensity = 7.0f;
+  cloud.push_back(p);
+  cloud.push_back(p);
+  const cad::PillarBatch batch = cad::pillarize({cad::Frame{cad::view_of(cloud), Eigen::Matrix4d::Identity()}}, kGrid);
+  check(batch.pillar_index.size() == 2, "pcl: both points kept");
+  check(batch.pillar_index[1] == static_cast<std::int64_t>(i) * 384 + j, "pcl: pillar index of the centre point");
+  check(batch.features[cad::kIntensity] == 7.0f && batch.features[cad::kZ] == 0.25f, "pcl: intensity and z read through stride");
+  check(std::fabs(batch.features[cad::kDr]) < 1e-5f, "pcl: radial offset from the centre is zero");
+}
+
+void bad_inputs_throw() {
+  const float row[4] = {1, 0, 0, 0};
+  const cad::PointView one{row, 1, 4, 3};
+  Eigen::Matrix4d nan_pose = Eigen::Matrix4d::Identity();
+  nan_pose(0, 3) = std::nan("");
+  check(throws_invalid_argument([&] { cad::pillarize({}, kGrid); }), "no frames");
+  check(throws_invalid_argument([&] { cad::pillarize({cad::Frame{one, nan_pose}}, kGrid); }), "non-finite pose");
+  check(throws_invalid_argument([&] {
+          cad::pillarize({cad::Frame{cad::PointView{nullptr, 3, 4, 3}, Eigen::Matrix4d::Identity()}}, kGrid);
+        }), "points without data");
+  cad::GridSpec bad = kGrid;
+  bad.num_directions = 0;
+  check(throws_invalid_argument([&] { cad::pillarize({cad::Frame{one, Eigen::Matrix4d::Identity()}}, bad); }),
+        "invalid grid");
+  const cad::CloudLayout layout{{{"x", 0, 7, 1}, {"y", 4, 7, 1}, {"z", 8, 7, 1}}, 1, 2, 12, 24, false};
+  std::vector<std::uint8_t> short_buffer(20);
+  check(throws_invalid_argument([&] { cad::parse_pointcloud2(layout, short_buffer.data(), short_buffer.size()); }),
+        "PointCloud2 buffer shorter than its header");
+}
+
+}  // namespace
+
+int main() {
+  pcl_cloud_bins_like_numpy_rows();
+  bad_inputs_throw();
+  std::printf("%d failed\n", failures);
+  return failures == 0 ? 0 : 1;
+}

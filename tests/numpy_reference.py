@@ -1,0 +1,76 @@
+"""Plain-numpy statement of the pillarizer's contract, kept independent of the native code.
+
+Straightforward float64 maths with np.arctan2 for the direction; the tests require the native
+pillarizer to give the same points, the same pillar indices and the same features.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rigid_transform(current: np.ndarray, history: np.ndarray) -> np.ndarray:
+    """inv(current) @ history for rigid poses, in float64 with one fixed order of operations, as float32."""
+    c, h = np.asarray(current, dtype=np.float64), np.asarray(history, dtype=np.float64)
+    inv = np.zeros((3, 4))
+    inv[:, :3] = c[:3, :3].T
+    for r in range(3):
+        inv[r, 3] = -(c[0, r] * c[0, 3] + c[1, r] * c[1, 3] + c[2, r] * c[2, 3])
+    t = np.zeros((3, 4))
+    for r in range(3):
+        for col in range(4):
+            t[r, col] = inv[r, 0] * h[0, col] + inv[r, 1] * h[1, col] + inv[r, 2] * h[2, col]
+            if col == 3:
+                t[r, col] = t[r, col] + inv[r, 3]
+    return t.astype(np.float32)
+
+
+def reference_pillarize(frames, poses, grid):
+    """Returns (features (M, 8) float32, pillar_index (M,) int64, frame_counts (f+1,) int64).
+
+    Positions, range and the crop are float32 (the feature precision); the direction (arctan2) and
+    the pillar-centre offsets are float64.
+    """
+    f32 = np.float32
+    dr = grid.radius / grid.num_radial
+    dphi = 2.0 * np.pi / grid.num_directions
+    features, indices, counts = [], [], []
+    for k, (frame, pose) in enumerate(zip(frames, poses, strict=True)):
+        t = np.eye(4, dtype=f32)[:3] if k == 0 else rigid_transform(poses[0], pose)
+        p = frame[np.isfinite(frame).all(axis=1)]
+        x, y, z = (t[r, 0] * p[:, 0] + t[r, 1] * p[:, 1] + t[r, 2] * p[:, 2] + t[r, 3] for r in range(3))
+        r = np.sqrt(x * x + y * y)
+        keep = (z >= f32(grid.z_min)) & (z < f32(grid.z_max)) & (r >= f32(grid.min_radius)) & (r < f32(grid.radius))
+        x, y, z, r, intensity = x[keep], y[keep], z[keep], r[keep], p[keep, 3]
+        i = np.minimum(np.floor(r / f32(dr)).astype(np.int64), grid.num_radial - 1)
+        x64, y64 = x.astype(np.float64), y.astype(np.float64)
+        j = np.floor((np.arctan2(y64, x64) + np.pi) / dphi).astype(np.int64) % grid.num_directions
+        r_centre = (i + 0.5) * dr
+        phi_centre = -np.pi + (j + 0.5) * dphi
+        offsets = [x64 - r_centre * np.cos(phi_centre), y64 - r_centre * np.sin(phi_centre), r - r_centre]
+        features.append(np.column_stack([x, y, z, intensity, r, *(o.astype(f32) for o in offsets)]))
+        indices.append((k * grid.num_radial + i) * grid.num_directions + j)
+        counts.append(len(i))
+    return np.concatenate(features), np.concatenate(indices), np.asarray(counts, dtype=np.int64)
+
+
+def random_rigid_pose(rng: np.random.Generator, max_translation: float = 3.0) -> np.ndarray:
+    """A random sensor -> odom pose: yaw-dominated rotation plus small roll/pitch, as a UGV drives."""
+    yaw, pitch, roll = rng.uniform(-np.pi, np.pi), rng.normal(0, 0.05), rng.normal(0, 0.05)
+    cz, sz, cy, sy, cx, sx = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    pose = np.eye(4)
+    pose[:3, :3] = rz @ ry @ rx
+    pose[:3, 3] = [*rng.uniform(-max_translation, max_translation, 2), rng.normal(0, 0.1)]
+    return pose
+
+
+def lidar_like_cloud(rng: np.random.Generator, n: int, max_range: float = 40.0) -> np.ndarray:
+    """Points spread like a spinning LiDAR's: dense near, sparse far, ground plus vertical structure."""
+    azimuth = rng.uniform(-np.pi, np.pi, n)
+    r = max_range * rng.power(0.6, n)
+    z = np.where(rng.random(n) < 0.6, rng.normal(-1.7, 0.05, n), rng.uniform(-2.0, 2.5, n))
+    intensity = rng.random(n)
+    return np.stack([r * np.cos(azimuth), r * np.sin(azimuth), z, intensity], axis=1).astype(np.float32)

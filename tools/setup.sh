@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# One-command setup on Debian 12 (bookworm) or 13 (trixie); safe to re-run.
+#   1. Debian packages: ROS 1 (ros_comm), PCL, Eigen, a C++ toolchain  (skipped when present)
+#   2. build/venv from /usr/bin/python3 with system site packages, so rospy and torch live together
+#   3. torch==2.13.0, the build tools and this project (editable, with its native module)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+VENV=build/venv
+APT_PACKAGES=(
+  ros-core rosbash python3-rospy python3-rosbag python3-tf2-ros python3-sensor-msgs python3-nav-msgs
+  python3-geometry-msgs python3-visualization-msgs python3-roslaunch python3-rostest
+  libsensor-msgs-dev libnav-msgs-dev libpcl-dev libeigen3-dev
+  python3-venv python3-dev cmake make g++ git
+)
+
+say() { printf '\033[1m[setup]\033[0m %s\n' "$*"; }
+
+install_debian_packages() {
+  local missing=()
+  for pkg in "${APT_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+  done
+  [ ${#missing[@]} -eq 0 ] && { say "Debian packages: all present"; return; }
+  say "Debian packages to install: ${missing[*]}"
+  local sudo=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "setup: need root (or sudo) to apt-get install ${missing[*]}" >&2; exit 1; }
+    sudo=sudo
+  fi
+  $sudo apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+}
+
+make_venv() {
+  if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import rospy" 2>/dev/null; then
+    say "creating $VENV from /usr/bin/python3 (system site packages: rospy, rosbag, tf2)"
+    rm -rf "$VENV"
+    /usr/bin/python3 -m venv --system-site-packages "$VENV"
+  fi
+}
+
+install_python_packages() {
+  local py="$VENV/bin/python" version
+  version=$("$py" -c 'import sys; print(f"{sys.version_info.major}.{sys.version_info.minor}")')
+  if [ "$version" != "3.11" ]; then
+    say "NOTE: Debian's python3 is $version here; torch==2.13.0 then comes from PyPI (several GB, CUDA build)."
+  fi
+  # The stamp holds what was installed last time, so a re-run skips pip unless pyproject.toml changed.
+  local stamp="$VENV/.cad-deps" want
+  want="$(sha256sum pyproject.toml | cut -d' ' -f1) torch==2.13.0 python$version"
+  if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+    say "installing torch==2.13.0, build tools and dependencies into $VENV"
+    "$py" -m pip install -q --upgrade pip
+    "$py" -m pip install -q "torch==2.13.0" "scikit-build-core>=0.10" "pybind11>=2.12"
+    "$py" -m pip install -q --no-build-isolation -e ".[test]"
+    echo "$want" > "$stamp"
+  fi
+  say "building the native module (incremental)"
+  "$py" -m pip install -q --no-build-isolation --no-deps -e .
+}
+
+install_debian_packages
+make_venv
+install_python_packages
+say "done. Use it with:  . ./env.sh   (venv on PATH, ROS_PACKAGE_PATH for rospack/rosrun/roslaunch)"
