@@ -9,7 +9,8 @@
 
 #include <Eigen/LU>
 
-// The per-point maths is auto-vectorised; on x86-64 an AVX2 clone is picked at load time.
+// The per-point maths is auto-vectorised; on x86-64 an AVX2 clone is picked at load time. Not under
+// ASan, whose runtime is not yet up when ifunc resolvers run.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
 #define CAD_VECTOR_CLONES [[gnu::target_clones("arch=x86-64-v3", "default")]]
 #else
@@ -22,7 +23,7 @@ namespace {
 
 constexpr int kBlock = 256;
 constexpr float kPiF = std::numbers::pi_v<float>;
-// Error bound of approx_atan2 (rad), with room for float rounding of its input.
+// Error bound (rad) of the kernel's atan2 polynomial, with room for float rounding of its input.
 constexpr double kAtanError = 2e-5;
 
 // T_k in float32, computed from the poses in float64 with a fixed order of operations (the numpy
@@ -83,22 +84,20 @@ struct KernelConstants {
   float radius, min_radius, z_min, z_max, radial_step, inv_direction_step;
   float edge_margin;  // in bins: points nearer a direction edge than this get the exact test
   int num_radial, num_directions;
-  const double *centre_cos, *centre_sin, *centre_radius;
 };
 
-// One block of points, structure-of-arrays, as the vector pass leaves it.
+// One block of points, structure-of-arrays, as the vector pass leaves it for the emit pass.
 struct Block {
-  alignas(64) float features[kNumFeatures][kBlock];
-  alignas(64) int pillar[kBlock];  // i * num_directions + j, from the direction guess
-  alignas(64) int direction[kBlock];
-  alignas(64) int keep[kBlock];
-  alignas(64) int near_edge[kBlock];
+  alignas(64) float x[kBlock], y[kBlock], z[kBlock], intensity[kBlock], range[kBlock];
+  alignas(64) int radial[kBlock], direction[kBlock], keep[kBlock], near_edge[kBlock], kept_at[kBlock];
 };
 
-// Branch-free per-point maths: transform, crop, bins, features. Stride and intensity column are
-// template constants so the interleaved loads vectorise.
+// Branch-free per-point maths: transform, crop, radial bin and a direction guess. Stride and
+// intensity column are template constants so the interleaved loads vectorise; no table lookups
+// here, as gathers would cost more than the rest of the loop.
 template <int kStride, int kIntensityColumn>
-inline void point_kernel(const float* rows, int n, const KernelConstants& c, Block& b) {
+[[gnu::always_inline]] inline void point_kernel(const float* __restrict rows, int n, const KernelConstants& constants, Block& __restrict b) {
+  const KernelConstants c = constants;
   for (int p = 0; p < n; ++p) {
     const float* row = rows + p * kStride;
     const float x = row[0], y = row[1], z = row[2], intensity = row[kIntensityColumn];
@@ -111,8 +110,7 @@ inline void point_kernel(const float* rows, int n, const KernelConstants& c, Blo
     const int keep = finite & (tz >= c.z_min) & (tz < c.z_max) & (r >= c.min_radius) & (r < c.radius);
     // Rejected points continue with harmless values so every conversion below stays defined.
     const float rs = keep ? r : 0.0f, xs = keep ? tx : 1.0f, ys = keep ? ty : 0.0f;
-    const int i = std::min(static_cast<int>(rs / c.radial_step), c.num_radial - 1);  // r < radius can round up
-    // atan2 to ~1e-5 rad; the emit step makes the bin exact for points near an edge.
+    // atan2 to ~1e-5 rad; the emit pass makes the bin exact for points near an edge.
     const float ax = std::fabs(xs), ay = std::fabs(ys);
     const float a = std::min(ax, ay) / std::max(std::max(ax, ay), 1e-30f);
     const float s = a * a;
@@ -123,23 +121,15 @@ inline void point_kernel(const float* rows, int n, const KernelConstants& c, Blo
     const float position = (phi + kPiF) * c.inv_direction_step;
     const int j = std::min(std::max(static_cast<int>(position), 0), c.num_directions - 1);
     const float within = position - static_cast<float>(j);
-    const double rc = c.centre_radius[i];
-    b.features[kX][p] = tx;
-    b.features[kY][p] = ty;
-    b.features[kZ][p] = tz;
-    b.features[kIntensity][p] = intensity;
-    b.features[kRange][p] = r;
-    b.features[kDx][p] = static_cast<float>(static_cast<double>(xs) - rc * c.centre_cos[j]);
-    b.features[kDy][p] = static_cast<float>(static_cast<double>(ys) - rc * c.centre_sin[j]);
-    b.features[kDr][p] = static_cast<float>(static_cast<double>(rs) - rc);
-    b.pillar[p] = i * c.num_directions + j;
+    b.x[p] = tx, b.y[p] = ty, b.z[p] = tz, b.intensity[p] = intensity, b.range[p] = r;
+    b.radial[p] = std::min(static_cast<int>(rs / c.radial_step), c.num_radial - 1);  // r < radius can round up
     b.direction[p] = j;
     b.keep[p] = keep;
     b.near_edge[p] = keep & ((within < c.edge_margin) | (within > 1.0f - c.edge_margin));
   }
 }
 
-// Numpy's (N, 4) rows: the common case, vectorised.
+// Numpy's (N, 4) rows: the common case.
 CAD_VECTOR_CLONES
 void kernel_xyzi(const float* rows, int n, const KernelConstants& c, Block& b) { point_kernel<4, 3>(rows, n, c, b); }
 
@@ -147,30 +137,38 @@ void kernel_xyzi(const float* rows, int n, const KernelConstants& c, Block& b) {
 CAD_VECTOR_CLONES
 void kernel_pcl_xyzi(const float* rows, int n, const KernelConstants& c, Block& b) { point_kernel<8, 4>(rows, n, c, b); }
 
-// Fixes the few points whose direction guess may be off by one, in place in the block.
-void settle_edge_points(Block& b, int n, const KernelConstants& c, const PolarTables& tables) {
-  for (int p = 0; p < n; ++p) {
-    if (!b.near_edge[p]) continue;
-    const double x = b.features[kX][p], y = b.features[kY][p];
-    const int guess = b.direction[p];
-    const int j = tables.exact_bin(guess, x, y, c.num_directions);
-    if (j == guess) continue;
-    const int i = b.pillar[p] / c.num_directions;
-    const double rc = tables.centre_radius[i];
-    b.features[kDx][p] = static_cast<float>(x - rc * tables.centre_cos[j]);
-    b.features[kDy][p] = static_cast<float>(y - rc * tables.centre_sin[j]);
-    b.pillar[p] = i * c.num_directions + j;
+// Appends the kept points of a block: exact direction bin, pillar-centre offsets, features, index.
+void emit_kept(Block& b, int n, std::int64_t frame_offset, int num_directions, const PolarTables& tables,
+               float*& features, std::int64_t*& index) {
+  int m = 0;
+  for (int p = 0; p < n; ++p) {  // compaction without branches: the keep pattern is unpredictable
+    b.kept_at[m] = p;
+    m += b.keep[p];
   }
-}
-
-// Appends the kept points; writes every point and advances only past kept ones (no branch to mispredict).
-void emit_kept(const Block& b, int n, std::int64_t frame_offset, float*& features, std::int64_t*& index) {
-  for (int p = 0; p < n; ++p) {
-    for (int f = 0; f < kNumFeatures; ++f) features[f] = b.features[f][p];
-    *index = frame_offset + b.pillar[p];
-    features += kNumFeatures * b.keep[p];
-    index += b.keep[p];
+  const double* centre_cos = tables.centre_cos.data();
+  const double* centre_sin = tables.centre_sin.data();
+  const double* centre_radius = tables.centre_radius.data();
+  float* out = features;
+  std::int64_t* out_index = index;
+  for (int q = 0; q < m; ++q, out += kNumFeatures) {
+    const int p = b.kept_at[q];
+    const double x = b.x[p], y = b.y[p];
+    int j = b.direction[p];
+    if (b.near_edge[p]) j = tables.exact_bin(j, x, y, num_directions);  // rare, so well predicted
+    const int i = b.radial[p];
+    const double rc = centre_radius[i];
+    out[kX] = b.x[p];
+    out[kY] = b.y[p];
+    out[kZ] = b.z[p];
+    out[kIntensity] = b.intensity[p];
+    out[kRange] = b.range[p];
+    out[kDx] = static_cast<float>(x - rc * centre_cos[j]);
+    out[kDy] = static_cast<float>(y - rc * centre_sin[j]);
+    out[kDr] = static_cast<float>(static_cast<double>(b.range[p]) - rc);
+    out_index[q] = frame_offset + static_cast<std::int64_t>(i) * num_directions + j;
   }
+  features = out;
+  index = out_index + m;
 }
 
 void validate_frames(const std::vector<Frame>& frames) {
@@ -202,10 +200,9 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid) {
   for (const Frame& frame : frames) total += frame.points.count;
 
   PillarBatch out;
-  // Sized for the worst case without initialisation (+1 row: emit_kept writes one row past the
-  // last kept point), trimmed at the end without reallocating.
-  out.features.resize((total + 1) * kNumFeatures);
-  out.pillar_index.resize(total + 1);
+  // Sized for the worst case without initialisation, trimmed at the end without reallocating.
+  out.features.resize(total * kNumFeatures);
+  out.pillar_index.resize(total);
   float* features = out.features.data();
   std::int64_t* index = out.pillar_index.data();
 
@@ -215,8 +212,7 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid) {
                     static_cast<float>(grid.radial_step()), static_cast<float>(1.0 / grid.direction_step()),
                     // atan error plus float rounding of the bin position (< num_directions * 2^-23)
                     static_cast<float>(kAtanError / grid.direction_step() + grid.num_directions * 0x1p-21),
-                    grid.num_radial, grid.num_directions, tables.centre_cos.data(), tables.centre_sin.data(),
-                    tables.centre_radius.data()};
+                    grid.num_radial, grid.num_directions};
   auto block = std::make_unique<Block>();
   const std::int64_t pillars_per_frame = static_cast<std::int64_t>(grid.num_radial) * grid.num_directions;
   for (std::size_t k = 0; k < frames.size(); ++k) {
@@ -228,8 +224,8 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid) {
     for (std::size_t start = 0; start < points.count; start += kBlock) {
       const int n = static_cast<int>(std::min<std::size_t>(kBlock, points.count - start));
       kernel(points.data + start * points.stride, n, c, *block);
-      settle_edge_points(*block, n, c, tables);
-      emit_kept(*block, n, static_cast<std::int64_t>(k) * pillars_per_frame, features, index);
+      emit_kept(*block, n, static_cast<std::int64_t>(k) * pillars_per_frame, grid.num_directions, tables, features,
+                index);
     }
     out.frame_counts.push_back(index - before);
   }

@@ -61,6 +61,9 @@ void bad_inputs_throw() {
   check(throws_invalid_argument([&] {
           cad::pillarize({cad::Frame{cad::PointView{nullptr, 3, 4, 3}, Eigen::Matrix4d::Identity()}}, kGrid);
         }), "points without data");
+  check(throws_invalid_argument([&] {
+          cad::pillarize({cad::Frame{cad::PointView{row, 1, 5, 3}, Eigen::Matrix4d::Identity()}}, kGrid);
+        }), "unsupported point layout");
   cad::GridSpec bad = kGrid;
   bad.num_directions = 0;
   check(throws_invalid_argument([&] { cad::pillarize({cad::Frame{one, Eigen::Matrix4d::Identity()}}, bad); }),

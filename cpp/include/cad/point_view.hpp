@@ -8,6 +8,8 @@
 namespace cad {
 
 // Point p has x, y, z at data[p * stride + 0..2] and intensity at data[p * stride + intensity_offset].
+// The pillarizer takes the two layouts met in practice: rows of x y z i (stride 4, numpy) and
+// pcl::PointXYZI (stride 8, intensity at 4); see pcl_adapters.hpp.
 struct PointView {
   const float* data = nullptr;
   std::size_t count = 0;
