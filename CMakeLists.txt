@@ -46,7 +46,8 @@ add_library(cad_core STATIC
   cpp/src/buffer.cpp
   cpp/src/grid_spec.cpp
   cpp/src/pillarizer.cpp
-  cpp/src/pointcloud2.cpp)
+  cpp/src/pointcloud2.cpp
+  cpp/src/raycast.cpp)
 target_include_directories(cad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
 target_include_directories(cad_core SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(cad_core PUBLIC Eigen3::Eigen ${PCL_COMMON_LIBRARIES})

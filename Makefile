@@ -10,6 +10,7 @@ test: setup lint test-native test-python  ## everything CI runs; pytest last, so
 
 lint:
 	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
 
 test-python:
 	$(PY) -m pytest

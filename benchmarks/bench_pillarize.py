@@ -99,19 +99,24 @@ def main() -> None:
     args = parser.parse_args()
     os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     grid = GridSpec()
-    print("| input | points in | points kept | native median (ms) | numpy median (ms) | speed-up "
-          "| native peak +MiB | numpy peak +MiB |")
+    print(
+        "| input | points in | points kept | native median (ms) | numpy median (ms) | speed-up "
+        "| native peak +MiB | numpy peak +MiB |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for sensor in ["file"] if args.cloud else SENSORS:
         frames, poses = make_inputs(sensor, args.cloud)
         kept = len(pillarize(frames, poses, grid).pillar_index)
         native = median_ms(lambda frames=frames, poses=poses: pillarize(frames, poses, grid), args.repeats)
-        reference = median_ms(lambda frames=frames, poses=poses: reference_pillarize(frames, poses, grid),
-                              args.reference_repeats)
+        reference = median_ms(
+            lambda frames=frames, poses=poses: reference_pillarize(frames, poses, grid), args.reference_repeats
+        )
         label = f"5 x {sum(len(f) for f in frames) // 5 // 1000}k ({sensor})"
-        print(f"| {label} | {sum(len(f) for f in frames)} | {kept} | {native:.2f} | {reference:.1f} "
-              f"| {reference / native:.0f}x | {peak_growth_mib(sensor, args.cloud, False):.1f} "
-              f"| {peak_growth_mib(sensor, args.cloud, True):.1f} |")
+        print(
+            f"| {label} | {sum(len(f) for f in frames)} | {kept} | {native:.2f} | {reference:.1f} "
+            f"| {reference / native:.0f}x | {peak_growth_mib(sensor, args.cloud, False):.1f} "
+            f"| {peak_growth_mib(sensor, args.cloud, True):.1f} |"
+        )
 
 
 if __name__ == "__main__":

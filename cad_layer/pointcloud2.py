@@ -11,8 +11,16 @@ import numpy as np
 
 from cad_layer import _native
 
-POINT_FIELD_DATATYPES = {1: "INT8", 2: "UINT8", 3: "INT16", 4: "UINT16", 5: "INT32", 6: "UINT32",
-                         7: "FLOAT32", 8: "FLOAT64"}
+POINT_FIELD_DATATYPES = {
+    1: "INT8",
+    2: "UINT8",
+    3: "INT16",
+    4: "UINT16",
+    5: "INT32",
+    6: "UINT32",
+    7: "FLOAT32",
+    8: "FLOAT64",
+}
 
 
 def pointcloud2_to_array(msg: object) -> np.ndarray:

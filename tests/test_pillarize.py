@@ -42,8 +42,9 @@ def test_one_point_inside_every_pillar_lands_in_that_pillar():
     # Stay a hair inside each cell so float32 coordinates cannot round across its border.
     r = (i + rng.uniform(0.01, 0.99, i.size)) * g.radial_step
     phi = -np.pi + (j + rng.uniform(0.01, 0.99, j.size)) * g.direction_step
-    frame = np.column_stack([r * np.cos(phi), r * np.sin(phi), rng.uniform(-2.9, 2.9, r.size),
-                             rng.random(r.size)]).astype(np.float32)
+    frame = np.column_stack(
+        [r * np.cos(phi), r * np.sin(phi), rng.uniform(-2.9, 2.9, r.size), rng.random(r.size)]
+    ).astype(np.float32)
     result = assert_matches_reference([frame], [np.eye(4)], g)
     np.testing.assert_array_equal(result.pillar_index, i * g.num_directions + j)
 
@@ -67,8 +68,10 @@ def test_direction_convention_forward_left_back_right():
     # Ray j is centred at -pi + (j + 0.5) * 2pi / N: x forward is between rays N/2 - 1 and N/2,
     # so probe just either side of each axis.
     eps = 1e-3
-    frame = np.array([[5, -eps, 0, 0], [5, eps, 0, 0], [eps, 5, 0, 0], [-5, eps, 0, 0], [-5, -eps, 0, 0],
-                      [eps, -5, 0, 0]], dtype=np.float32)
+    frame = np.array(
+        [[5, -eps, 0, 0], [5, eps, 0, 0], [eps, 5, 0, 0], [-5, eps, 0, 0], [-5, -eps, 0, 0], [eps, -5, 0, 0]],
+        dtype=np.float32,
+    )
     j = pillarize([frame], [np.eye(4)], PAPER_GRID).pillar_index % 384
     np.testing.assert_array_equal(j, [191, 192, 287, 383, 0, 96])
 
@@ -88,17 +91,20 @@ def test_history_frame_is_moved_into_the_current_frame():
 
 def test_crop_drops_points_outside_the_cylinder_and_non_finite_points():
     g = SMALL_GRID
-    frame = np.array([
-        [1.0, 0.0, 0.0, 1.0],      # kept
-        [0.3, 0.0, 0.0, 1.0],      # inside min_radius
-        [8.0, 0.0, 0.0, 1.0],      # r == radius is outside [min_radius, radius)
-        [7.99, 0.0, 0.0, 1.0],     # kept, last radial bin
-        [1.0, 0.0, -2.0, 1.0],     # z == z_min is inside
-        [1.0, 0.0, 1.5, 1.0],      # z == z_max is outside
-        [np.nan, 0.0, 0.0, 1.0],
-        [1.0, np.inf, 0.0, 1.0],
-        [1.0, 0.0, 0.0, np.nan],   # non-finite intensity: dropped, not propagated into features
-    ], dtype=np.float32)
+    frame = np.array(
+        [
+            [1.0, 0.0, 0.0, 1.0],  # kept
+            [0.3, 0.0, 0.0, 1.0],  # inside min_radius
+            [8.0, 0.0, 0.0, 1.0],  # r == radius is outside [min_radius, radius)
+            [7.99, 0.0, 0.0, 1.0],  # kept, last radial bin
+            [1.0, 0.0, -2.0, 1.0],  # z == z_min is inside
+            [1.0, 0.0, 1.5, 1.0],  # z == z_max is outside
+            [np.nan, 0.0, 0.0, 1.0],
+            [1.0, np.inf, 0.0, 1.0],
+            [1.0, 0.0, 0.0, np.nan],  # non-finite intensity: dropped, not propagated into features
+        ],
+        dtype=np.float32,
+    )
     result = pillarize([frame], [np.eye(4)], g)
     np.testing.assert_allclose(result.features[:, 0], [1.0, 7.99, 1.0], rtol=1e-6)
     assert result.pillar_index[1] // g.num_directions == g.num_radial - 1

@@ -17,22 +17,47 @@ DATATYPE = {"i1": 1, "u1": 2, "i2": 3, "u2": 4, "i4": 5, "u4": 6, "f4": 7, "f8":
 def layout(itemsize, byteorder="<", **fields):
     """A structured dtype with explicit offsets, like a driver's point struct (padding included)."""
     names = list(fields)
-    return np.dtype({"names": names, "formats": [byteorder + fields[n][0] for n in names],
-                     "offsets": [fields[n][1] for n in names], "itemsize": itemsize})
+    return np.dtype(
+        {
+            "names": names,
+            "formats": [byteorder + fields[n][0] for n in names],
+            "offsets": [fields[n][1] for n in names],
+            "itemsize": itemsize,
+        }
+    )
 
 
 LAYOUTS = {
     # velodyne_pointcloud PointXYZIR + time: float intensity after a pad word
-    "velodyne": layout(32, x=("f4", 0), y=("f4", 4), z=("f4", 8), intensity=("f4", 16), ring=("u2", 20),
-                       time=("f4", 24)),
+    "velodyne": layout(
+        32, x=("f4", 0), y=("f4", 4), z=("f4", 8), intensity=("f4", 16), ring=("u2", 20), time=("f4", 24)
+    ),
     # ouster-ros legacy point: many extra fields around float intensity
-    "ouster": layout(48, x=("f4", 0), y=("f4", 4), z=("f4", 8), intensity=("f4", 16), t=("u4", 20),
-                     reflectivity=("u2", 24), ring=("u2", 26), ambient=("u2", 28), range=("u4", 32)),
+    "ouster": layout(
+        48,
+        x=("f4", 0),
+        y=("f4", 4),
+        z=("f4", 8),
+        intensity=("f4", 16),
+        t=("u4", 20),
+        reflectivity=("u2", 24),
+        ring=("u2", 26),
+        ambient=("u2", 28),
+        range=("u4", 32),
+    ),
     # a driver publishing uint16 intensity
     "uint16_intensity": layout(16, x=("f4", 0), y=("f4", 4), z=("f4", 8), intensity=("u2", 12)),
     # livox_ros_driver2: packed, unaligned float64 timestamp
-    "livox": layout(26, x=("f4", 0), y=("f4", 4), z=("f4", 8), intensity=("f4", 12), tag=("u1", 16),
-                    line=("u1", 17), timestamp=("f8", 18)),
+    "livox": layout(
+        26,
+        x=("f4", 0),
+        y=("f4", 4),
+        z=("f4", 8),
+        intensity=("f4", 12),
+        tag=("u1", 16),
+        line=("u1", 17),
+        timestamp=("f8", 18),
+    ),
     "float64_xyz": layout(25, x=("f8", 0), y=("f8", 8), z=("f8", 16), reflectivity=("u1", 24)),
     "no_intensity": layout(12, x=("f4", 0), y=("f4", 4), z=("f4", 8)),
     "big_endian": layout(16, ">", x=("f4", 0), y=("f4", 4), z=("f4", 8), intensity=("f4", 12)),
@@ -58,14 +83,22 @@ def expected_rows(points):
 def rosbags_message(points, height=1, row_padding=0):
     dtype = points.dtype
     width = len(points) // height
-    fields = [PointField(name=n, offset=dtype.fields[n][1], datatype=DATATYPE[dtype[n].str[1:]], count=1)
-              for n in dtype.names]
+    fields = [
+        PointField(name=n, offset=dtype.fields[n][1], datatype=DATATYPE[dtype[n].str[1:]], count=1) for n in dtype.names
+    ]
     rows = points.view(np.uint8).reshape(height, width * dtype.itemsize)
     data = np.concatenate([rows, np.zeros((height, row_padding), np.uint8)], axis=1).reshape(-1)
-    return PointCloud2(header=Header(seq=0, stamp=Time(sec=0, nanosec=0), frame_id="lidar"), height=height,
-                       width=width, fields=fields, is_bigendian=dtype[0].byteorder == ">",
-                       point_step=dtype.itemsize, row_step=width * dtype.itemsize + row_padding, data=data,
-                       is_dense=True)
+    return PointCloud2(
+        header=Header(seq=0, stamp=Time(sec=0, nanosec=0), frame_id="lidar"),
+        height=height,
+        width=width,
+        fields=fields,
+        is_bigendian=dtype[0].byteorder == ">",
+        point_step=dtype.itemsize,
+        row_step=width * dtype.itemsize + row_padding,
+        data=data,
+        is_dense=True,
+    )
 
 
 @pytest.mark.parametrize("name", sorted(LAYOUTS))
@@ -100,9 +133,13 @@ def test_messages_built_by_debian_sensor_msgs_point_cloud2():
     from sensor_msgs.msg import PointField as RosPointField
     from std_msgs.msg import Header as RosHeader
 
-    fields = [RosPointField("x", 0, RosPointField.FLOAT32, 1), RosPointField("y", 4, RosPointField.FLOAT32, 1),
-              RosPointField("z", 8, RosPointField.FLOAT32, 1), RosPointField("intensity", 12, RosPointField.UINT16, 1),
-              RosPointField("ring", 14, RosPointField.UINT16, 1)]
+    fields = [
+        RosPointField("x", 0, RosPointField.FLOAT32, 1),
+        RosPointField("y", 4, RosPointField.FLOAT32, 1),
+        RosPointField("z", 8, RosPointField.FLOAT32, 1),
+        RosPointField("intensity", 12, RosPointField.UINT16, 1),
+        RosPointField("ring", 14, RosPointField.UINT16, 1),
+    ]
     values = [(1.5, -2.0, 0.25, 300, 7), (np.nan, 0.0, 1.0, 0, 1), (10.0, 20.0, -1.0, 65535, 63)]
     msg = point_cloud2.create_cloud(RosHeader(frame_id="velodyne"), fields, values)
     rows = pointcloud2_to_array(msg)

@@ -22,14 +22,20 @@ def test_one_version_everywhere():
 
 @pytest.mark.ros
 def test_rospack_finds_the_package_through_env_sh():
-    found = subprocess.run(["bash", "-c", ". ./env.sh && rospack find cad_layer"], cwd=ROOT,
-                           capture_output=True, text=True, check=True)
+    found = subprocess.run(
+        ["bash", "-c", ". ./env.sh && rospack find cad_layer"], cwd=ROOT, capture_output=True, text=True, check=True
+    )
     assert Path(found.stdout.strip()) == ROOT
 
 
 def test_env_sh_is_idempotent_and_puts_the_venv_first():
-    out = subprocess.run(["bash", "-c", ". ./env.sh && . ./env.sh && echo $ROS_PACKAGE_PATH && command -v python"],
-                         cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    out = subprocess.run(
+        ["bash", "-c", ". ./env.sh && . ./env.sh && echo $ROS_PACKAGE_PATH && command -v python"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
     assert out[0].split(":").count(str(ROOT)) == 1
     assert Path(out[1]) == ROOT / "build" / "venv" / "bin" / "python"
 

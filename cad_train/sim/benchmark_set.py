@@ -1,0 +1,50 @@
+"""The standard benchmark set: one YAML file lists its sequences (scenario, sensor, seed, size,
+split and group), so evaluation and the paper-style tables all use the same data."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from cad_train.sim.generate import SequenceConfig, generate_sequence
+
+
+class BenchmarkEntry(SequenceConfig):
+    split: str = Field(pattern="^(train|val|test)$")
+    group: str = Field("A", description="scenario group, for the semi-supervised table (paper's A / B)")
+    labeled: bool = True
+
+
+class BenchmarkSet(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    name: str
+    sequences: list[BenchmarkEntry] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> BenchmarkSet:
+        names = [s.sequence for s in self.sequences]
+        if len(set(names)) != len(names):
+            raise ValueError("benchmark set: sequence names must be unique")
+        return self
+
+
+def load_benchmark_set(path: str | Path) -> BenchmarkSet:
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no benchmark set config at {path}")
+    return BenchmarkSet(**yaml.safe_load(path.read_text()))
+
+
+def generate_benchmark_set(spec: BenchmarkSet, out: str | Path, bags: bool = False) -> list[Path]:
+    out = Path(out)
+    paths = []
+    for entry in spec.sequences:
+        config = SequenceConfig(**entry.model_dump(exclude={"split", "group", "labeled"}))
+        bag = out / "bags" / f"{entry.sequence}.bag" if bags else None
+        if bag:
+            bag.parent.mkdir(parents=True, exist_ok=True)
+        paths.append(generate_sequence(config, out, bag))
+    (out / "benchmark.yaml").write_text(yaml.safe_dump(spec.model_dump(), sort_keys=False))
+    return paths

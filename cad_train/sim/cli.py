@@ -1,0 +1,151 @@
+"""cad-sim: generate synthetic LiDAR sequences with exact CAD ground truth, and look at them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+import yaml
+from pydantic import ValidationError
+
+from cad_layer import __version__
+
+app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"cad-sim {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """Synthetic worlds, a LiDAR ray caster and exact CAD ground truth."""
+
+
+def _parse_params(pairs: list[str]) -> dict:
+    params = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise typer.BadParameter(f"--param takes key=value, got {pair!r}")
+        params[key] = yaml.safe_load(value)
+    return params
+
+
+def _fail(error: Exception) -> None:
+    if isinstance(error, ValidationError):  # one line per problem, without pydantic's boilerplate
+        message = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'config'}: {e['msg']}" for e in error.errors())
+    else:
+        message = str(error)
+    typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
+    raise typer.Exit(2)
+
+
+@app.command()
+def generate(
+    out: Annotated[Path, typer.Option(help="Dataset root; writes sequences/<sequence>/ in it.")],
+    scenario: Annotated[str, typer.Option(help="Scenario family (see `cad-sim list`).")] = "street",
+    frames: Annotated[int, typer.Option(help="Number of frames.")] = 50,
+    seed: Annotated[int, typer.Option(help="Seed of the world and of the sensor noise.")] = 0,
+    sensor: Annotated[str, typer.Option(help="vlp16, hdl64, os1-64 or os1-128.")] = "vlp16",
+    vehicle: Annotated[str | None, typer.Option(help="Vehicle profile (ugv, car); default by sensor.")] = None,
+    mount_height: Annotated[float | None, typer.Option(help="LiDAR height above ground (m).")] = None,
+    sequence: Annotated[str, typer.Option(help="Sequence name.")] = "00",
+    param: Annotated[list[str], typer.Option(help="Scenario parameter key=value, repeatable.")] = [],  # noqa: B006
+    bag: Annotated[Path | None, typer.Option(help="Also write a ROS 1 bag here.")] = None,
+) -> None:
+    """Generate one sequence in the KITTI-style layout (and optionally a ROS 1 bag)."""
+    from cad_train.sim.generate import SequenceConfig, generate_sequence
+
+    try:
+        config = SequenceConfig(
+            scenario=scenario,
+            frames=frames,
+            seed=seed,
+            sensor=sensor,
+            vehicle=vehicle,
+            sensor_height=mount_height,
+            sequence=sequence,
+            params=_parse_params(param),
+        )
+        path = generate_sequence(config, out, bag)
+    except (ValidationError, ValueError) as error:
+        _fail(error)
+    typer.echo(f"wrote {config.frames} frames to {path}" + (f" and {bag}" if bag else ""))
+
+
+@app.command()
+def preview(
+    dataset: Annotated[Path, typer.Argument(help="Dataset root (with sequences/) or one sequence folder.")],
+    out: Annotated[Path, typer.Option(help="PNG to write.")] = Path("preview.png"),
+    sequence: Annotated[str, typer.Option(help="Sequence name.")] = "00",
+    frame: Annotated[list[int], typer.Option(help="Frame index, repeatable.")] = [0],  # noqa: B006
+) -> None:
+    """Top view of frames: points, the ground-truth CAD border and its categories."""
+    from cad_train.sim.preview import preview as draw
+
+    folder = dataset if (dataset / "cad" / "meta.json").exists() else dataset / "sequences" / sequence
+    meta_file = folder / "cad" / "meta.json"
+    if not meta_file.exists():
+        _fail(FileNotFoundError(f"no {meta_file}: not a cad-sim sequence"))
+    meta = json.loads(meta_file.read_text())
+    try:
+        draw(
+            folder,
+            list(frame),
+            out,
+            meta["grid"]["radius"],
+            meta["grid"]["num_directions"],
+            f"{meta['config']['scenario']} / {meta['sensor']['name']}",
+        )
+    except (FileNotFoundError, ValueError) as error:
+        _fail(error)
+    typer.echo(f"wrote {out}")
+
+
+@app.command()
+def benchmark(
+    out: Annotated[Path, typer.Option(help="Dataset root for the whole set.")],
+    config: Annotated[Path, typer.Option(help="Benchmark set description (YAML).")] = Path("config/benchmark.yaml"),
+    bags: Annotated[bool, typer.Option(help="Also write a ROS 1 bag per sequence.")] = False,
+) -> None:
+    """Generate the standard benchmark set described in one config file."""
+    from cad_train.sim.benchmark_set import generate_benchmark_set, load_benchmark_set
+
+    try:
+        paths = generate_benchmark_set(load_benchmark_set(config), out, bags)
+    except (ValidationError, ValueError, FileNotFoundError) as error:
+        _fail(error)
+    typer.echo(f"wrote {len(paths)} sequences to {out}")
+
+
+@app.command(name="list")
+def list_scenarios() -> None:
+    """Scenario families with their parameters, sensors and vehicle profiles."""
+    from cad_layer.profiles import PROFILES
+    from cad_train.sim.scenarios import FAMILIES
+    from cad_train.sim.sensors import SENSORS
+
+    for name, (model, _) in FAMILIES.items():
+        fields = ", ".join(f"{k}={v.default}" for k, v in model.model_fields.items())
+        typer.echo(f"{name}: {fields}")
+    typer.echo("sensors: " + ", ".join(f"{s.name} ({s.num_beams} beams)" for s in SENSORS.values()))
+    typer.echo(
+        "vehicles: "
+        + ", ".join(
+            f"{p.name} (height {p.vehicle_height} m, step {p.step_height} m, sensor {p.sensor_height} m)"
+            for p in PROFILES.values()
+        )
+    )
+
+
+if __name__ == "__main__":
+    app()

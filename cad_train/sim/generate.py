@@ -1,0 +1,116 @@
+"""Generate a sequence: world + ego motion -> LiDAR frames, poses, CAD ground truth, optional bag."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from cad_layer import GridSpec, __version__
+from cad_layer.labels import CATEGORY_NAMES
+from cad_layer.profiles import VehicleProfile, vehicle_profile
+from cad_train.progress import progress
+from cad_train.sim.bag import BagWriter
+from cad_train.sim.dataset import SequenceWriter
+from cad_train.sim.ground_truth import accessible_depth
+from cad_train.sim.lidar import simulate_scan
+from cad_train.sim.scenarios import FAMILIES, build_world
+from cad_train.sim.sensors import SensorModel, sensor_model
+from cad_train.sim.world import World
+
+DEFAULT_VEHICLE = {"hdl64": "car"}  # every other sensor rides on the UGV by default
+
+
+class SequenceConfig(BaseModel):
+    """One generated sequence. The same config gives the same files, byte for byte."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    scenario: str
+    seed: int = Field(0, ge=0)
+    frames: int = Field(50, ge=1, le=100_000)
+    sensor: str = "vlp16"
+    vehicle: str | None = None
+    sensor_height: float | None = Field(None, gt=0.0, le=5.0, description="overrides the vehicle's mount height")
+    params: dict = Field(default_factory=dict)
+    start_time: float = Field(0.0, ge=0.0)
+    num_directions: int = Field(384, ge=4)
+    radius: float = Field(15.0, gt=0.0)
+    sequence: str = Field("00", pattern=r"^[A-Za-z0-9_\-]+$")
+
+    @model_validator(mode="after")
+    def _known(self) -> SequenceConfig:
+        if self.scenario not in FAMILIES:
+            raise ValueError(f"unknown scenario {self.scenario!r}; known: {', '.join(sorted(FAMILIES))}")
+        sensor_model(self.sensor)
+        vehicle_profile(self.vehicle or DEFAULT_VEHICLE.get(self.sensor, "ugv"))
+        return self
+
+    def resolved_sensor(self) -> SensorModel:
+        return sensor_model(self.sensor)
+
+    def resolved_vehicle(self) -> VehicleProfile:
+        profile = vehicle_profile(self.vehicle or DEFAULT_VEHICLE.get(self.sensor, "ugv"))
+        return profile.model_copy(update={"sensor_height": self.sensor_height}) if self.sensor_height else profile
+
+    def grid(self) -> GridSpec:
+        return GridSpec(radius=self.radius, num_directions=self.num_directions)
+
+
+def check_margin(world: World, pose: np.ndarray, radius: float) -> None:
+    x0, y0, x1, y1 = world.ground.extent
+    x, y = pose[0, 3], pose[1, 3]
+    if min(x - x0, x1 - x, y - y0, y1 - y) < radius + 0.5:
+        raise ValueError(
+            f"scenario {world.name}: the ego at ({x:.1f}, {y:.1f}) is within R = {radius} m of the "
+            f"world's edge; its ground truth would end at the edge"
+        )
+
+
+def frame_stream(config: SequenceConfig, world: World | None = None):
+    """Yields (index, t, pose, scan, depths, categories) for each frame of the sequence."""
+    world = world or build_world(config.scenario, config.seed, **config.params)
+    sensor, vehicle = config.resolved_sensor(), config.resolved_vehicle()
+    angles = config.grid().direction_angles()
+    native_ground = world.ground.native()
+    rng = np.random.default_rng([config.seed, 1])  # the world used stream [seed]; noise uses its own
+    for k in range(config.frames):
+        t = config.start_time + k / sensor.rate_hz
+        pose = world.ego_pose(t, vehicle.sensor_height)
+        check_margin(world, pose, config.radius)
+        primitives = world.primitives_at(t)
+        scan = simulate_scan(world, primitives, native_ground, sensor, pose, rng)
+        depths, categories = accessible_depth(world.ground, primitives, pose, angles, vehicle, config.radius)
+        yield k, t, pose, scan, depths, categories
+
+
+def sequence_meta(config: SequenceConfig, world: World) -> dict:
+    return {
+        "format": "cad-sim/1",
+        "generator_version": __version__,
+        "config": config.model_dump(),
+        "sensor": config.resolved_sensor().model_dump(),
+        "vehicle": config.resolved_vehicle().model_dump(),
+        "grid": {"num_directions": config.num_directions, "radius": config.radius},
+        "categories": list(CATEGORY_NAMES),
+        "objects": [{"id": o.object_id, "name": o.name, "dynamic": o.dynamic, "thin": o.thin} for o in world.objects],
+    }
+
+
+def generate_sequence(config: SequenceConfig, out: str | Path, bag: str | Path | None = None) -> Path:
+    world = build_world(config.scenario, config.seed, **config.params)
+    writer = SequenceWriter(out, config.sequence)
+    vehicle = config.resolved_vehicle()
+    bag_writer = BagWriter(bag, vehicle.sensor_height, config.num_directions, config.radius) if bag else None
+    try:
+        for k, t, pose, scan, depths, categories in progress(
+            frame_stream(config, world), f"{config.scenario} {config.sequence}", total=config.frames
+        ):
+            writer.add(k, t, pose, scan.points, scan.label, scan.object_id, depths, categories)
+            if bag_writer:
+                bag_writer.add(int(round(t * 1e9)) + 1_000_000_000, pose, scan.points, depths, categories)
+    finally:
+        if bag_writer:
+            bag_writer.close()
+    return writer.finish(sequence_meta(config, world))

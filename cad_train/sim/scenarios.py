@@ -1,0 +1,291 @@
+"""Scenario families: procedural worlds with parameters and a seed (same seed, same world).
+
+Each family takes its parameter model and a numpy Generator and returns a World. The ego path
+stays on drivable ground; pedestrians, cyclists and cars move on their own paths, some crossing
+the ego's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from cad_train.sim import objects as ob
+from cad_train.sim.ground import MATERIAL_IDS, Ground
+from cad_train.sim.objects import Path
+from cad_train.sim.world import World
+
+# Ground beyond the scene on every side, so no direction's ground truth reaches the world's edge.
+MARGIN = 20.0
+
+
+class FamilyParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    ego_speed: float = Field(1.2, gt=0.0, le=30.0, description="m/s along the ego path")
+    pedestrians: int = Field(6, ge=0, le=60)
+
+
+class StreetParams(FamilyParams):
+    length: float = Field(90.0, ge=40.0, le=200.0)
+    road_half_width: float = Field(3.5, ge=2.5, le=8.0)
+    sidewalk_width: float = Field(4.0, ge=2.0, le=8.0)
+    curb_height: tuple[float, float] = (0.11, 0.17)
+    ego_on: str = Field("sidewalk", pattern="^(sidewalk|road)$")
+    parked_cars: int = Field(6, ge=0, le=40)
+    moving_cars: int = Field(2, ge=0, le=20)
+    cyclists: int = Field(2, ge=0, le=20)
+
+
+class CanalParams(FamilyParams):
+    length: float = Field(80.0, ge=40.0, le=200.0)
+    canal_width: float = Field(6.0, ge=2.0, le=20.0)
+    water_depth: float = Field(1.2, ge=0.3, le=5.0)
+    stair_rise: float = Field(0.16, ge=0.1, le=0.25)
+
+
+class ParkParams(FamilyParams):
+    size: float = Field(70.0, ge=40.0, le=150.0)
+    hill_amplitude: float = Field(0.3, ge=0.0, le=0.8)
+    trees: int = Field(25, ge=0, le=200)
+    cyclists: int = Field(2, ge=0, le=20)
+
+
+class CorridorParams(FamilyParams):
+    ego_speed: float = Field(0.8, gt=0.0, le=3.0)
+    length: float = Field(40.0, ge=15.0, le=100.0)
+    half_width: float = Field(1.6, ge=1.0, le=4.0)
+    furniture: int = Field(20, ge=0, le=200)
+
+
+class StairHallParams(FamilyParams):
+    ego_speed: float = Field(0.8, gt=0.0, le=3.0)
+    size: float = Field(24.0, ge=16.0, le=60.0)
+    stair_rise: float = Field(0.17, ge=0.1, le=0.25)
+    columns: int = Field(8, ge=0, le=40)
+
+
+def _walker(world, rng, a, b, factory=ob.pedestrian, speed=(0.9, 1.6)):
+    """An object walking back and forth between a and b, starting somewhere along the way."""
+    path = Path(np.array([a, b], np.float64), float(rng.uniform(*speed)))
+    path.phase = float(rng.uniform(0, 2 * path.length))
+    return world.add(factory, rng, 0.0, 0.0, 0.0, path)
+
+
+def street(p: StreetParams, rng: np.random.Generator) -> World:
+    half, road, walk = p.length / 2, p.road_half_width, p.sidewalk_width
+    curb = float(rng.uniform(*p.curb_height))
+    edge = road + walk
+    g = Ground.flat(-half - MARGIN, -edge - MARGIN, half + MARGIN, edge + MARGIN, material="terrain", height=curb)
+    g.fill(-half - MARGIN, -road, half + MARGIN, road, 0.0, "road")
+    for sign in (1, -1):
+        lo, hi = sorted((sign * road, sign * edge))
+        g.fill(-half - MARGIN, lo, half + MARGIN, hi, curb, "sidewalk")
+        for cx in rng.uniform(-half + 10, half - 10, 2):  # curb cuts: drivable ramps down to the road
+            ramp_lo, ramp_hi = (road, road + 1.5) if sign > 0 else (-road - 1.5, -road)
+            g.ramp(
+                cx - 1.0,
+                ramp_lo,
+                cx + 1.0,
+                ramp_hi,
+                *((0.0, curb) if sign > 0 else (curb, 0.0)),
+                axis="y",
+                material="sidewalk",
+            )
+    ego_y = (road + walk / 2) if p.ego_on == "sidewalk" else -road / 2
+    world = World("street", g, Path(np.array([[-half + 5, ego_y], [half - 5, ego_y]]), p.ego_speed))
+    for sign in (1, -1):
+        x = -half - 5
+        while x < half + 5:  # buildings with gaps behind the sidewalk
+            w = rng.uniform(8, 20)
+            if rng.random() < 0.8:
+                world.add(ob.wall_box(w / 2, 2.5, rng.uniform(5, 15)), rng, x + w / 2, sign * (edge + 3.5))
+            x += w + rng.uniform(0, 4)
+        for x in np.arange(-half + rng.uniform(0, 15), half, rng.uniform(12, 18)):
+            world.add(ob.lamp_post, rng, x, sign * (road + 0.5), math.pi / 2 * (1 - sign))
+        for x in np.arange(-half + rng.uniform(0, 10), half, rng.uniform(8, 14)):
+            world.add(ob.tree, rng, x, sign * (edge - 0.8))
+        for factory in rng.choice([ob.pole, ob.sign, ob.bollard, ob.bollard, ob.barrier, ob.bench], 6):
+            world.add(
+                factory,
+                rng,
+                rng.uniform(-half + 5, half - 5),
+                sign * rng.uniform(road + 0.4, edge - 0.4),
+                rng.uniform(-math.pi, math.pi) if factory is not ob.barrier else 0.0,
+            )
+    for _ in range(p.parked_cars):
+        sign = rng.choice([1, -1])
+        world.add(ob.car, rng, rng.uniform(-half + 5, half - 5), sign * (road - 1.1), 0.0 if sign < 0 else math.pi)
+    for _ in range(p.moving_cars):
+        y = float(rng.choice([-1, 1]) * road / 2.2)
+        _walker(world, rng, (-half, y), (half, y), ob.car, speed=(4.0, 9.0))
+    for _ in range(p.cyclists):
+        y = float(rng.choice([-1, 1]) * road / 1.6)
+        _walker(world, rng, (-half, y), (half, y), ob.cyclist, speed=(2.5, 5.5))
+    for k in range(p.pedestrians):
+        if k % 3 == 2:  # crossing the road, and the ego's path on its way
+            x = float(rng.uniform(-half + 10, half - 10))
+            _walker(world, rng, (x, -edge + 0.5), (x, edge - 0.5))
+        else:
+            y = float(rng.choice([-1, 1]) * rng.uniform(road + 0.6, edge - 0.6))
+            _walker(world, rng, (-half + 3, y), (half - 3, y))
+    return world
+
+
+def canal(p: CanalParams, rng: np.random.Generator) -> World:
+    half, width = p.length / 2, p.canal_width
+    g = Ground.flat(-half - MARGIN, -22, half + MARGIN, 4 + width + MARGIN, material="sidewalk")
+    g.void(-half - MARGIN, 4, half + MARGIN, 4 + width, floor=-p.water_depth)  # water, no railing
+    g.fill(-half - MARGIN, 4 + width, half + MARGIN, 4 + width + MARGIN, 0.0, "terrain")
+    bridge_x = float(rng.uniform(-half / 2, half / 2))
+    g.fill(bridge_x - 1.5, 4, bridge_x + 1.5, 4 + width, 0.0, "other-ground")  # a bridge with open edges
+    lower = -10 * p.stair_rise
+    g.fill(-half - MARGIN, -22, half + MARGIN, -9, lower, "terrain")  # a lower terrace behind a drop
+    stair_x = float(rng.uniform(-half / 2, half / 2))
+    g.stairs(stair_x - 1.5, -9, stair_x + 1.5, -4, lower, p.stair_rise, 0.5, axis="y")  # down to the terrace
+    world = World("canal", g, Path(np.array([[-half + 5, 1.5], [half - 5, 2.0]]), p.ego_speed))
+    for x in np.arange(-half + rng.uniform(0, 8), half, rng.uniform(8, 14)):
+        world.add(rng.choice([ob.tree, ob.bench, ob.lamp_post]), rng, x, -2.8)
+    for _ in range(8):
+        world.add(
+            rng.choice([ob.bollard, ob.pole, ob.sign]), rng, rng.uniform(-half + 3, half - 3), rng.uniform(-3.5, 3.5)
+        )
+    for x in np.arange(-half, half, rng.uniform(10, 20)):
+        world.add(ob.wall_box(rng.uniform(3, 8), 2, rng.uniform(4, 10)), rng, x, 9 + width)
+    for k in range(p.pedestrians):
+        if k == 0:
+            _walker(world, rng, (bridge_x, -3), (bridge_x, 6 + width))  # over the bridge
+        else:
+            y = float(rng.uniform(-3.5, 3.5))
+            _walker(world, rng, (-half + 3, y), (half - 3, y))
+    return world
+
+
+def park(p: ParkParams, rng: np.random.Generator) -> World:
+    half = p.size / 2
+    g = Ground.flat(-half - MARGIN, -half - MARGIN, half + MARGIN, half + MARGIN, material="terrain")
+    rows, cols = g._cells(-half - MARGIN, -half - MARGIN, half + MARGIN, half + MARGIN)
+    xs, ys = g.cell_centres(rows, cols)
+    phase = rng.uniform(0, 2 * np.pi, 2)
+    g.surface[:] = p.hill_amplitude * np.sin(xs / 9.0 + phase[0]) * np.cos(ys / 11.0 + phase[1])  # slopes <= ~5%
+    path_y = float(rng.uniform(-5, 5))
+    path_rows, path_cols = g._cells(-half - MARGIN, path_y - 1.5, half + MARGIN, path_y + 1.5)
+    g.material[path_rows, path_cols] = MATERIAL_IDS["sidewalk"]
+    pond_x, pond_y = rng.uniform(-half / 2, half / 2), path_y + rng.choice([-1, 1]) * rng.uniform(8, 14)
+    pond = ((xs - pond_x) / 8.0) ** 2 + ((ys - pond_y) / 5.0) ** 2 < 1.0
+    g.surface[pond] = np.nan
+    g.void_floor[pond] = np.nanmin(g.surface) - 0.4
+    ditch_x = float(rng.uniform(-half / 2, half / 2))
+    ditch_rows, ditch_cols = g._cells(ditch_x - 0.6, -half - MARGIN, ditch_x + 0.6, half + MARGIN)
+    g.surface[ditch_rows, ditch_cols] -= 0.45  # a ditch across the park
+    bridge_rows, bridge_cols = g._cells(ditch_x - 0.6, path_y - 1.5, ditch_x + 0.6, path_y + 1.5)
+    g.surface[bridge_rows, bridge_cols] += 0.45  # ...with a culvert under the path
+    world = World("park", g, Path(np.array([[-half + 5, path_y], [half - 5, path_y]]), p.ego_speed))
+    for _ in range(p.trees):
+        x, y = rng.uniform(-half + 2, half - 2), rng.uniform(-half + 2, half - 2)
+        if abs(y - path_y) > 2.5 and not (((x - pond_x) / 9.0) ** 2 + ((y - pond_y) / 6.0) ** 2 < 1):
+            world.add(rng.choice([ob.tree, ob.tree, ob.bush]), rng, x, y)
+    for x in rng.uniform(-half + 5, half - 5, 5):
+        world.add(rng.choice([ob.bench, ob.lamp_post, ob.sign, ob.bollard]), rng, x, path_y + rng.choice([-2.2, 2.2]))
+    for k in range(p.pedestrians):
+        y = path_y + rng.uniform(-1.2, 1.2)
+        if k % 3 == 2:
+            x = float(rng.uniform(-half / 2, half / 2))
+            _walker(world, rng, (x, path_y - 10), (x, path_y + 10))
+        else:
+            _walker(world, rng, (-half + 3, y), (half - 3, y))
+    for _ in range(p.cyclists):
+        y = path_y + rng.uniform(-1, 1)
+        _walker(world, rng, (-half + 3, y), (half - 3, y), ob.cyclist, speed=(2.5, 5.0))
+    return world
+
+
+def indoor_corridor(p: CorridorParams, rng: np.random.Generator) -> World:
+    half, w = p.length / 2, p.half_width
+    g = Ground.flat(-half - MARGIN, -w - MARGIN, half + MARGIN, w + MARGIN, material="floor")
+    world = World("indoor_corridor", g, Path(np.array([[-half + 2, 0.0], [half - 2, 0.3]]), p.ego_speed))
+    for sign in (1, -1):  # corridor walls with doors, rooms behind
+        x = -half - 2
+        while x < half + 2:
+            seg = rng.uniform(3, 7)
+            world.add(ob.wall_box(seg / 2, 0.1, 2.8), rng, x + seg / 2, sign * (w + 0.1))
+            x += seg + 1.0  # a door
+        world.add(ob.wall_box(half + 2, 0.1, 2.8), rng, 0, sign * (w + 7.8))
+    world.add(ob.wall_box(0.1, w + 8, 2.8), rng, -half - 1.9, 0)
+    world.add(ob.wall_box(0.1, w + 8, 2.8), rng, half + 1.9, 0)
+    ceiling = world.add(ob.wall_box(half + 2, w + 8, 0.2, ob.BUILDING), rng, 0, 0)
+    ceiling.primitives = [ob.Primitive("box", 0, 0, 2.8, 3.0, ob.BUILDING, hx=half + 2, hy=w + 8)]
+    for _ in range(p.furniture):
+        side = rng.choice([1, -1])
+        world.add(
+            rng.choice([ob.table, ob.chair, ob.chair, ob.shelf]),
+            rng,
+            rng.uniform(-half, half),
+            side * rng.uniform(w + 1.0, w + 7.0),
+            rng.uniform(-math.pi, math.pi),
+        )
+    for _ in range(max(1, p.furniture // 8)):  # a few things in the corridor itself
+        world.add(
+            rng.choice([ob.chair, ob.column]), rng, rng.uniform(-half + 4, half - 4), rng.choice([1, -1]) * (w - 0.4)
+        )
+    for k in range(p.pedestrians):
+        if k % 3 == 2:  # stepping out of a room across the corridor
+            x = float(rng.uniform(-half + 3, half - 3))
+            _walker(world, rng, (x, -w - 3), (x, w + 3))
+        else:
+            y = float(rng.uniform(-w + 0.4, w - 0.4))
+            _walker(world, rng, (-half, y), (half, y), speed=(0.7, 1.4))
+    return world
+
+
+def stair_hall(p: StairHallParams, rng: np.random.Generator) -> World:
+    half = p.size / 2
+    g = Ground.flat(-half - MARGIN, -half - MARGIN, half + MARGIN, half + MARGIN, material="floor")
+    steps = 12
+    run = 0.28
+    g.stairs(1.0, -1.2, 1.0 + steps * run, 1.2, 0.0, -p.stair_rise, run, axis="x", material="floor")  # stair down
+    g.fill(1.0 + steps * run, -1.2, 1.0 + steps * run + 2.0, 1.2, -steps * p.stair_rise, "floor")  # landing
+    g.void(1.0, 1.2, 1.0 + steps * run + 2.0, 2.0, floor=-np.inf)  # open stairwell sides, no railing
+    g.void(1.0, -2.0, 1.0 + steps * run + 2.0, -1.2, floor=-np.inf)
+    g.void(-half - MARGIN, half - 4, half + MARGIN, half + MARGIN, floor=-np.inf)  # a gallery over a lower hall
+    world = World(
+        "stair_hall", g, Path(np.array([[-half + 2, -4.0], [-1.5, -3.0], [-1.5, 4.0], [half - 3, 4.5]]), p.ego_speed)
+    )
+    world.add(ob.wall_box(half + 1, 0.15, 4.0), rng, 0, -(half + 0.85))  # the gallery side stays open
+    for sign in (1, -1):
+        world.add(ob.wall_box(0.15, half + 1, 4.0), rng, sign * (half + 0.85), 0)
+    for _ in range(p.columns):
+        x, y = rng.uniform(-half + 2, half - 2), rng.uniform(-half + 2, half - 6)
+        if not (-0.5 < x < 7 and -3 < y < 3):
+            world.add(ob.column, rng, x, y)
+    for _ in range(4):
+        world.add(
+            rng.choice([ob.bench, ob.bollard, ob.shelf]),
+            rng,
+            rng.uniform(-half + 2, -2),
+            rng.uniform(-half + 2, half - 6),
+        )
+    for _ in range(p.pedestrians):
+        a = (float(rng.uniform(-half + 2, half - 2)), float(rng.uniform(-half + 2, -3)))
+        b = (float(rng.uniform(-half + 2, half - 2)), float(rng.uniform(3, half - 6)))
+        _walker(world, rng, a, b, speed=(0.7, 1.4))
+    return world
+
+
+FAMILIES: dict[str, tuple[type[FamilyParams], Callable[..., World]]] = {
+    "street": (StreetParams, street),
+    "canal": (CanalParams, canal),
+    "park": (ParkParams, park),
+    "indoor_corridor": (CorridorParams, indoor_corridor),
+    "stair_hall": (StairHallParams, stair_hall),
+}
+
+
+def build_world(family: str, seed: int, **params) -> World:
+    """The world of a scenario family for a seed; raises ValueError for unknown names or bad params."""
+    if family not in FAMILIES:
+        raise ValueError(f"unknown scenario {family!r}; known: {', '.join(sorted(FAMILIES))}")
+    model, make = FAMILIES[family]
+    return make(model(**params), np.random.default_rng(seed))

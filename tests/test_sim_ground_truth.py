@@ -1,0 +1,116 @@
+"""CAD ground truth on analytic scenes: walls, poles, drops, canopies, curbs, ramps, stairs."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cad_layer.labels import FREE, NEGATIVE, OTHER, THIN
+from cad_layer.profiles import UGV
+from cad_train.sim.ground import Ground
+from cad_train.sim.ground_truth import accessible_depth
+from tests.sim_scenes import ANGLES, GRID, box, cylinder, empty_world, pose_of, shape
+
+RNG = np.random.default_rng(0)
+
+
+def truth(world, angles=ANGLES, vehicle=UGV):
+    return accessible_depth(
+        world.ground, world.primitives_at(0.0), pose_of(world, vehicle), angles, vehicle, GRID.radius
+    )
+
+
+def test_empty_world_is_free_to_R():
+    depth, category = truth(empty_world())
+    np.testing.assert_array_equal(depth, GRID.radius)
+    np.testing.assert_array_equal(category, FREE)
+
+
+def test_wall_at_7_m_gives_7_m_over_the_directions_it_spans():
+    world = empty_world()
+    world.add(shape(box(0.1, 3.0, 0.0, 2.5)), RNG, 7.1, 0.0)  # near face on x = 7, y in [-3, 3]
+    depth, category = truth(world)
+    spans = np.abs(7.0 * np.tan(ANGLES)) < 3.0
+    spans &= np.cos(ANGLES) > 0
+    np.testing.assert_allclose(depth[spans], 7.0 / np.cos(ANGLES[spans]), atol=1e-9)
+    assert (category[spans] == OTHER).all() and (depth[~spans] == GRID.radius).all()
+    assert depth[spans].min() == pytest.approx(7.0, abs=0.01)
+
+
+@pytest.mark.parametrize(("radius", "distance"), [(0.05, 4.0), (0.1, 10.0), (0.3, 6.0)])
+def test_pole_spans_its_angular_width(radius, distance):
+    world = empty_world()
+    world.add(shape(cylinder(radius, 0.0, 3.0), thin=True), RNG, distance, 0.0)
+    depth, category = truth(world)
+    half_width = math.asin(radius / distance)
+    inside = np.abs(ANGLES) < half_width
+    np.testing.assert_array_equal(category[inside], THIN)
+    assert (depth[~inside] == GRID.radius).all()
+    expected = distance * np.cos(ANGLES[inside]) - np.sqrt(radius**2 - (distance * np.sin(ANGLES[inside])) ** 2)
+    np.testing.assert_allclose(depth[inside], expected, atol=1e-9)
+    # The number of rays it blocks is its angular width over the ray spacing (rays at bin centres).
+    assert abs(inside.sum() - 2 * half_width / GRID.direction_step) <= 1.0
+
+
+def test_drop_edge_at_5_m_is_negative():
+    ground = Ground.flat(-40, -40, 40, 40)
+    ground.void(5.0, -40, 40, 40)  # a cliff with no bottom in reach
+    depth, category = truth(empty_world(ground))
+    ahead = np.abs(5.0 * np.tan(ANGLES)) < 40 - 1e-6
+    ahead &= (np.cos(ANGLES) > 0) & (5.0 / np.cos(ANGLES) < GRID.radius)
+    np.testing.assert_allclose(depth[ahead], 5.0 / np.cos(ANGLES[ahead]), atol=0.01)
+    assert (category[ahead] == NEGATIVE).all()
+
+
+def test_canopy_above_the_vehicle_does_not_block_but_its_trunk_does():
+    world = empty_world()
+    world.add(shape(cylinder(2.0, UGV.vehicle_height + 0.5, 5.0)), RNG, 6.0, 0.0)
+    depth, _ = truth(world)
+    np.testing.assert_array_equal(depth, GRID.radius)
+    world.add(shape(cylinder(0.2, 0.0, UGV.vehicle_height + 1.0), thin=True), RNG, 6.0, 0.0)
+    depth, category = truth(world)
+    assert depth[np.argmin(np.abs(ANGLES))] == pytest.approx(5.8, abs=0.01) and THIN in category
+
+
+def test_objects_lower_than_the_step_height_do_not_block():
+    world = empty_world()
+    world.add(shape(box(0.3, 2.0, 0.0, UGV.step_height * 0.8)), RNG, 4.0, 0.0)  # a cable cover
+    np.testing.assert_array_equal(truth(world)[0], GRID.radius)
+
+
+@pytest.mark.parametrize(("step", "blocks"), [(0.12, True), (-0.12, True), (0.05, False), (-0.05, False)])
+def test_curbs_up_and_down_block_only_above_the_step_height(step, blocks):
+    ground = Ground.flat(-40, -40, 40, 40)
+    ground.fill(6.0, -40, 40, 40, step)
+    depth, category = truth(empty_world(ground))
+    forward = np.argmin(np.abs(ANGLES))
+    if blocks:
+        assert depth[forward] == pytest.approx(6.0 / math.cos(ANGLES[forward]), abs=0.01)
+        assert category[forward] == (NEGATIVE if step < 0 else OTHER)
+    else:
+        assert depth[forward] == GRID.radius
+
+
+def test_a_drivable_ramp_is_free_and_downward_stairs_stop_at_the_first_edge():
+    ground = Ground.flat(-40, -40, 40, 40)
+    ground.ramp(3.0, -5, 13.0, 5, 0.0, 1.0, axis="x")  # 10% slope
+    ground.fill(13.0, -5, 40, 5, 1.0)
+    depth, _ = truth(empty_world(ground))
+    assert depth[np.argmin(np.abs(ANGLES))] == GRID.radius
+    ground = Ground.flat(-40, -40, 40, 40)
+    ground.stairs(4.0, -5, 8.0, 5, 0.0, -0.17, 0.3, axis="x")
+    depth, category = truth(empty_world(ground))
+    forward = np.argmin(np.abs(ANGLES))
+    assert depth[forward] == pytest.approx(4.0 / math.cos(ANGLES[forward]), abs=0.01)
+    assert category[forward] == NEGATIVE
+
+
+def test_step_height_is_measured_from_the_local_ground():
+    # A 0.5 m box on a raised platform 0.12 m high still blocks; the platform edge blocks first.
+    ground = Ground.flat(-40, -40, 40, 40)
+    ground.fill(3.0, -40, 40, 40, 0.6)
+    world = empty_world(ground)
+    world.add(shape(box(0.2, 1.0, 0.0, 0.5)), RNG, 8.0, 0.0)
+    depth, category = truth(world)
+    forward = np.argmin(np.abs(ANGLES))
+    assert depth[forward] == pytest.approx(3.0 / math.cos(ANGLES[forward]), abs=0.01) and category[forward] == OTHER
