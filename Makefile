@@ -20,8 +20,9 @@ test-native:  ## the C++ tests (PCL adapter, core error paths) through ctest
 	cmake --build build/ctest -j2
 	ctest --test-dir build/ctest --output-on-failure
 
-bench: setup  ## pillarizer benchmark; figures go to docs/benchmarks.md by hand
+bench: setup  ## benchmarks; figures go to docs/benchmarks.md by hand
 	$(PY) -m benchmarks.bench_pillarize
+	$(PY) -m benchmarks.bench_raycast
 
 sanitize: setup  ## the native tests and the Python tests of the native code under ASan + UBSan
 	bash tools/sanitize.sh

@@ -74,3 +74,44 @@ def lidar_like_cloud(rng: np.random.Generator, n: int, max_range: float = 40.0) 
     z = np.where(rng.random(n) < 0.6, rng.normal(-1.7, 0.05, n), rng.uniform(-2.0, 2.5, n))
     intensity = rng.random(n)
     return np.stack([r * np.cos(azimuth), r * np.sin(azimuth), z, intensity], axis=1).astype(np.float32)
+
+
+def brute_force_cast(boxes, cylinders, origin, dirs, ground_z, extent, max_range):
+    """Brute force: every ray against every primitive and the plane z = ground_z inside `extent`."""
+    best = np.full(len(dirs), np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_ground = (ground_z - origin[2]) / dirs[:, 2]
+    gx, gy = origin[0] + t_ground * dirs[:, 0], origin[1] + t_ground * dirs[:, 1]
+    inside = (gx >= extent[0]) & (gx < extent[2]) & (gy >= extent[1]) & (gy < extent[3])
+    best = np.where((t_ground > 0) & inside, t_ground, best)
+    o = origin[None, :]
+    for b in boxes:
+        c, s = np.cos(b[2]), np.sin(b[2])
+        lo = np.array(
+            [c * (o[0, 0] - b[0]) + s * (o[0, 1] - b[1]), -s * (o[0, 0] - b[0]) + c * (o[0, 1] - b[1]), o[0, 2]]
+        )
+        ld = np.column_stack([c * dirs[:, 0] + s * dirs[:, 1], -s * dirs[:, 0] + c * dirs[:, 1], dirs[:, 2]])
+        lower, upper = np.array([-b[3], -b[4], b[5]]), np.array([b[3], b[4], b[6]])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a, z = (lower - lo) / ld, (upper - lo) / ld
+        t_in = np.nanmax(np.minimum(a, z), axis=1)
+        t_out = np.nanmin(np.maximum(a, z), axis=1)
+        hit = (t_in <= t_out) & (t_in >= 0)
+        best = np.where(hit & (t_in < best), t_in, best)
+    for cx, cy, r, z0, z1, _ in cylinders:
+        px, py = origin[0] - cx, origin[1] - cy
+        a = dirs[:, 0] ** 2 + dirs[:, 1] ** 2
+        b = px * dirs[:, 0] + py * dirs[:, 1]
+        disc = b * b - a * (px * px + py * py - r * r)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = (-b - np.sqrt(disc)) / a
+        z = origin[2] + t * dirs[:, 2]
+        side = (disc >= 0) & (t >= 0) & (z >= z0) & (z <= z1)
+        best = np.where(side & (t < best), t, best)
+        for cap_z, seen_from in ((z1, origin[2] > z1), (z0, origin[2] < z0)):  # top from above, bottom from below
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t_cap = (cap_z - origin[2]) / dirs[:, 2]
+            qx, qy = px + t_cap * dirs[:, 0], py + t_cap * dirs[:, 1]
+            cap = seen_from & (t_cap >= 0) & (qx * qx + qy * qy <= r * r)
+            best = np.where(cap & (t_cap < best), t_cap, best)
+    return np.where(best <= max_range, best, np.inf)

@@ -157,3 +157,23 @@ def test_bad_height_fields_raise_value_error():
         _native._HeightField(0, 0, 0.1, np.full((4, 4), np.inf, np.float32), ok)
     with pytest.raises(ValueError, match="resolution"):
         _native._HeightField(0, 0, 0.0, ok, ok)
+
+
+def test_street_primitives_agree_with_a_numpy_brute_force():
+    from cad_layer.profiles import CAR
+    from cad_train.sim.ground import Ground
+    from cad_train.sim.scenarios import build_world
+    from cad_train.sim.sensors import SENSORS
+    from tests.numpy_reference import brute_force_cast
+
+    world = build_world("street", seed=0, ego_on="road")
+    flat = Ground.flat(*world.ground.extent).native()
+    pose, prims = world.ego_pose(1.0, CAR.sensor_height), world.primitives_at(1.0)
+    dirs = (SENSORS["hdl64"].directions() @ pose[:3, :3].T)[::13]
+    native = _native._cast_rays(
+        flat, prims.boxes, prims.cylinders, np.broadcast_to(pose[:3, 3], dirs.shape), dirs, 120.0
+    )[0]
+    reference = brute_force_cast(prims.boxes, prims.cylinders, pose[:3, 3], dirs, 0.0, world.ground.extent, 120.0)
+    np.testing.assert_array_equal(np.isfinite(native), np.isfinite(reference))
+    hit = np.isfinite(native)
+    np.testing.assert_allclose(native[hit], reference[hit], atol=1e-9)

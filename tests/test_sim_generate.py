@@ -153,3 +153,19 @@ def test_the_shipped_benchmark_set_config_is_valid():
     spec = load_benchmark_set("config/benchmark.yaml")
     assert {s.split for s in spec.sequences} == {"train", "val", "test"}
     assert {s.group for s in spec.sequences} >= {"A", "B"}
+
+
+def test_cli_realism_compares_a_scan_with_a_synthetic_frame(generated, tmp_path):
+    _, folder = generated  # stands in for the real scan: the test must not depend on KITTI data
+    scan = tmp_path / "scan.bin"
+    scan.write_bytes((folder / "velodyne" / "000000.bin").read_bytes())
+    scan.with_suffix(".label").write_bytes((folder / "labels" / "000000.label").read_bytes())
+    png = tmp_path / "realism.png"
+    run = subprocess.run(
+        [sys.executable, "-m", "cad_train.sim.cli", "realism", "--real", str(scan), "--out", str(png)],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    assert "| points within 15 m |" in run.stdout and "ground share within 15 m" in run.stdout
+    assert png.read_bytes()[:4] == b"\x89PNG"

@@ -49,12 +49,13 @@ def test_every_return_lies_on_a_surface_of_the_world():
     on_object = scan.object_id > 0
     assert on_object.sum() > 500 and (~on_object).sum() > 5000
     assert distance_to_surface(scan.world_xyz[on_object], primitives).max() < 1e-6
-    # Ground returns: on the top of their cell, or on the vertical side of a step between cells.
+    # Ground returns: on the top of their cell, or on the vertical side of a step between cells
+    # (curbs, and the centimetre roughness of the pavement that grazing rays catch).
     g, p = world.ground, scan.world_xyz[~on_object]
     top = np.abs(p[:, 2] - g.height_at(p[:, 0], p[:, 1])) < 1e-6
     u = (p[:, :2] - [g.x0, g.y0]) / g.resolution
     on_cell_side = (np.abs(u - np.round(u)) < 1e-6).any(axis=1)
-    assert (top | on_cell_side).all() and top.mean() > 0.95
+    assert (top | on_cell_side).all() and top.mean() > 0.3
 
 
 def test_sensor_frame_points_match_the_world_hits():

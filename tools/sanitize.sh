@@ -22,4 +22,4 @@ export LD_PRELOAD="$(g++ -print-file-name=libasan.so):$(g++ -print-file-name=lib
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export PYTHONPATH="$BUILD/pkg"
 "$PY" tools/pytest_sanitized.py -q -p no:cacheprovider --import-mode=append \
-  tests/test_pillarize.py tests/test_pointcloud2.py
+  tests/test_pillarize.py tests/test_pointcloud2.py tests/test_raycast.py tests/test_sim_scan.py

@@ -127,6 +127,21 @@ def benchmark(
     typer.echo(f"wrote {len(paths)} sequences to {out}")
 
 
+@app.command()
+def realism(
+    real: Annotated[Path, typer.Option(help="A real KITTI/SemanticKITTI .bin scan (HDL-64E).")],
+    out: Annotated[Path, typer.Option(help="PNG with both frames and their distributions.")] = Path("realism.png"),
+) -> None:
+    """Compare a synthetic HDL-64E street frame with a real scan; prints a markdown table."""
+    from cad_train.sim.realism import compare, markdown_table
+
+    if not real.exists():
+        _fail(FileNotFoundError(f"no scan at {real}"))
+    real_stats, synthetic_stats = compare(real, real.with_suffix(".label"), out)
+    typer.echo(markdown_table(real_stats, synthetic_stats))
+    typer.echo(f"wrote {out}")
+
+
 @app.command(name="list")
 def list_scenarios() -> None:
     """Scenario families with their parameters, sensors and vehicle profiles."""

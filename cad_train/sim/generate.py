@@ -35,6 +35,7 @@ class SequenceConfig(BaseModel):
     sensor_height: float | None = Field(None, gt=0.0, le=5.0, description="overrides the vehicle's mount height")
     params: dict = Field(default_factory=dict)
     start_time: float = Field(0.0, ge=0.0)
+    ego_tilt_deg: float = Field(0.5, ge=0.0, le=10.0, description="amplitude of the ego's pitch and roll sway")
     num_directions: int = Field(384, ge=4)
     radius: float = Field(15.0, gt=0.0)
     sequence: str = Field("00", pattern=r"^[A-Za-z0-9_\-]+$")
@@ -75,12 +76,16 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
     angles = config.grid().direction_angles()
     native_ground = world.ground.native()
     rng = np.random.default_rng([config.seed, 1])  # the world used stream [seed]; noise uses its own
+    beam_offsets = rng.normal(0.0, sensor.beam_jitter_deg, sensor.num_beams)  # this sensor's calibration
+    sway = np.deg2rad(config.ego_tilt_deg) * rng.uniform(0.5, 1.0, 2)
+    phase = rng.uniform(0, 2 * np.pi, 2)
     for k in range(config.frames):
         t = config.start_time + k / sensor.rate_hz
-        pose = world.ego_pose(t, vehicle.sensor_height)
+        pitch, roll = sway * np.sin(2 * np.pi * t / np.array([3.7, 2.9]) + phase)
+        pose = world.ego_pose(t, vehicle.sensor_height, pitch, roll)
         check_margin(world, pose, config.radius)
         primitives = world.primitives_at(t)
-        scan = simulate_scan(world, primitives, native_ground, sensor, pose, rng)
+        scan = simulate_scan(world, primitives, native_ground, sensor, pose, rng, beam_offsets)
         depths, categories = accessible_depth(world.ground, primitives, pose, angles, vehicle, config.radius)
         yield k, t, pose, scan, depths, categories
 

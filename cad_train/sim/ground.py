@@ -113,6 +113,10 @@ class Ground:
         self.surface[rows, cols] = np.nan
         self.void_floor[rows, cols] = floor
 
+    def roughen(self, rng: np.random.Generator, amplitude: float = 0.01) -> None:
+        """Uneven pavement and terrain: independent noise per cell, far below any step height."""
+        self.surface += rng.uniform(-amplitude, amplitude, self.surface.shape).astype(np.float32)
+
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Surface height under points (NaN over voids and outside the field)."""
         ny, nx = self.surface.shape

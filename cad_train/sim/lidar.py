@@ -31,9 +31,16 @@ def simulate_scan(
     sensor: SensorModel,
     pose: np.ndarray,
     rng: np.random.Generator,
+    beam_offsets_deg: np.ndarray | None = None,
 ) -> Scan:
-    """Returns of one sweep from `pose` (sensor -> world); the world is frozen during the sweep."""
-    directions = sensor.directions(azimuth_offset=rng.uniform(0, 2 * np.pi / sensor.azimuth_steps))
+    """Returns of one sweep from `pose` (sensor -> world); the world is frozen during the sweep.
+
+    `beam_offsets_deg` are the lasers' fixed elevation errors (a calibration, drawn once per sensor).
+    """
+    directions = sensor.directions(rng.uniform(0, 2 * np.pi / sensor.azimuth_steps), beam_offsets_deg)
+    if sensor.angle_noise_deg > 0:
+        directions = directions + rng.normal(0, np.deg2rad(sensor.angle_noise_deg), directions.shape)
+        directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     world_dirs = directions @ pose[:3, :3].T
     origins = np.broadcast_to(pose[:3, 3], world_dirs.shape)
     ranges, cos_incidence, primitive_id, kind = _native._cast_rays(
@@ -52,7 +59,8 @@ def simulate_scan(
     low, high = _MATERIAL_REMISSION[material, 0], _MATERIAL_REMISSION[material, 1]
     ground_remission = low + (high - low) * rng.random(len(ranges), dtype=np.float32)
     remission = np.where(is_object, primitives.remission[row] if len(primitives.remission) else 0, ground_remission)
-    intensity = remission * (0.55 + 0.45 * cos_incidence) + rng.normal(0, 0.03, len(ranges))
+    # KITTI remission is close to incidence-independent (calibrated); keep a mild falloff.
+    intensity = remission * (0.85 + 0.15 * cos_incidence) + rng.normal(0, 0.05, len(ranges))
 
     object_id = np.where(is_object, primitives.object_id[row] if len(primitives.object_id) else 0, 0).astype(np.uint32)
     semantic = np.where(

@@ -35,7 +35,7 @@ def draw_frame(
     angles = -np.pi + (np.arange(n) + 0.5) * 2 * np.pi / n
     near = np.hypot(points[:, 0], points[:, 1]) < radius * 1.35
     p = points[near]
-    ax.scatter(p[:, 0], p[:, 1], s=0.4, c=p[:, 2], cmap="Greys_r", vmin=-2.5, vmax=2.5, linewidths=0, rasterized=True)
+    ax.scatter(p[:, 0], p[:, 1], s=1.0, c=p[:, 2], cmap="Greys_r", vmin=-2.5, vmax=2.5, linewidths=0, rasterized=True)
     ax.add_patch(plt.Circle((0, 0), radius, fill=False, ls=":", lw=0.8, color="0.5"))
     for name, code in zip(CATEGORY_NAMES, range(len(CATEGORY_NAMES)), strict=True):
         sel = categories == code

@@ -94,15 +94,31 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
                 axis="y",
                 material="sidewalk",
             )
+    rows, cols = g._cells(-half - MARGIN, -road, half + MARGIN, road)
+    _, ys = g.cell_centres(rows, cols)
+    g.surface[rows, cols] = 0.06 * (1 - (ys / road) ** 2)  # the road's crown
+    g.roughen(rng)
     ego_y = (road + walk / 2) if p.ego_on == "sidewalk" else -road / 2
     world = World("street", g, Path(np.array([[-half + 5, ego_y], [half - 5, ego_y]]), p.ego_speed))
     for sign in (1, -1):
-        x = -half - 5
-        while x < half + 5:  # buildings with gaps behind the sidewalk
-            w = rng.uniform(8, 20)
-            if rng.random() < 0.8:
-                world.add(ob.wall_box(w / 2, 2.5, rng.uniform(5, 15)), rng, x + w / 2, sign * (edge + 3.5))
-            x += w + rng.uniform(0, 4)
+        x = -half - MARGIN
+        while x < half + MARGIN:  # buildings set back behind front yards, with gaps between them
+            w, setback, depth = rng.uniform(8, 20), rng.uniform(2.0, 12.0), rng.uniform(5, 8)
+            if rng.random() < 0.65:
+                world.add(
+                    ob.wall_box(w / 2, depth / 2, rng.uniform(5, 15)),
+                    rng,
+                    x + w / 2,
+                    sign * (edge + setback + depth / 2),
+                )
+                for _ in range(int(setback // 3)):
+                    world.add(
+                        rng.choice([ob.bush, ob.bush, ob.tree]),
+                        rng,
+                        x + rng.uniform(0, w),
+                        sign * (edge + rng.uniform(0.8, setback - 0.5)),
+                    )
+            x += w + rng.uniform(0, 8)
         for x in np.arange(-half + rng.uniform(0, 15), half, rng.uniform(12, 18)):
             world.add(ob.lamp_post, rng, x, sign * (road + 0.5), math.pi / 2 * (1 - sign))
         for x in np.arange(-half + rng.uniform(0, 10), half, rng.uniform(8, 14)):
@@ -141,6 +157,7 @@ def canal(p: CanalParams, rng: np.random.Generator) -> World:
     g.fill(-half - MARGIN, 4 + width, half + MARGIN, 4 + width + MARGIN, 0.0, "terrain")
     bridge_x = float(rng.uniform(-half / 2, half / 2))
     g.fill(bridge_x - 1.5, 4, bridge_x + 1.5, 4 + width, 0.0, "other-ground")  # a bridge with open edges
+    g.roughen(rng)
     lower = -10 * p.stair_rise
     g.fill(-half - MARGIN, -22, half + MARGIN, -9, lower, "terrain")  # a lower terrace behind a drop
     stair_x = float(rng.uniform(-half / 2, half / 2))
@@ -182,6 +199,7 @@ def park(p: ParkParams, rng: np.random.Generator) -> World:
     g.surface[ditch_rows, ditch_cols] -= 0.45  # a ditch across the park
     bridge_rows, bridge_cols = g._cells(ditch_x - 0.6, path_y - 1.5, ditch_x + 0.6, path_y + 1.5)
     g.surface[bridge_rows, bridge_cols] += 0.45  # ...with a culvert under the path
+    g.roughen(rng, 0.015)
     world = World("park", g, Path(np.array([[-half + 5, path_y], [half - 5, path_y]]), p.ego_speed))
     for _ in range(p.trees):
         x, y = rng.uniform(-half + 2, half - 2), rng.uniform(-half + 2, half - 2)

@@ -18,10 +18,15 @@ class SensorModel(BaseModel):
     range_noise: float = Field(0.015, ge=0.0, le=0.5, description="m, std of Gaussian range noise")
     dropout: float = Field(0.02, ge=0.0, lt=1.0, description="share of returns lost at any range")
     far_dropout: float = Field(0.15, ge=0.0, lt=1.0, description="extra loss at max range, growing with range^2")
+    beam_jitter_deg: float = Field(0.1, ge=0.0, le=2.0, description="std of each laser's fixed elevation error")
+    angle_noise_deg: float = Field(0.02, ge=0.0, le=1.0, description="std of per-return angular noise")
 
-    def directions(self, azimuth_offset: float = 0.0) -> np.ndarray:
+    def directions(self, azimuth_offset: float = 0.0, elevation_offsets_deg: np.ndarray | None = None) -> np.ndarray:
         """Unit beam directions in the sensor frame, beam-major: (beams * azimuth_steps, 3)."""
-        elevation = np.deg2rad(np.asarray(self.elevations_deg))[:, None]
+        elevation = np.asarray(self.elevations_deg, np.float64)
+        if elevation_offsets_deg is not None:
+            elevation = elevation + elevation_offsets_deg
+        elevation = np.deg2rad(elevation)[:, None]
         azimuth = azimuth_offset + np.linspace(-np.pi, np.pi, self.azimuth_steps, endpoint=False)[None, :]
         cos_e = np.cos(elevation)
         return np.stack(

@@ -50,12 +50,25 @@ class World:
         self.objects.append(obj)
         return obj
 
-    def ego_pose(self, t: float, sensor_height: float) -> np.ndarray:
-        """Sensor -> world pose at time t: on the ground under the path, facing along it."""
+    def ego_pose(self, t: float, sensor_height: float, pitch: float = 0.0, roll: float = 0.0) -> np.ndarray:
+        """Sensor -> world pose at time t: on the ground under the path, facing along it, tilted by
+        pitch and roll (rad) as a suspension would."""
         x, y, yaw = self.ego_path.pose_at(t)
         ground = self.ground.height_at(np.array([x]), np.array([y]))[0]
         pose = np.eye(4)
-        pose[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+        cy, sy, cp, sp, cr, sr = (
+            math.cos(yaw),
+            math.sin(yaw),
+            math.cos(pitch),
+            math.sin(pitch),
+            math.cos(roll),
+            math.sin(roll),
+        )
+        pose[:3, :3] = (
+            np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+            @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+            @ np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+        )
         pose[:3, 3] = [x, y, (0.0 if np.isnan(ground) else ground) + sensor_height]
         return pose
 
