@@ -25,6 +25,22 @@ def typestore():
     return store
 
 
+def quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a rotation matrix (Shepperd's method, stable for every rotation)."""
+    trace = np.trace(r)
+    if trace > 0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        q = ((r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s)
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+        v = [0.0, 0.0, 0.0]
+        v[i], v[j], v[k] = 0.25 * s, (r[j, i] + r[i, j]) / s, (r[k, i] + r[i, k]) / s
+        q = (*v, (r[k, j] - r[j, k]) / s)
+    return tuple(float(c) for c in q)
+
+
 class BagWriter:
     def __init__(self, path: str | Path, sensor_height: float, num_directions: int, radius: float):
         self.store = typestore()
@@ -40,7 +56,9 @@ class BagWriter:
             "/tf_static", "tf2_msgs/msg/TFMessage", typestore=self.store, latching=1
         )
         self.truth = self.writer.add_connection(GROUND_TRUTH_TOPIC, "sensor_msgs/msg/LaserScan", typestore=self.store)
-        self.sensor_height, self.num_directions, self.radius = sensor_height, num_directions, radius
+        self.num_directions, self.radius = num_directions, radius
+        self.mount = np.eye(4)
+        self.mount[2, 3] = sensor_height  # base_link -> sensor
         self.seq = 0
 
     def _header(self, stamp_ns: int, frame: str):
@@ -49,9 +67,11 @@ class BagWriter:
             seq=self.seq, stamp=self.t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec), frame_id=frame
         )
 
-    def _transform(self, stamp_ns: int, parent: str, child: str, xyz, yaw: float):
+    def _transform(self, stamp_ns: int, parent: str, child: str, matrix: np.ndarray):
         T = self.t
-        q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+        x, y, z, w = quaternion(matrix[:3, :3])
+        q = T["geometry_msgs/msg/Quaternion"](x=x, y=y, z=z, w=w)
+        xyz = matrix[:3, 3]
         v = T["geometry_msgs/msg/Vector3"](x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
         return T["geometry_msgs/msg/TransformStamped"](
             header=self._header(stamp_ns, parent),
@@ -67,13 +87,12 @@ class BagWriter:
     ) -> None:
         T = self.t
         if self.seq == 0:
-            static = self._transform(stamp_ns, BASE_FRAME, SENSOR_FRAME, (0.0, 0.0, self.sensor_height), 0.0)
+            static = self._transform(stamp_ns, BASE_FRAME, SENSOR_FRAME, self.mount)
             self._write(
                 self.tf_static, stamp_ns, T["tf2_msgs/msg/TFMessage"](transforms=[static]), "tf2_msgs/msg/TFMessage"
             )
-        yaw = math.atan2(sensor_pose[1, 0], sensor_pose[0, 0])
-        base_xyz = sensor_pose[:3, 3] - np.array([0.0, 0.0, self.sensor_height])
-        tf = T["tf2_msgs/msg/TFMessage"](transforms=[self._transform(stamp_ns, ODOM_FRAME, BASE_FRAME, base_xyz, yaw)])
+        base = sensor_pose @ np.linalg.inv(self.mount)  # the vehicle tilts with the sensor on it
+        tf = T["tf2_msgs/msg/TFMessage"](transforms=[self._transform(stamp_ns, ODOM_FRAME, BASE_FRAME, base)])
         self._write(self.tf, stamp_ns, tf, "tf2_msgs/msg/TFMessage")
         fields = [
             T["sensor_msgs/msg/PointField"](name=n, offset=4 * i, datatype=7, count=1)

@@ -1,0 +1,144 @@
+"""cad-train: train CADNet, export it for the runtime, and make CAD labels for real data."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from pydantic import ValidationError
+
+from cad_layer import __version__
+
+app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+label_app = typer.Typer(help="Make CAD labels (cad/<frame>.data) for a dataset.", no_args_is_help=True)
+app.add_typer(label_app, name="label")
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"cad-train {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """CADNet training, export and labels."""
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+
+
+def fail(error: Exception) -> None:
+    if isinstance(error, ValidationError):
+        message = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'config'}: {e['msg']}" for e in error.errors())
+    else:
+        message = str(error)
+    typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
+    raise typer.Exit(2)
+
+
+def _unlabeled_folders(sources: list[Path], cache: Path) -> list[Path]:
+    """Folders as they are; bags converted once into KITTI-style sequences under `cache`."""
+    from cad_train.data.bags import bag_to_sequence
+
+    folders = []
+    for source in sources:
+        if source.suffix == ".bag":
+            target = cache / source.stem
+            folders.append(target if (target / "poses.txt").exists() else bag_to_sequence(source, target))
+        else:
+            folders.append(source)
+    return folders
+
+
+@app.command()
+def fit(
+    data: Annotated[list[Path], typer.Option(help="Labelled dataset root or sequence folder; repeatable.")],
+    out: Annotated[Path, typer.Option(help="Run folder: checkpoints, metrics.csv, config.yaml.")],
+    config: Annotated[Path, typer.Option(help="Preset or config file (one schema, config/*.yaml).")] = Path(
+        "config/cpu.yaml"
+    ),
+    unlabeled: Annotated[list[Path], typer.Option(help="Unlabelled dataset folder or ROS 1 bag; repeatable.")] = [],  # noqa: B006
+    device: Annotated[str, typer.Option(help="cpu or cuda.")] = "cpu",
+    resume: Annotated[bool, typer.Option(help="Continue from out/checkpoints/last.pt.")] = False,
+    labeled_fraction: Annotated[float | None, typer.Option(help="Keep labels of this share of frames.")] = None,
+    labeled_frames: Annotated[Path | None, typer.Option(help="File of sequence/frame keys that keep labels.")] = None,
+    epochs: Annotated[int | None, typer.Option(help="Override the config's epochs.")] = None,
+    max_samples: Annotated[int | None, typer.Option(help="Cap training samples (quick runs).")] = None,
+    workers: Annotated[int | None, typer.Option(help="DataLoader worker processes.")] = None,
+) -> None:
+    """Train CADNet (supervised, or semi-supervised with --unlabeled). Under torchrun: DDP."""
+    from cad_train.config import CADConfig
+    from cad_train.data.selection import select
+    from cad_train.train import fit as run_fit
+
+    try:
+        cfg = CADConfig.load(config)
+        overrides = {
+            k: v
+            for k, v in {
+                "epochs": epochs,
+                "max_samples_per_epoch": max_samples,
+                "workers": workers,
+                "labeled_fraction": labeled_fraction,
+            }.items()
+            if v is not None
+        }
+        cfg = cfg.model_copy(update={"train": cfg.train.model_copy(update=overrides)})
+        cfg = CADConfig(**cfg.model_dump())  # validate the overrides
+        keys = set(labeled_frames.read_text().split()) if labeled_frames else None
+        folders = _unlabeled_folders(unlabeled, out / "cache")
+        train_refs, val_refs = select(
+            data, folders, cfg.train.labeled_fraction, keys, cfg.train.frame_stride, cfg.train.seed
+        )
+        summary = {"data": [str(p) for p in data], "unlabeled": [str(p) for p in unlabeled]}
+        best = run_fit(cfg, train_refs, val_refs, out, device, resume, summary)
+    except (ValidationError, ValueError, FileNotFoundError) as error:
+        fail(error)
+    typer.echo(f"best checkpoint: {best}")
+
+
+@app.command()
+def export(
+    checkpoint: Annotated[Path, typer.Argument(help="A checkpoint written by `cad-train fit`.")],
+    out: Annotated[Path, typer.Option(help="TorchScript model file to write.")] = Path("model.pt"),
+) -> None:
+    """Export a checkpoint as a TorchScript model carrying its metadata."""
+    from cad_train.export import export as run_export
+
+    try:
+        path = run_export(checkpoint, out)
+    except (ValueError, FileNotFoundError) as error:
+        fail(error)
+    typer.echo(f"wrote {path}")
+
+
+@label_app.command("semantickitti")
+def label_semantickitti(
+    dataset: Annotated[Path, typer.Argument(help="SemanticKITTI root (sequences/) or one sequence folder.")],
+    vehicle: Annotated[str, typer.Option(help="Vehicle profile whose semantics the labels follow.")] = "car",
+    window: Annotated[int, typer.Option(help="Static points of this many frames either side are added.")] = 5,
+    num_directions: Annotated[int, typer.Option(help="Directions per label file.")] = 384,
+    radius: Annotated[float, typer.Option(help="R (m).")] = 15.0,
+) -> None:
+    """CAD labels from SemanticKITTI semantic labels and poses (class mapping: docs/training.md)."""
+    from cad_layer import GridSpec
+    from cad_layer.profiles import vehicle_profile
+    from cad_train.data.kitti import find_sequences
+    from cad_train.semantickitti import label_sequence
+
+    try:
+        grid = GridSpec(radius=radius, num_directions=num_directions)
+        profile = vehicle_profile(vehicle)
+        for seq in find_sequences(dataset):
+            typer.echo(f"{seq.path}: {label_sequence(seq.path, grid, profile, window)} frames labelled")
+    except (ValueError, FileNotFoundError) as error:
+        fail(error)
+
+
+if __name__ == "__main__":
+    app()

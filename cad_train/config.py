@@ -1,0 +1,91 @@
+"""The one configuration schema of training, the model and its losses (YAML presets in config/)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from cad_layer import GridSpec
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class GridConfig(Strict):
+    radius: float = Field(15.0, gt=0)
+    num_radial: int = Field(128, ge=8)
+    num_directions: int = Field(384, ge=8)
+    z_min: float = -3.0
+    z_max: float = 3.0
+    min_radius: float = Field(0.0, ge=0)
+
+    @model_validator(mode="after")
+    def _divisible(self) -> GridConfig:
+        if self.num_radial % 8 or self.num_directions % 8:
+            raise ValueError("num_radial and num_directions must be multiples of 8 (3 down-sampling stages)")
+        self.spec()  # the native core's checks
+        return self
+
+    def spec(self) -> GridSpec:
+        return GridSpec(**self.model_dump())
+
+
+class ModelConfig(Strict):
+    num_history: int = Field(4, ge=0, le=16, description="f: history frames beside the current one")
+    fusion: Literal["single", "merge", "concat", "sam"] = "sam"
+    head: Literal["cadloss", "classification", "regression"] = "cadloss"
+    pillar_channels: int = Field(32, ge=4, description="C_p")
+    pillar_hidden: int = Field(32, ge=4)
+    embed_channels: int = Field(16, ge=2, description="SAM query/key width")
+    unet_channels: int = Field(32, ge=4, description="first encoder stage; doubles per stage")
+    intensity_scale: float = Field(1.0, gt=0, description="intensities are divided by this (255 for 8-bit sensors)")
+
+
+class LossConfig(Strict):
+    """Paper defaults (Experiments): sigma_1 0.04, mu_1 250, sigma_2 0.1, mu_2 100, alpha 1, beta 0.01,
+    sigma_g 9. lambda and b are not given in the paper."""
+
+    alpha: float = 1.0
+    beta: float = 0.01
+    sigma_g: float = Field(9.0, gt=0)
+    sigma_1: float = 0.04
+    mu_1: float = 250.0
+    sigma_2: float = 0.1
+    mu_2: float = 100.0
+    unlabeled_weight: float = Field(0.5, ge=0, description="lambda")
+    entropy_group: int = Field(8, ge=1, description="b: radial bins summed for the entropy term")
+
+
+class TrainConfig(Strict):
+    epochs: int = Field(30, ge=1)
+    batch_size: int = Field(4, ge=1)
+    lr: float = Field(2e-3, gt=0)
+    weight_decay: float = Field(1e-4, ge=0)
+    workers: int = Field(2, ge=0)
+    seed: int = 0
+    labeled_fraction: float = Field(1.0, gt=0, le=1)
+    max_samples_per_epoch: int | None = Field(None, ge=1, description="caps an epoch (quick runs)")
+    frame_stride: int = Field(1, ge=1, description="use every n-th frame as a sample")
+
+
+class CADConfig(Strict):
+    name: str = "custom"
+    grid: GridConfig = GridConfig()
+    model: ModelConfig = ModelConfig()
+    loss: LossConfig = LossConfig()
+    train: TrainConfig = TrainConfig()
+
+    @classmethod
+    def load(cls, path: str | Path) -> CADConfig:
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"no config at {path}")
+        data = yaml.safe_load(path.read_text()) or {}
+        return cls(**data)
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(yaml.safe_dump(self.model_dump(), sort_keys=False))

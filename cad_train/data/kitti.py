@@ -1,0 +1,117 @@
+"""Reading the KITTI / SemanticKITTI odometry layout of design.md: scans, poses, CAD labels."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from cad_layer.labels import read_depths
+
+
+def read_calib_tr(path: Path) -> np.ndarray:
+    """Tr (velodyne -> camera 0) from calib.txt; identity when the file or the entry is missing."""
+    tr = np.eye(4)
+    if path.exists():
+        for line in path.read_text().splitlines():
+            if line.startswith("Tr:"):
+                values = [float(v) for v in line.split()[1:]]
+                if len(values) != 12:
+                    raise ValueError(f"{path}: Tr needs 12 numbers, got {len(values)}")
+                tr[:3] = np.reshape(values, (3, 4))
+    return tr
+
+
+def read_poses(sequence: Path) -> np.ndarray:
+    """Velodyne -> odom poses (N, 4, 4) from poses.txt (camera poses) and calib.txt's Tr."""
+    path = sequence / "poses.txt"
+    if not path.exists():
+        raise FileNotFoundError(f"{sequence}: no poses.txt (history frames need poses)")
+    rows = np.loadtxt(path, ndmin=2)
+    if rows.shape[1] != 12:
+        raise ValueError(f"{path}: each line needs 12 numbers (a 3x4 pose), got {rows.shape[1]}")
+    poses = np.tile(np.eye(4), (len(rows), 1, 1))
+    poses[:, :3] = rows.reshape(-1, 3, 4)
+    tr = read_calib_tr(sequence / "calib.txt")
+    return np.linalg.inv(tr) @ poses @ tr
+
+
+@dataclass(frozen=True)
+class Sequence:
+    """One sequence folder: sequences/<name>/ with velodyne/, poses.txt and optionally cad/."""
+
+    path: Path
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+    @cached_property
+    def scans(self) -> list[Path]:
+        scans = sorted((self.path / "velodyne").glob("*.bin"))
+        if not scans:
+            raise FileNotFoundError(f"{self.path}: no velodyne/*.bin scans")
+        return scans
+
+    @cached_property
+    def poses(self) -> np.ndarray:
+        poses = read_poses(self.path)
+        if len(poses) != len(self.scans):
+            raise ValueError(f"{self.path}: {len(self.scans)} scans but {len(poses)} poses")
+        return poses
+
+    @cached_property
+    def meta(self) -> dict:
+        path = self.path / "cad" / "meta.json"
+        return json.loads(path.read_text()) if path.exists() else {}
+
+    def __len__(self) -> int:
+        return len(self.scans)
+
+    def scan(self, index: int) -> np.ndarray:
+        raw = np.fromfile(self.scans[index], dtype="<f4")
+        if raw.size % 4:
+            raise ValueError(f"{self.scans[index]}: size is not a multiple of 4 float32 values")
+        return raw.reshape(-1, 4)
+
+    def label_path(self, index: int) -> Path:
+        return self.path / "cad" / f"{self.scans[index].stem}.data"
+
+    def has_label(self, index: int) -> bool:
+        return self.label_path(index).exists()
+
+    def depths(self, index: int) -> np.ndarray:
+        return read_depths(self.label_path(index))
+
+    def categories(self, index: int) -> np.ndarray | None:
+        path = self.path / "cad" / f"{self.scans[index].stem}.category"
+        return np.fromfile(path, dtype=np.uint8) if path.exists() else None
+
+
+def find_sequences(root: str | Path) -> list[Sequence]:
+    """A dataset root (with sequences/), or one sequence folder."""
+    root = Path(root)
+    if (root / "velodyne").is_dir():
+        return [Sequence(root)]
+    folders = sorted(p for p in (root / "sequences").glob("*") if (p / "velodyne").is_dir())
+    if not folders:
+        raise FileNotFoundError(f"{root}: no sequences/<name>/velodyne folders (KITTI layout)")
+    return [Sequence(p) for p in folders]
+
+
+def resample_directions(values: np.ndarray, num_directions: int, categories: np.ndarray | None = None):
+    """Labels of N directions at a grid of N / k: the nearest border among each group of k rays
+    (and its category). Ray j of the coarse grid is centred between fine rays k j .. k j + k - 1."""
+    n = len(values)
+    if n == num_directions:
+        return values, categories
+    if n % num_directions:
+        raise ValueError(f"labels with {n} directions cannot be resampled to {num_directions}")
+    groups = values.reshape(num_directions, n // num_directions)
+    nearest = groups.argmin(axis=1)
+    rows = np.arange(num_directions)
+    cats = None if categories is None else categories.reshape(num_directions, -1)[rows, nearest]
+    return groups[rows, nearest], cats

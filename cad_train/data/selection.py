@@ -1,0 +1,77 @@
+"""Which frames train, which validate, and which keep their labels."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from cad_train.data.kitti import Sequence, find_sequences
+from cad_train.data.samples import SampleRef
+
+VALIDATION_SHARE = 0.1  # of each labelled sequence, at its end, when the data has no val split
+
+
+def _benchmark_entries(root: Path) -> dict[str, dict]:
+    path = root / "benchmark.yaml"
+    if not path.exists():
+        return {}
+    return {s["sequence"]: s for s in yaml.safe_load(path.read_text())["sequences"]}
+
+
+def _frames(sequence: Sequence, stride: int) -> range:
+    return range(0, len(sequence), stride)
+
+
+def select(
+    data: list[str | Path],
+    unlabeled: list[str | Path],
+    labeled_fraction: float = 1.0,
+    labeled_frames: set[str] | None = None,
+    stride: int = 1,
+    seed: int = 0,
+) -> tuple[list[SampleRef], list[SampleRef]]:
+    """(training refs, validation refs).
+
+    Sequences under `data` are labelled, unless a benchmark.yaml beside them says `labeled: false`;
+    with a benchmark.yaml its splits decide train and val, otherwise the last 10% of every labelled
+    sequence validates. `unlabeled` folders (KITTI layout, or bags converted by cad_train.data.bags)
+    add unlabelled frames. `labeled_fraction` or an explicit set of "sequence/frame" keys keeps the
+    labels of only some training frames; the other labelled frames are left out.
+    """
+    train, val = [], []
+    for root in map(Path, data):
+        entries = _benchmark_entries(root)
+        for seq in find_sequences(root):
+            entry = entries.get(seq.name, {})
+            split = entry.get("split", "train")
+            frames = list(_frames(seq, stride))
+            if split == "test":
+                continue
+            if split == "val":
+                val += [SampleRef(seq, i, True) for i in frames]
+                continue
+            if not entry.get("labeled", True):
+                train += [SampleRef(seq, i, False) for i in frames]
+                continue
+            if not entries:
+                cut = int(len(frames) * (1 - VALIDATION_SHARE))
+                frames, held_out = frames[:cut], frames[cut:]
+                val += [SampleRef(seq, i, True) for i in held_out]
+            train += [SampleRef(seq, i, True) for i in frames]
+    for root in map(Path, unlabeled):
+        train += [SampleRef(seq, i, False) for seq in find_sequences(root) for i in _frames(seq, stride)]
+    return _keep_labels(train, labeled_fraction, labeled_frames, seed), val
+
+
+def _keep_labels(refs: list[SampleRef], fraction: float, keys: set[str] | None, seed: int) -> list[SampleRef]:
+    labeled = [r for r in refs if r.labeled]
+    if keys is not None:
+        chosen = {id(r) for r in labeled if f"{r.sequence.name}/{r.index:06d}" in keys}
+    elif fraction < 1.0:
+        order = np.random.default_rng(seed).permutation(len(labeled))
+        chosen = {id(labeled[i]) for i in order[: max(1, round(fraction * len(labeled)))]}
+    else:
+        return refs
+    return [r for r in refs if not r.labeled or id(r) in chosen]

@@ -1,0 +1,97 @@
+"""The paper's losses (Methods, Semi-supervised Training), on probabilities psi (B, N_phi, N_r).
+
+Supervised: CADLoss = alpha * DisMSE + w_ce(t) * CE. Unsupervised: L_reg (entropy over groups of
+b bins) + w_var(t) * beta * L_var. Total: mean L_l over labelled + lambda * mean L_u over
+unlabelled samples. Each term is averaged over directions (the paper's 1/N_phi) and summed over
+radial bins; indices d are 0-based here, which changes nothing (the terms depend on d - l).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+
+from cad_train.config import LossConfig
+
+EPS = 1e-8
+
+
+def ramp(t: float, sigma: float, mu: float) -> float:
+    """w(t) = 1 / (1 + exp(-sigma (t - mu))): when a term is switched in, t being the epoch."""
+    return 1.0 / (1.0 + math.exp(-sigma * (t - mu)))
+
+
+def distance_weight(labels: torch.Tensor, num_radial: int, sigma_g: float) -> torch.Tensor:
+    """g_jd = 1 - exp(-(d - l_j)^2 / (2 sigma_g^2)): (B, N_phi) -> (B, N_phi, N_r)."""
+    d = torch.arange(num_radial, device=labels.device, dtype=torch.float32)
+    return 1.0 - torch.exp(-((d - labels.unsqueeze(-1).float()) ** 2) / (2 * sigma_g**2))
+
+
+def dis_mse(psi: torch.Tensor, labels: torch.Tensor, sigma_g: float) -> torch.Tensor:
+    """DisMSE per sample (B,): mean_j sum_d g_jd (y_jd - psi_jd)^2."""
+    y = F.one_hot(labels, psi.shape[-1]).to(psi.dtype)
+    g = distance_weight(labels, psi.shape[-1], sigma_g)
+    return (g * (y - psi) ** 2).sum(-1).mean(-1)
+
+
+def cross_entropy(logits: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
+    """CE per sample (B,): mean_j -log psi_{j, l_j}, from logits for stability."""
+    return -torch.log_softmax(logits, dim=-1).gather(-1, labels.unsqueeze(-1)).squeeze(-1).mean(-1)
+
+
+def cad_loss(logits: torch.Tensor, labels: torch.Tensor, epoch: float, cfg: LossConfig) -> torch.Tensor:
+    psi = torch.softmax(logits, dim=-1)
+    return cfg.alpha * dis_mse(psi, labels, cfg.sigma_g) + ramp(epoch, cfg.sigma_1, cfg.mu_1) * cross_entropy(
+        logits, labels
+    )
+
+
+def entropy_regularisation(psi: torch.Tensor, group: int) -> torch.Tensor:
+    """L_reg per sample (B,): mean_j sum_m -psi'_jm log psi'_jm, psi' summing b adjacent bins."""
+    b, n_phi, n_r = psi.shape
+    if n_r % group:
+        raise ValueError(f"entropy_group {group} must divide the {n_r} radial bins")
+    grouped = psi.reshape(b, n_phi, n_r // group, group).sum(-1)
+    return -(grouped * torch.log(grouped + EPS)).sum(-1).mean(-1)
+
+
+def radial_variance(psi: torch.Tensor) -> torch.Tensor:
+    """L_var per sample (B,): mean_j sum_d (d - sum_d d psi_jd)^2 psi_jd."""
+    d = torch.arange(psi.shape[-1], device=psi.device, dtype=psi.dtype)
+    mean = (psi * d).sum(-1, keepdim=True)
+    return ((d - mean) ** 2 * psi).sum(-1).mean(-1)
+
+
+def unsupervised_loss(logits: torch.Tensor, epoch: float, cfg: LossConfig) -> torch.Tensor:
+    psi = torch.softmax(logits, dim=-1)
+    return entropy_regularisation(psi, cfg.entropy_group) + ramp(
+        epoch, cfg.sigma_2, cfg.mu_2
+    ) * cfg.beta * radial_variance(psi)
+
+
+def supervised_loss(
+    output: torch.Tensor, labels: torch.Tensor, epoch: float, cfg: LossConfig, head: str
+) -> torch.Tensor:
+    """Per-sample supervised loss of a head: CADLoss, plain CE (classification) or L1 (regression, in bins)."""
+    if head == "cadloss":
+        return cad_loss(output, labels, epoch, cfg)
+    if head == "classification":
+        return cross_entropy(output, labels)
+    if head == "regression":
+        return (output - (labels.float() + 0.5)).abs().mean(-1)
+    raise ValueError(f"unknown head {head!r}")
+
+
+def semi_supervised_loss(
+    output: torch.Tensor, labels: torch.Tensor, labeled: torch.Tensor, epoch: float, cfg: LossConfig, head: str
+) -> torch.Tensor:
+    """mean L_l over labelled samples + lambda * mean L_u over unlabelled ones (B in one batch)."""
+    total = output.new_zeros(())
+    if labeled.any():
+        total = total + supervised_loss(output[labeled], labels[labeled], epoch, cfg, head).mean()
+    unlabeled = ~labeled
+    if unlabeled.any() and head != "regression" and cfg.unlabeled_weight > 0:
+        total = total + cfg.unlabeled_weight * unsupervised_loss(output[unlabeled], epoch, cfg).mean()
+    return total

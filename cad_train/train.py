@@ -1,0 +1,263 @@
+"""Training: `cad-train fit` (one process) or under torchrun (DistributedDataParallel)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch.utils.data import DataLoader, DistributedSampler
+
+from cad_layer import __version__
+from cad_layer.decode import decode, decode_regression
+from cad_train.config import CADConfig
+from cad_train.data.samples import CADDataset, Collate, SampleRef
+from cad_train.losses import semi_supervised_loss
+from cad_train.metrics import MetricAccumulator
+from cad_train.model import CADNet
+from cad_train.progress import progress
+
+log = logging.getLogger(__name__)
+METRICS_FIELDS = [
+    "epoch",
+    "train_loss",
+    "labeled",
+    "unlabeled",
+    "samples_per_s",
+    "seconds",
+    "lr",
+    "val_total_accuracy",
+    "val_total_mae",
+    "val_total_mae_correct",
+    "val_confidence",
+]
+
+
+@dataclass
+class Run:
+    """What one training process holds."""
+
+    config: CADConfig
+    model: torch.nn.Module
+    optimizer: torch.optim.Optimizer
+    scheduler: torch.optim.lr_scheduler.LRScheduler
+    device: torch.device
+    rank: int = 0
+    world: int = 1
+
+    @property
+    def net(self) -> CADNet:
+        return self.model.module if isinstance(self.model, torch.nn.parallel.DistributedDataParallel) else self.model
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ValueError("--device cuda: no CUDA device is available (torch.cuda.is_available() is False)")
+    if name not in ("cpu", "cuda"):
+        raise ValueError(f"--device must be cpu or cuda, got {name!r}")
+    return torch.device(name)
+
+
+def predict_depths(net: CADNet, batch: dict, grid) -> tuple[torch.Tensor, torch.Tensor | None]:
+    output = net(batch["features"], batch["pillar_index"], batch["batch_size"])
+    if net.regression:
+        return decode_regression(output, grid), None
+    return decode(output, grid)
+
+
+def to_device(batch: dict, device: torch.device) -> dict:
+    return {k: v.to(device, non_blocking=True) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
+
+
+def train_epoch(run: Run, loader: DataLoader, epoch: int) -> dict:
+    run.model.train()
+    total, seen, labeled, start = 0.0, 0, 0, time.perf_counter()
+    for batch in progress(loader, f"epoch {epoch}", total=len(loader)):
+        batch = to_device(batch, run.device)
+        output = run.model(batch["features"], batch["pillar_index"], batch["batch_size"])
+        loss = semi_supervised_loss(
+            output, batch["labels"], batch["labeled"], float(epoch), run.config.loss, run.config.model.head
+        )
+        run.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        run.optimizer.step()
+        total += loss.item() * batch["batch_size"]
+        seen += batch["batch_size"]
+        labeled += int(batch["labeled"].sum())
+    seconds = time.perf_counter() - start
+    run.scheduler.step()
+    return {
+        "train_loss": total / max(seen, 1),
+        "labeled": labeled * run.world,
+        "unlabeled": (seen - labeled) * run.world,
+        "samples_per_s": seen * run.world / seconds,
+        "seconds": seconds,
+    }
+
+
+@torch.no_grad()
+def evaluate(net: CADNet, loader: DataLoader, grid, device: torch.device) -> dict:
+    net.eval()
+    metrics = MetricAccumulator()
+    for batch in loader:
+        batch = to_device(batch, device)
+        depth, confidence = predict_depths(net, batch, grid)
+        keep = batch["has_label"]
+        if keep.any():
+            metrics.add(
+                depth[keep].cpu().numpy(),
+                batch["depths"][keep].cpu().numpy(),
+                batch["categories"][keep].cpu().numpy(),
+                None if confidence is None else confidence[keep].cpu().numpy(),
+            )
+    return metrics.summary()
+
+
+def _loader(dataset: CADDataset, cfg: CADConfig, shuffle: bool, sampler=None) -> DataLoader:
+    generator = torch.Generator().manual_seed(cfg.train.seed)
+    return DataLoader(
+        dataset,
+        batch_size=cfg.train.batch_size,
+        shuffle=shuffle and sampler is None,
+        sampler=sampler,
+        num_workers=cfg.train.workers,
+        collate_fn=Collate(dataset.grid, dataset.num_history),
+        generator=generator,
+        persistent_workers=cfg.train.workers > 0,
+    )
+
+
+def _init_distributed(device_name: str) -> tuple[int, int, torch.device]:
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world == 1:
+        return 0, 1, resolve_device(device_name)
+    backend = "nccl" if device_name == "cuda" else "gloo"
+    dist.init_process_group(backend)
+    rank, local = dist.get_rank(), int(os.environ.get("LOCAL_RANK", "0"))
+    device = resolve_device(device_name)
+    if device.type == "cuda":
+        torch.cuda.set_device(local)
+        device = torch.device("cuda", local)
+    return rank, world, device
+
+
+def save_checkpoint(path: Path, run: Run, epoch: int, best: float, data_summary: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    torch.save(
+        {
+            "model": run.net.state_dict(),
+            "optimizer": run.optimizer.state_dict(),
+            "scheduler": run.scheduler.state_dict(),
+            "epoch": epoch,
+            "best_val_mae": best,
+            "config": run.config.model_dump(),
+            "data": data_summary,
+            "version": __version__,
+        },
+        tmp,
+    )
+    tmp.replace(path)  # never a half-written checkpoint
+
+
+def fit(
+    cfg: CADConfig,
+    train_refs: list[SampleRef],
+    val_refs: list[SampleRef],
+    out: Path,
+    device_name: str = "cpu",
+    resume: bool = False,
+    data_summary: dict | None = None,
+) -> Path:
+    """Trains, validating each epoch; returns the best checkpoint's path."""
+    rank, world, device = _init_distributed(device_name)
+    torch.manual_seed(cfg.train.seed)
+    grid = cfg.grid.spec()
+    if cfg.train.max_samples_per_epoch:
+        rng = np.random.default_rng(cfg.train.seed)
+        train_refs = [
+            train_refs[i] for i in sorted(rng.permutation(len(train_refs))[: cfg.train.max_samples_per_epoch])
+        ]
+    train_set = CADDataset(train_refs, grid, cfg.model.num_history)
+    sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=cfg.train.seed) if world > 1 else None
+    train_loader = _loader(train_set, cfg, shuffle=True, sampler=sampler)
+    val_loader = _loader(CADDataset(val_refs, grid, cfg.model.num_history), cfg, shuffle=False) if val_refs else None
+
+    model = CADNet(cfg.grid, cfg.model).to(device)
+    if world > 1:
+        model = torch.nn.parallel.DistributedDataParallel(
+            model, device_ids=[device.index] if device.type == "cuda" else None
+        )
+    optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)
+    scheduler = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=cfg.train.epochs)
+    run = Run(cfg, model, optimizer, scheduler, device, rank, world)
+
+    checkpoints = out / "checkpoints"
+    summary = {
+        **(data_summary or {}),
+        "train_samples": len(train_refs),
+        "val_samples": len(val_refs),
+        "labeled_train_samples": sum(r.labeled for r in train_refs),
+    }
+    start_epoch, best = 0, float("inf")
+    if resume and (checkpoints / "last.pt").exists():
+        state = torch.load(checkpoints / "last.pt", map_location=device, weights_only=False)
+        run.net.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        scheduler.load_state_dict(state["scheduler"])
+        start_epoch, best = state["epoch"] + 1, state["best_val_mae"]
+        log.info("resumed from epoch %d", state["epoch"])
+    if rank == 0:
+        checkpoints.mkdir(parents=True, exist_ok=True)
+        cfg.save(out / "config.yaml")
+        (out / "data.json").write_text(json.dumps(summary, indent=1))
+    writer = _tensorboard(out) if rank == 0 else None
+    for epoch in range(start_epoch, cfg.train.epochs):
+        if sampler is not None:
+            sampler.set_epoch(epoch)
+        lr = scheduler.get_last_lr()[0]
+        row = {"epoch": epoch, **train_epoch(run, train_loader, epoch), "lr": lr}
+        if rank == 0:
+            if val_loader is not None:
+                scores = evaluate(run.net, val_loader, grid, device)
+                row.update({f"val_{k}": v for k, v in scores.items() if f"val_{k}" in METRICS_FIELDS})
+            _log_row(out / "metrics.csv", row, writer)
+            mae = row.get("val_total_mae", row["train_loss"])
+            save_checkpoint(checkpoints / "last.pt", run, epoch, min(best, mae), summary)
+            if mae < best:
+                best = mae
+                save_checkpoint(checkpoints / "best.pt", run, epoch, best, summary)
+            log.info("epoch %d: %s", epoch, {k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()})
+        if world > 1:
+            dist.barrier()
+    if world > 1:
+        dist.destroy_process_group()
+    return checkpoints / "best.pt"
+
+
+def _log_row(path: Path, row: dict, writer) -> None:
+    new = not path.exists()
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=METRICS_FIELDS, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        w.writerow(row)
+    if writer is not None:
+        for key, value in row.items():
+            if key != "epoch" and isinstance(value, int | float):
+                writer.add_scalar(key, value, row["epoch"])
+        writer.flush()
+
+
+def _tensorboard(out: Path):
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:  # tensorboard is optional
+        return None
+    return SummaryWriter(str(out / "tensorboard"))

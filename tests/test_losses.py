@@ -1,0 +1,140 @@
+"""The paper's losses and the decoder against values worked out by hand."""
+
+import math
+
+import pytest
+import torch
+
+from cad_layer import GridSpec
+from cad_layer.decode import class_to_depth, decode, depth_to_class
+from cad_train.config import LossConfig
+from cad_train.losses import (
+    cad_loss,
+    cross_entropy,
+    dis_mse,
+    distance_weight,
+    entropy_regularisation,
+    radial_variance,
+    ramp,
+    semi_supervised_loss,
+    supervised_loss,
+    unsupervised_loss,
+)
+
+CFG = LossConfig(
+    alpha=2.0,
+    beta=0.5,
+    sigma_g=1.0,
+    sigma_1=1.0,
+    mu_1=10.0,
+    sigma_2=1.0,
+    mu_2=5.0,
+    unlabeled_weight=0.25,
+    entropy_group=2,
+)
+UNIFORM4 = torch.full((1, 1, 4), 0.25)
+
+
+def test_ramp_is_half_at_mu_and_saturates():
+    assert ramp(250, 0.04, 250) == 0.5
+    assert ramp(0, 0.04, 250) == pytest.approx(1 / (1 + math.exp(10)))
+    assert ramp(1000, 0.04, 250) == pytest.approx(1.0)
+
+
+def test_distance_weight_is_zero_at_the_label_and_grows_with_distance():
+    g = distance_weight(torch.tensor([[2]]), 5, sigma_g=1.0)[0, 0]
+    expected = [1 - math.exp(-2), 1 - math.exp(-0.5), 0.0, 1 - math.exp(-0.5), 1 - math.exp(-2)]
+    assert g.tolist() == pytest.approx(expected)
+
+
+def test_dis_mse_by_hand():
+    # psi uniform over 4 bins, label 1: (y - psi)^2 = 0.5625 at the label (weight 0), 0.0625 elsewhere.
+    value = dis_mse(UNIFORM4, torch.tensor([[1]]), sigma_g=1.0)
+    assert value.item() == pytest.approx(0.0625 * (2 * (1 - math.exp(-0.5)) + (1 - math.exp(-2))))
+    # A perfect prediction costs nothing; mass next to the label costs less than mass far away.
+    assert dis_mse(torch.tensor([[[0.0, 1.0, 0.0, 0.0]]]), torch.tensor([[1]]), 1.0).item() == 0.0
+    near = dis_mse(torch.tensor([[[0.0, 0.5, 0.5, 0.0]]]), torch.tensor([[1]]), 1.0)
+    far = dis_mse(torch.tensor([[[0.0, 0.5, 0.0, 0.5]]]), torch.tensor([[1]]), 1.0)
+    assert near.item() < far.item()
+
+
+def test_cross_entropy_and_cad_loss_by_hand():
+    logits = torch.zeros(1, 2, 4)  # two directions, uniform
+    labels = torch.tensor([[1, 3]])
+    assert cross_entropy(logits, labels).item() == pytest.approx(math.log(4))
+    dm = 0.0625 * (2 * (1 - math.exp(-0.5)) + (1 - math.exp(-2)))  # label 1, from the test above
+    dm3 = 0.0625 * ((1 - math.exp(-4.5)) + (1 - math.exp(-2)) + (1 - math.exp(-0.5)))  # label 3
+    for epoch in (0.0, 10.0, 40.0):
+        expected = 2.0 * (dm + dm3) / 2 + ramp(epoch, 1.0, 10.0) * math.log(4)
+        assert cad_loss(logits, labels, epoch, CFG).item() == pytest.approx(expected, rel=1e-6)
+
+
+def test_entropy_over_groups_and_radial_variance_by_hand():
+    assert entropy_regularisation(UNIFORM4, 2).item() == pytest.approx(math.log(2))  # groups [0.5, 0.5]
+    assert entropy_regularisation(torch.tensor([[[0.5, 0.5, 0.0, 0.0]]]), 2).item() == pytest.approx(0.0, abs=1e-6)
+    assert radial_variance(torch.tensor([[[0.5, 0.0, 0.5]]])).item() == pytest.approx(1.0)  # mean 1, +-1
+    assert radial_variance(torch.tensor([[[0.0, 1.0, 0.0]]])).item() == 0.0
+    assert radial_variance(UNIFORM4).item() == pytest.approx(1.25)  # (2.25 + 0.25 + 0.25 + 2.25) / 4
+    with pytest.raises(ValueError, match="divide"):
+        entropy_regularisation(torch.full((1, 1, 5), 0.2), 2)
+
+
+def test_unsupervised_loss_switches_in_the_variance_term():
+    logits = torch.zeros(1, 1, 4)
+    early = unsupervised_loss(logits, 5.0, CFG).item()  # w_var = 0.5
+    assert early == pytest.approx(math.log(2) + 0.5 * 0.5 * 1.25)
+    assert unsupervised_loss(logits, 100.0, CFG).item() == pytest.approx(math.log(2) + 0.5 * 1.25)
+
+
+def test_semi_supervised_total_is_labelled_mean_plus_lambda_unlabelled_mean():
+    torch.manual_seed(0)
+    logits = torch.randn(3, 5, 4)
+    labels = torch.randint(0, 4, (3, 5))
+    labeled = torch.tensor([True, False, True])
+    total = semi_supervised_loss(logits, labels, labeled, 20.0, CFG, "cadloss")
+    expected = (
+        cad_loss(logits[[0, 2]], labels[[0, 2]], 20.0, CFG).mean()
+        + 0.25 * unsupervised_loss(logits[[1]], 20.0, CFG).mean()
+    )
+    assert total.item() == pytest.approx(expected.item(), rel=1e-6)
+    only_unlabeled = semi_supervised_loss(logits, labels, torch.zeros(3, dtype=torch.bool), 20.0, CFG, "cadloss")
+    assert only_unlabeled.item() == pytest.approx(0.25 * unsupervised_loss(logits, 20.0, CFG).mean().item())
+
+
+def test_ablation_heads():
+    assert supervised_loss(torch.tensor([[2.0]]), torch.tensor([[1]]), 0, CFG, "regression").item() == 0.5
+    logits = torch.zeros(1, 1, 4)
+    assert supervised_loss(logits, torch.tensor([[0]]), 0, CFG, "classification").item() == pytest.approx(math.log(4))
+    with pytest.raises(ValueError, match="unknown head"):
+        supervised_loss(logits, torch.tensor([[0]]), 0, CFG, "focal")
+
+
+def test_losses_are_differentiable_and_point_the_right_way():
+    logits = torch.zeros(1, 1, 8, requires_grad=True)
+    cad_loss(logits, torch.tensor([[3]]), 100.0, LossConfig(sigma_g=2.0)).backward()
+    assert logits.grad[0, 0].argmin().item() == 3  # descending raises the label's logit most
+
+
+GRID = GridSpec(radius=15.0, num_radial=128, num_directions=384)
+
+
+def test_depth_class_round_trip_and_free_space():
+    depths = torch.tensor([0.0, 0.05, 0.117, 7.0, 14.9, 15.0, 30.0])
+    classes = depth_to_class(depths, GRID)
+    assert classes.tolist() == [0, 0, 0, 59, 127, 127, 127]
+    back = class_to_depth(classes, GRID)
+    assert back[3].item() == pytest.approx((59 + 0.5) * 15 / 128) and back[-1].item() == 15.0
+
+
+def test_decode_takes_argmax_and_its_probability():
+    logits = torch.full((2, 384, 128), -100.0)
+    logits[0, :, 20] = 10.0
+    logits[1, :, 127] = 0.0
+    logits[1, :, 126] = 0.0
+    depth, confidence = decode(logits, GRID)
+    assert depth[0, 0].item() == pytest.approx(20.5 * 15 / 128)
+    assert confidence[0, 0].item() == pytest.approx(1.0, abs=1e-6) and confidence[1, 0].item() == pytest.approx(
+        0.5, abs=1e-4
+    )
+    with pytest.raises(ValueError, match="radial bins"):
+        decode(torch.zeros(1, 384, 64), GRID)

@@ -1,0 +1,226 @@
+"""cad-train: fit, resume, export, the runtime loader, data selection, DDP with torchrun, bags."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+from cad_layer import pillarize
+from cad_layer.decode import decode
+from cad_layer.model import METADATA_FILE, CADModel
+from cad_train.data.kitti import find_sequences, resample_directions
+from cad_train.data.selection import select
+from cad_train.export import export, load_checkpoint, script
+from cad_train.train import fit
+from tests.ros_master import free_port
+from tests.tiny import tiny_config, tiny_dataset, write_config
+
+CLI = [sys.executable, "-m", "cad_train"]
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tiny")
+    tiny_dataset(root, frames=10, sequence="00")
+    tiny_dataset(root, frames=6, sequence="01", scenario="stair_hall", seed=1)
+    return root
+
+
+@pytest.fixture(scope="module")
+def trained(data, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    train, val = select([data], [])
+    best = fit(tiny_config(), train, val, out)
+    return out, best
+
+
+def read_metrics(out):
+    with open(out / "metrics.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_fit_writes_checkpoints_metrics_and_config(trained):
+    out, best = trained
+    rows = read_metrics(out)
+    assert [int(r["epoch"]) for r in rows] == [0, 1]
+    for row in rows:
+        assert np.isfinite(float(row["train_loss"])) and 0 <= float(row["val_total_accuracy"]) <= 1
+        assert float(row["samples_per_s"]) > 0
+    assert best.exists() and (out / "checkpoints" / "last.pt").exists() and (out / "config.yaml").exists()
+    assert json.loads((out / "data.json").read_text())["train_samples"] > 0
+
+
+def test_resume_continues_where_it_stopped(trained, data):
+    out, _ = trained
+    train, val = select([data], [])
+    fit(tiny_config(train={"epochs": 3}), train, val, out, resume=True)
+    assert [int(r["epoch"]) for r in read_metrics(out)] == [0, 1, 2]
+
+
+def test_training_lowers_the_loss_on_a_fixed_set(data, tmp_path):
+    train, _ = select([data], [])
+    train = train[:4]
+    # CE switched in from the start, so the loss means the same thing in every epoch.
+    fit(tiny_config(train={"epochs": 8, "lr": 0.02}, loss={"mu_1": -20.0}), train, train, tmp_path)
+    losses = [float(r["train_loss"]) for r in read_metrics(tmp_path)]
+    assert losses[-1] < 0.7 * losses[0]
+
+
+def test_exported_model_equals_the_eager_model_and_carries_its_metadata(trained, data, tmp_path):
+    _, best = trained
+    path = export(best, tmp_path / "model.pt")
+    net, cfg, _ = load_checkpoint(best)
+    model = CADModel.load(path)
+    assert model.grid == cfg.grid.spec() and model.num_frames == 3
+    assert model.meta["fusion"] == "sam" and model.meta["training_data"]["train_samples"] > 0
+    seq = find_sequences(data)[0]
+    frames, poses = [seq.scan(i) for i in (4, 3, 2)], [seq.poses[i] for i in (4, 3, 2)]
+    batch = pillarize(frames, poses, cfg.grid.spec())
+    features, index = torch.from_numpy(batch.features), torch.from_numpy(batch.pillar_index)
+    with torch.no_grad():
+        eager = net(features, index, 1)
+        scripted = script(net)(features, index, 1)
+    torch.testing.assert_close(scripted, eager, rtol=1e-5, atol=1e-5)
+    depth, confidence = model.infer(frames, poses)
+    expected_depth, expected_confidence = decode(eager, cfg.grid.spec())
+    np.testing.assert_allclose(depth, expected_depth[0].numpy(), atol=1e-6)
+    np.testing.assert_allclose(confidence, expected_confidence[0].numpy(), atol=1e-5)
+    depth_one, _ = model.infer(frames[:1], poses[:1])  # a missing history repeats the current frame
+    assert depth_one.shape == depth.shape
+
+
+def test_models_that_do_not_match_the_runtime_refuse_to_load(trained, tmp_path):
+    _, best = trained
+    good = export(best, tmp_path / "good.pt")
+    extra = {METADATA_FILE: ""}
+    module = torch.jit.load(str(good), _extra_files=extra)
+    meta = json.loads(extra[METADATA_FILE])
+    for change, message in [
+        ({"feature_names": ["x", "y", "z"]}, "trained on features"),
+        ({"format": "cad-model/0"}, "model format"),
+    ]:
+        bad = tmp_path / "bad.pt"
+        torch.jit.save(module, str(bad), _extra_files={METADATA_FILE: json.dumps({**meta, **change})})
+        with pytest.raises(ValueError, match=message):
+            CADModel.load(bad)
+    torch.jit.save(module, str(tmp_path / "bare.pt"))
+    with pytest.raises(ValueError, match="carries no"):
+        CADModel.load(tmp_path / "bare.pt")
+    (tmp_path / "junk.pt").write_bytes(b"not a model")
+    with pytest.raises(ValueError, match="not a TorchScript CAD model"):
+        CADModel.load(tmp_path / "junk.pt")
+    with pytest.raises(FileNotFoundError):
+        CADModel.load(tmp_path / "missing.pt")
+
+
+def test_selection_fractions_keys_and_validation_split(data):
+    train, val = select([data], [], stride=1)
+    assert len(val) >= 2 and all(r.labeled for r in train)
+    labeled = {f"{r.sequence.name}/{r.index:06d}" for r in train}
+    few, _ = select([data], [], labeled_fraction=0.5, seed=3)
+    assert 0 < len(few) < len(train) and {f"{r.sequence.name}/{r.index:06d}" for r in few} <= labeled
+    keys, _ = select([data], [], labeled_frames={"00/000001", "00/000003"})
+    assert [(r.sequence.name, r.index) for r in keys] == [("00", 1), ("00", 3)]
+    mixed, _ = select([data], [data], labeled_fraction=1.0)
+    assert sum(not r.labeled for r in mixed) == 16  # every frame of both sequences, unlabelled
+
+
+def test_labels_resample_to_a_coarser_grid_by_the_nearest_border():
+    depths = np.array([5.0, 3.0, 15.0, 15.0, 2.0, 9.0])
+    cats = np.array([1, 4, 0, 0, 3, 2], np.uint8)
+    coarse, coarse_cats = resample_directions(depths, 3, cats)
+    np.testing.assert_array_equal(coarse, [3.0, 15.0, 2.0])
+    np.testing.assert_array_equal(coarse_cats, [4, 0, 3])
+    with pytest.raises(ValueError, match="cannot be resampled"):
+        resample_directions(depths, 4)
+
+
+def test_cli_fit_with_an_unlabelled_bag_then_export(data, tmp_path):
+    bag = tmp_path / "unlabelled.bag"
+    tiny_dataset(tmp_path / "bagdata", frames=5, scenario="street", seed=4, bag=bag)
+    config = write_config(tmp_path / "tiny.yaml", tiny_config(train={"epochs": 1}))
+    run = subprocess.run(
+        [
+            *CLI,
+            "fit",
+            "--data",
+            str(data),
+            "--unlabeled",
+            str(bag),
+            "--config",
+            str(config),
+            "--out",
+            str(tmp_path / "run"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    cached = find_sequences(tmp_path / "run" / "cache" / "unlabelled")[0]
+    assert len(cached) == 5
+    np.testing.assert_allclose(cached.poses, find_sequences(tmp_path / "bagdata")[0].poses, atol=1e-6)
+    assert json.loads((tmp_path / "run" / "data.json").read_text())["train_samples"] > 16
+    run = subprocess.run(
+        [*CLI, "export", str(tmp_path / "run" / "checkpoints" / "best.pt"), "--out", str(tmp_path / "m.pt")],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    assert CADModel.load(tmp_path / "m.pt").num_frames == 3
+
+
+def test_cli_errors_are_clear(tmp_path):
+    run = subprocess.run(
+        [*CLI, "fit", "--data", str(tmp_path / "nothing"), "--out", str(tmp_path / "r")], capture_output=True, text=True
+    )
+    assert run.returncode == 2 and "no sequences" in run.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("grid: {num_radial: 12}\n")
+    run = subprocess.run(
+        [*CLI, "fit", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--config", str(bad)],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 2 and "multiples of 8" in run.stderr
+    run = subprocess.run([*CLI, "export", str(tmp_path / "none.pt")], capture_output=True, text=True)
+    assert run.returncode == 2 and "no checkpoint" in run.stderr
+
+
+def test_torchrun_trains_with_two_cpu_processes(data, tmp_path):
+    config = write_config(tmp_path / "tiny.yaml", tiny_config(train={"epochs": 1}))
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    log = tmp_path / "torchrun.log"
+    with log.open("w") as out:  # a file, not a pipe: torchrun's helpers can hold pipes open after exit
+        run = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "torch.distributed.run",
+                "--nproc_per_node",
+                "2",
+                "--master_port",
+                str(free_port()),
+                "-m",
+                "cad_train",
+                "fit",
+                "--data",
+                str(data),
+                "--config",
+                str(config),
+                "--out",
+                str(tmp_path / "ddp"),
+            ],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env=env,
+            timeout=300,
+        )
+    assert run.returncode == 0, log.read_text()[-3000:]
+    rows = read_metrics(tmp_path / "ddp")
+    assert len(rows) == 1 and int(rows[0]["labeled"]) >= 14  # both ranks' samples counted
+    assert (tmp_path / "ddp" / "checkpoints" / "best.pt").exists()
