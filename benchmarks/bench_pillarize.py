@@ -14,11 +14,10 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import os
-import statistics
-import time
 
 import numpy as np
 
+from benchmarks.timing import median_ms
 from cad_layer import GridSpec, pillarize
 from tests.numpy_reference import random_rigid_pose, reference_pillarize
 
@@ -52,16 +51,6 @@ def make_inputs(sensor: str, cloud_file: str | None, frames: int = 5):
         clouds = [beam_model_cloud(sensor, rng) for _ in range(frames)]
     poses = [np.eye(4)] + [random_rigid_pose(rng, 1.0) for _ in range(frames - 1)]
     return clouds, poses
-
-
-def median_ms(fn, repeats: int) -> float:
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1000 * statistics.median(times)
 
 
 def _rss_kib(field: str) -> int:

@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from benchmarks.timing import median_ms
 from cad_layer import _native
 from cad_layer.profiles import CAR
 from cad_train.sim.generate import SequenceConfig, frame_stream
@@ -25,16 +26,6 @@ from cad_train.sim.ground import Ground
 from cad_train.sim.scenarios import build_world
 from cad_train.sim.sensors import SENSORS
 from tests.numpy_reference import brute_force_cast
-
-
-def median_ms(fn, repeats):
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1000 * statistics.median(times)
 
 
 def main() -> None:

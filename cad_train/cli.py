@@ -9,36 +9,20 @@ from typing import Annotated
 import typer
 from pydantic import ValidationError
 
-from cad_layer import __version__
+from cad_train.cli_common import fail, version_option
 
+VersionOption = version_option("cad-train")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
 label_app = typer.Typer(help="Make CAD labels (cad/<frame>.data) for a dataset.", no_args_is_help=True)
 app.add_typer(label_app, name="label")
 
 
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"cad-train {__version__}")
-        raise typer.Exit()
-
-
 @app.callback()
 def main(
-    version: Annotated[
-        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
-    ] = False,
+    version: VersionOption = False,
 ) -> None:
     """CADNet training, export and labels."""
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-
-
-def fail(error: Exception) -> None:
-    if isinstance(error, ValidationError):
-        message = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'config'}: {e['msg']}" for e in error.errors())
-    else:
-        message = str(error)
-    typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
-    raise typer.Exit(2)
 
 
 def _unlabeled_folders(sources: list[Path], cache: Path) -> list[Path]:
@@ -115,6 +99,42 @@ def export(
     except (ValueError, FileNotFoundError) as error:
         fail(error)
     typer.echo(f"wrote {path}")
+
+
+@app.command()
+def evaluate(
+    checkpoint: Annotated[Path, typer.Argument(help="A checkpoint written by `cad-train fit`.")],
+    data: Annotated[Path, typer.Option(help="Dataset root with a benchmark.yaml (cad-sim benchmark).")],
+    split: Annotated[str, typer.Option(help="Which split of benchmark.yaml to score.")] = "test",
+    group: Annotated[str | None, typer.Option(help="Only sequences of this group.")] = None,
+) -> None:
+    """Accuracy, MAE and confidence per category of a checkpoint on one split (labelled frames)."""
+    import torch
+
+    from cad_train.data.samples import CADDataset
+    from cad_train.experiments.semi_supervised import refs_by
+    from cad_train.export import load_checkpoint
+    from cad_train.train import _loader
+    from cad_train.train import evaluate as run_evaluate
+
+    try:
+        net, cfg, _ = load_checkpoint(checkpoint)
+        match = {"split": split} | ({"group": group} if group else {})
+        refs = [r for r in refs_by(data, cfg.train.frame_stride, **match) if r.sequence.has_label(r.index)]
+        loader = _loader(CADDataset(refs, cfg.grid.spec(), cfg.model.num_history), cfg, shuffle=False)
+        scores = run_evaluate(net, loader, cfg.grid.spec(), torch.device("cpu"))
+    except (ValueError, FileNotFoundError) as error:
+        fail(error)
+    typer.echo(f"{len(refs)} frames of split {split}" + (f", group {group}" if group else ""))
+    typer.echo("| category | directions | accuracy | MAE (m) | MAE correct (m) |\n|---|---|---|---|---|")
+    for name in ("total", "thin", "dynamic", "negative", "other"):
+        if f"{name}_count" in scores:
+            typer.echo(
+                f"| {name} | {scores[name + '_count']} | {100 * scores[name + '_accuracy']:.2f}% | "
+                f"{scores[name + '_mae']:.3f} | {scores[name + '_mae_correct']:.3f} |"
+            )
+    if "confidence" in scores:
+        typer.echo(f"mean confidence: {scores['confidence']:.3f}")
 
 
 @label_app.command("semantickitti")

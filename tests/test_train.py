@@ -224,3 +224,38 @@ def test_torchrun_trains_with_two_cpu_processes(data, tmp_path):
     rows = read_metrics(tmp_path / "ddp")
     assert len(rows) == 1 and int(rows[0]["labeled"]) >= 14  # both ranks' samples counted
     assert (tmp_path / "ddp" / "checkpoints" / "best.pt").exists()
+
+
+def test_cli_evaluate_scores_a_split_of_a_benchmark_set(trained, tmp_path):
+    from cad_train.sim.benchmark_set import BenchmarkSet, generate_benchmark_set
+
+    _, best = trained
+    spec = BenchmarkSet(
+        name="tiny",
+        sequences=[
+            {
+                "sequence": "t1",
+                "scenario": "indoor_corridor",
+                "seed": 9,
+                "frames": 4,
+                "split": "test",
+                "radius": 8.0,
+                "num_directions": 64,
+            },
+            {
+                "sequence": "v1",
+                "scenario": "stair_hall",
+                "seed": 9,
+                "frames": 3,
+                "split": "val",
+                "radius": 8.0,
+                "num_directions": 64,
+            },
+        ],
+    )
+    generate_benchmark_set(spec, tmp_path)
+    run = subprocess.run(
+        [*CLI, "evaluate", str(best), "--data", str(tmp_path), "--split", "test"], capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr
+    assert "4 frames of split test" in run.stdout and "| total | 128 |" in run.stdout

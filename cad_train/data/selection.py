@@ -62,10 +62,10 @@ def select(
             train += [SampleRef(seq, i, True) for i in frames]
     for root in map(Path, unlabeled):
         train += [SampleRef(seq, i, False) for seq in find_sequences(root) for i in _frames(seq, stride)]
-    return _keep_labels(train, labeled_fraction, labeled_frames, seed), val
+    return keep_labels(train, labeled_fraction, labeled_frames, seed), val
 
 
-def _keep_labels(refs: list[SampleRef], fraction: float, keys: set[str] | None, seed: int) -> list[SampleRef]:
+def keep_labels(refs: list[SampleRef], fraction: float, keys: set[str] | None, seed: int) -> list[SampleRef]:
     labeled = [r for r in refs if r.labeled]
     if keys is not None:
         chosen = {id(r) for r in labeled if f"{r.sequence.name}/{r.index:06d}" in keys}

@@ -10,22 +10,15 @@ import typer
 import yaml
 from pydantic import ValidationError
 
-from cad_layer import __version__
+from cad_train.cli_common import fail, version_option
 
+VersionOption = version_option("cad-sim")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
-
-
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"cad-sim {__version__}")
-        raise typer.Exit()
 
 
 @app.callback()
 def main(
-    version: Annotated[
-        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
-    ] = False,
+    version: VersionOption = False,
 ) -> None:
     """Synthetic worlds, a LiDAR ray caster and exact CAD ground truth."""
 
@@ -38,15 +31,6 @@ def _parse_params(pairs: list[str]) -> dict:
             raise typer.BadParameter(f"--param takes key=value, got {pair!r}")
         params[key] = yaml.safe_load(value)
     return params
-
-
-def _fail(error: Exception) -> None:
-    if isinstance(error, ValidationError):  # one line per problem, without pydantic's boilerplate
-        message = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'config'}: {e['msg']}" for e in error.errors())
-    else:
-        message = str(error)
-    typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
-    raise typer.Exit(2)
 
 
 @app.command()
@@ -78,7 +62,7 @@ def generate(
         )
         path = generate_sequence(config, out, bag)
     except (ValidationError, ValueError) as error:
-        _fail(error)
+        fail(error)
     typer.echo(f"wrote {config.frames} frames to {path}" + (f" and {bag}" if bag else ""))
 
 
@@ -95,7 +79,7 @@ def preview(
     folder = dataset if (dataset / "cad" / "meta.json").exists() else dataset / "sequences" / sequence
     meta_file = folder / "cad" / "meta.json"
     if not meta_file.exists():
-        _fail(FileNotFoundError(f"no {meta_file}: not a cad-sim sequence"))
+        fail(FileNotFoundError(f"no {meta_file}: not a cad-sim sequence"))
     meta = json.loads(meta_file.read_text())
     try:
         draw(
@@ -107,7 +91,7 @@ def preview(
             f"{meta['config']['scenario']} / {meta['sensor']['name']}",
         )
     except (FileNotFoundError, ValueError) as error:
-        _fail(error)
+        fail(error)
     typer.echo(f"wrote {out}")
 
 
@@ -123,7 +107,7 @@ def benchmark(
     try:
         paths = generate_benchmark_set(load_benchmark_set(config), out, bags)
     except (ValidationError, ValueError, FileNotFoundError) as error:
-        _fail(error)
+        fail(error)
     typer.echo(f"wrote {len(paths)} sequences to {out}")
 
 
@@ -136,7 +120,7 @@ def realism(
     from cad_train.sim.realism import compare, markdown_table
 
     if not real.exists():
-        _fail(FileNotFoundError(f"no scan at {real}"))
+        fail(FileNotFoundError(f"no scan at {real}"))
     real_stats, synthetic_stats = compare(real, real.with_suffix(".label"), out)
     typer.echo(markdown_table(real_stats, synthetic_stats))
     typer.echo(f"wrote {out}")

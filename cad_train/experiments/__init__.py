@@ -1,0 +1,1 @@
+"""Experiments whose results go into docs/ (each rerunnable with one command)."""

@@ -1,0 +1,27 @@
+"""The model shipped in models/ loads with this runtime and finds borders in an unseen world."""
+
+from pathlib import Path
+
+import numpy as np
+
+from cad_layer.model import CADModel
+from cad_train.data.kitti import resample_directions
+from cad_train.sim.generate import SequenceConfig, frame_stream
+
+SHIPPED = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
+
+
+def test_shipped_model_loads_and_works_on_a_world_it_never_saw():
+    model = CADModel.load(SHIPPED)
+    assert model.num_frames == 5 and model.grid.num_directions == 192 and model.meta["preset"] == "cpu"
+    frames, poses, errors = [], [], []
+    for k, _, pose, scan, depths, _ in frame_stream(SequenceConfig(scenario="street", seed=999, frames=12)):
+        frames.insert(0, scan.points)
+        poses.insert(0, pose)
+        if k >= 4:
+            predicted, confidence = model.infer(frames[:5], poses[:5])
+            truth, _ = resample_directions(depths, 192)
+            errors.append(np.abs(predicted - truth))
+            assert ((confidence > 0) & (confidence <= 1)).all()
+    accuracy = (np.concatenate(errors) <= 0.5).mean()
+    assert accuracy > 0.7, accuracy
