@@ -112,16 +112,16 @@ def evaluate(
     import torch
 
     from cad_train.data.samples import CADDataset
-    from cad_train.experiments.semi_supervised import refs_by
+    from cad_train.data.selection import benchmark_refs
     from cad_train.export import load_checkpoint
-    from cad_train.train import _loader
     from cad_train.train import evaluate as run_evaluate
+    from cad_train.train import make_loader
 
     try:
         net, cfg, _ = load_checkpoint(checkpoint)
         match = {"split": split} | ({"group": group} if group else {})
-        refs = [r for r in refs_by(data, cfg.train.frame_stride, **match) if r.sequence.has_label(r.index)]
-        loader = _loader(CADDataset(refs, cfg.grid.spec(), cfg.model.num_history), cfg, shuffle=False)
+        refs = [r for r in benchmark_refs(data, cfg.train.frame_stride, **match) if r.sequence.has_label(r.index)]
+        loader = make_loader(CADDataset(refs, cfg.grid.spec(), cfg.model.num_history), cfg, shuffle=False)
         scores = run_evaluate(net, loader, cfg.grid.spec(), torch.device("cpu"))
     except (ValueError, FileNotFoundError) as error:
         fail(error)

@@ -120,7 +120,7 @@ def evaluate(net: CADNet, loader: DataLoader, grid, device: torch.device) -> dic
     return metrics.summary()
 
 
-def _loader(dataset: CADDataset, cfg: CADConfig, shuffle: bool, sampler=None) -> DataLoader:
+def make_loader(dataset: CADDataset, cfg: CADConfig, shuffle: bool, sampler=None) -> DataLoader:
     generator = torch.Generator().manual_seed(cfg.train.seed)
     return DataLoader(
         dataset,
@@ -186,8 +186,10 @@ def fit(
         ]
     train_set = CADDataset(train_refs, grid, cfg.model.num_history)
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=cfg.train.seed) if world > 1 else None
-    train_loader = _loader(train_set, cfg, shuffle=True, sampler=sampler)
-    val_loader = _loader(CADDataset(val_refs, grid, cfg.model.num_history), cfg, shuffle=False) if val_refs else None
+    train_loader = make_loader(train_set, cfg, shuffle=True, sampler=sampler)
+    val_loader = (
+        make_loader(CADDataset(val_refs, grid, cfg.model.num_history), cfg, shuffle=False) if val_refs else None
+    )
 
     model = CADNet(cfg.grid, cfg.model).to(device)
     if world > 1:

@@ -75,3 +75,16 @@ def keep_labels(refs: list[SampleRef], fraction: float, keys: set[str] | None, s
     else:
         return refs
     return [r for r in refs if not r.labeled or id(r) in chosen]
+
+
+def benchmark_refs(root: Path, stride: int, **match) -> list[SampleRef]:
+    """Frames of the benchmark-set sequences whose entry matches (split, group, labeled)."""
+    if not (root / "benchmark.yaml").exists():
+        raise FileNotFoundError(f"{root}: no benchmark.yaml (made by `cad-sim benchmark`)")
+    entries = {s["sequence"]: s for s in yaml.safe_load((root / "benchmark.yaml").read_text())["sequences"]}
+    out = []
+    for seq in find_sequences(root):
+        entry = entries.get(seq.name, {})
+        if entry and all(entry.get(k, True if k == "labeled" else None) == v for k, v in match.items()):
+            out += [SampleRef(seq, i, match.get("labeled", True)) for i in range(0, len(seq), stride)]
+    return out

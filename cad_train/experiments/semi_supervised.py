@@ -16,27 +16,12 @@ import logging
 from pathlib import Path
 
 import torch
-import yaml
 
 from cad_train.config import CADConfig
-from cad_train.data.kitti import find_sequences
-from cad_train.data.samples import CADDataset, SampleRef
-from cad_train.data.selection import keep_labels
+from cad_train.data.samples import CADDataset
+from cad_train.data.selection import benchmark_refs, keep_labels
 from cad_train.export import load_checkpoint
-from cad_train.train import _loader, evaluate, fit
-
-
-def refs_by(root: Path, stride: int, **match) -> list[SampleRef]:
-    """Frames of the benchmark-set sequences whose entry matches (split, group, labeled)."""
-    if not (root / "benchmark.yaml").exists():
-        raise FileNotFoundError(f"{root}: no benchmark.yaml (made by `cad-sim benchmark`)")
-    entries = {s["sequence"]: s for s in yaml.safe_load((root / "benchmark.yaml").read_text())["sequences"]}
-    out = []
-    for seq in find_sequences(root):
-        entry = entries.get(seq.name, {})
-        if entry and all(entry.get(k, True if k == "labeled" else None) == v for k, v in match.items()):
-            out += [SampleRef(seq, i, match.get("labeled", True)) for i in range(0, len(seq), stride)]
-    return out
+from cad_train.train import evaluate, fit, make_loader
 
 
 def main() -> None:
@@ -58,14 +43,19 @@ def main() -> None:
     cfg = CADConfig(**{**base.model_dump(), "loss": loss, "train": {**base.train.model_dump(), "epochs": args.epochs}})
     stride = cfg.train.frame_stride
     labeled = keep_labels(
-        refs_by(args.data, stride, split="train", group="A", labeled=True), args.labeled_fraction, None, cfg.train.seed
+        benchmark_refs(args.data, stride, split="train", group="A", labeled=True),
+        args.labeled_fraction,
+        None,
+        cfg.train.seed,
     )
-    val = refs_by(args.data, stride, split="val", group="A")
-    test = refs_by(args.data, stride, split="test", group="A")
+    val = benchmark_refs(args.data, stride, split="val", group="A")
+    test = benchmark_refs(args.data, stride, split="test", group="A")
     runs = {} if args.skip_labelled_only else {"labelled only": []}
-    runs["+ unlabelled, same group (A)"] = refs_by(args.data, stride, split="train", group="A", labeled=False)
+    runs["+ unlabelled, same group (A)"] = benchmark_refs(args.data, stride, split="train", group="A", labeled=False)
     if args.other_group:
-        runs["+ unlabelled, other group (B)"] = refs_by(args.data, stride, split="train", group="B", labeled=False)
+        runs["+ unlabelled, other group (B)"] = benchmark_refs(
+            args.data, stride, split="train", group="B", labeled=False
+        )
     rows = []
     for name, unlabeled in runs.items():
         name = f"{name}, lambda {cfg.loss.unlabeled_weight:g}" if unlabeled else name
@@ -74,7 +64,7 @@ def main() -> None:
         ).replace(" ", "_")
         best = fit(cfg, labeled + unlabeled, val, out, data_summary={"experiment": name})
         net, _, _ = load_checkpoint(best)
-        loader = _loader(CADDataset(test, cfg.grid.spec(), cfg.model.num_history), cfg, shuffle=False)
+        loader = make_loader(CADDataset(test, cfg.grid.spec(), cfg.model.num_history), cfg, shuffle=False)
         scores = evaluate(net, loader, cfg.grid.spec(), torch.device("cpu"))
         rows.append({"run": name, "labelled": len(labeled), "unlabelled": len(unlabeled), **scores})
     (args.out / "results.json").write_text(json.dumps(rows, indent=1))
