@@ -54,6 +54,7 @@ def fit(
     epochs: Annotated[int | None, typer.Option(help="Override the config's epochs.")] = None,
     max_samples: Annotated[int | None, typer.Option(help="Cap training samples (quick runs).")] = None,
     workers: Annotated[int | None, typer.Option(help="DataLoader worker processes.")] = None,
+    labeled_only: Annotated[bool, typer.Option(help="Leave out the data's unlabelled sequences.")] = False,
 ) -> None:
     """Train CADNet (supervised, or semi-supervised with --unlabeled). Under torchrun: DDP."""
     from cad_train.config import CADConfig
@@ -77,7 +78,7 @@ def fit(
         keys = set(labeled_frames.read_text().split()) if labeled_frames else None
         folders = _unlabeled_folders(unlabeled, out / "cache")
         train_refs, val_refs = select(
-            data, folders, cfg.train.labeled_fraction, keys, cfg.train.frame_stride, cfg.train.seed
+            data, folders, cfg.train.labeled_fraction, keys, cfg.train.frame_stride, cfg.train.seed, not labeled_only
         )
         summary = {"data": [str(p) for p in data], "unlabeled": [str(p) for p in unlabeled]}
         best = run_fit(cfg, train_refs, val_refs, out, device, resume, summary)

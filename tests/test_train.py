@@ -259,3 +259,24 @@ def test_cli_evaluate_scores_a_split_of_a_benchmark_set(trained, tmp_path):
     )
     assert run.returncode == 0, run.stderr
     assert "4 frames of split test" in run.stdout and "| total | 128 |" in run.stdout
+
+
+def test_benchmark_set_splits_and_its_unlabelled_sequences(tmp_path):
+    from cad_train.sim.benchmark_set import BenchmarkSet, generate_benchmark_set
+
+    small = {"scenario": "indoor_corridor", "frames": 3, "radius": 8.0, "num_directions": 64}
+    spec = BenchmarkSet(
+        name="tiny",
+        sequences=[
+            {"sequence": "tr", "seed": 1, "split": "train", **small},
+            {"sequence": "un", "seed": 2, "split": "train", "labeled": False, **small},
+            {"sequence": "va", "seed": 3, "split": "val", **small},
+            {"sequence": "te", "seed": 4, "split": "test", **small},
+        ],
+    )
+    generate_benchmark_set(spec, tmp_path)
+    train, val = select([tmp_path], [])
+    assert sorted({(r.sequence.name, r.labeled) for r in train}) == [("tr", True), ("un", False)]
+    assert {r.sequence.name for r in val} == {"va"}
+    labelled_only, _ = select([tmp_path], [], include_unlabeled=False)
+    assert {r.sequence.name for r in labelled_only} == {"tr"}

@@ -31,13 +31,15 @@ def select(
     labeled_frames: set[str] | None = None,
     stride: int = 1,
     seed: int = 0,
+    include_unlabeled: bool = True,
 ) -> tuple[list[SampleRef], list[SampleRef]]:
     """(training refs, validation refs).
 
     Sequences under `data` are labelled, unless a benchmark.yaml beside them says `labeled: false`;
     with a benchmark.yaml its splits decide train and val, otherwise the last 10% of every labelled
     sequence validates. `unlabeled` folders (KITTI layout, or bags converted by cad_train.data.bags)
-    add unlabelled frames. `labeled_fraction` or an explicit set of "sequence/frame" keys keeps the
+    add unlabelled frames (`include_unlabeled=False` drops the benchmark set's own unlabelled
+    sequences too). `labeled_fraction` or an explicit set of "sequence/frame" keys keeps the
     labels of only some training frames; the other labelled frames are left out.
     """
     train, val = [], []
@@ -53,7 +55,7 @@ def select(
                 val += [SampleRef(seq, i, True) for i in frames]
                 continue
             if not entry.get("labeled", True):
-                train += [SampleRef(seq, i, False) for i in frames]
+                train += [SampleRef(seq, i, False) for i in frames] if include_unlabeled else []
                 continue
             if not entries:
                 cut = int(len(frames) * (1 - VALIDATION_SHARE))
