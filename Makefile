@@ -1,10 +1,13 @@
 # Entry points; the work is in tools/ so each step also runs by hand.
 PY := build/venv/bin/python
 
-.PHONY: setup test lint test-python test-native bench sanitize clean
+.PHONY: setup demo test lint test-python test-native bench sanitize clean
 
 setup:  ## Debian packages, venv, torch, the project with its native module
 	bash tools/setup.sh
+
+demo: setup  ## the main job: simulate a street, run the shipped model, score and draw it (out/demo)
+	$(PY) -m cad_train.demo --out out/demo
 
 test: setup lint test-native test-python  ## everything CI runs; pytest last, so its summary closes the log
 

@@ -128,7 +128,7 @@ def evaluate(
         fail(error)
     typer.echo(f"{len(refs)} frames of split {split}" + (f", group {group}" if group else ""))
     typer.echo("| category | directions | accuracy | MAE (m) | MAE correct (m) |\n|---|---|---|---|---|")
-    for name in ("total", "thin", "dynamic", "negative", "other"):
+    for name in ("total", "free", "thin", "dynamic", "negative", "other"):
         if f"{name}_count" in scores:
             typer.echo(
                 f"| {name} | {scores[name + '_count']} | {100 * scores[name + '_accuracy']:.2f}% | "

@@ -34,7 +34,7 @@ class MetricAccumulator:
         errors, categories = np.concatenate(self.errors), np.concatenate(self.categories)
         out = _scores(errors, "total")
         for code, name in enumerate(CATEGORY_NAMES):
-            if name != "free" and (categories == code).any():
+            if (categories == code).any():
                 out.update(_scores(errors[categories == code], name))
         if self.confidences:
             out["confidence"] = float(np.concatenate(self.confidences).mean())

@@ -25,3 +25,12 @@ def test_shipped_model_loads_and_works_on_a_world_it_never_saw():
             assert ((confidence > 0) & (confidence <= 1)).all()
     accuracy = (np.concatenate(errors) <= 0.5).mean()
     assert accuracy > 0.7, accuracy
+
+
+def test_demo_writes_a_report_and_a_picture(tmp_path):
+    from cad_train.demo import run
+
+    scores = run(tmp_path, frames=6, seed=3, model_path=SHIPPED)
+    report = (tmp_path / "report.md").read_text()
+    assert "| total | 1152 |" in report and 0 <= scores["total_accuracy"] <= 1
+    assert (tmp_path / "frame.png").read_bytes()[:4] == b"\x89PNG"
