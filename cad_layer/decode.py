@@ -34,3 +34,10 @@ def decode(logits: torch.Tensor, grid: GridSpec) -> tuple[torch.Tensor, torch.Te
 def decode_regression(bins: torch.Tensor, grid: GridSpec) -> torch.Tensor:
     """The regression head's output (depth in bin units) -> metres, R in the last bin."""
     return class_to_depth(torch.floor(bins).to(torch.int64).clamp(0, grid.num_radial - 1), grid)
+
+
+def decode_output(output: torch.Tensor, grid: GridSpec, regression: bool) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """Depth (m) and confidence of either head; the regression head has no confidence (None)."""
+    if regression:
+        return decode_regression(output, grid), None
+    return decode(output, grid)

@@ -15,7 +15,7 @@ import numpy as np
 import torch
 
 from cad_layer import FEATURE_NAMES, GridSpec, __version__, pillarize
-from cad_layer.decode import decode, decode_regression
+from cad_layer.decode import decode_output
 from cad_layer.pillarize import PillarizedFrames
 
 MODEL_FORMAT = "cad-model/1"
@@ -62,11 +62,9 @@ class CADModel:
         features = torch.from_numpy(batch.features).to(self.device)
         index = torch.from_numpy(batch.pillar_index).to(self.device)
         output = self.module(features, index, 1)
-        if self.regression:
-            depth = decode_regression(output, self.grid)
+        depth, confidence = decode_output(output, self.grid, self.regression)
+        if confidence is None:
             confidence = torch.ones_like(depth)
-        else:
-            depth, confidence = decode(output, self.grid)
         return depth[0].cpu().numpy().astype(np.float64), confidence[0].cpu().numpy().astype(np.float64)
 
     def infer(self, frames: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:

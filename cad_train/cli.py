@@ -115,6 +115,7 @@ def evaluate(
     from cad_train.data.samples import CADDataset
     from cad_train.data.selection import benchmark_refs
     from cad_train.export import load_checkpoint
+    from cad_train.metrics import markdown_table
     from cad_train.train import evaluate as run_evaluate
     from cad_train.train import make_loader
 
@@ -127,15 +128,7 @@ def evaluate(
     except (ValueError, FileNotFoundError) as error:
         fail(error)
     typer.echo(f"{len(refs)} frames of split {split}" + (f", group {group}" if group else ""))
-    typer.echo("| category | directions | accuracy | MAE (m) | MAE correct (m) |\n|---|---|---|---|---|")
-    for name in ("total", "free", "thin", "dynamic", "negative", "other"):
-        if f"{name}_count" in scores:
-            typer.echo(
-                f"| {name} | {scores[name + '_count']} | {100 * scores[name + '_accuracy']:.2f}% | "
-                f"{scores[name + '_mae']:.3f} | {scores[name + '_mae_correct']:.3f} |"
-            )
-    if "confidence" in scores:
-        typer.echo(f"mean confidence: {scores['confidence']:.3f}")
+    typer.echo(markdown_table(scores))
 
 
 @label_app.command("semantickitti")

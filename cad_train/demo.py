@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 
 from cad_layer.model import CADModel  # noqa: E402
 from cad_train.data.kitti import resample_directions  # noqa: E402
-from cad_train.metrics import MetricAccumulator  # noqa: E402
+from cad_train.metrics import MetricAccumulator, markdown_table  # noqa: E402
 from cad_train.sim.generate import SequenceConfig, frame_stream  # noqa: E402
 from cad_train.sim.preview import draw_frame  # noqa: E402
 
@@ -61,18 +61,11 @@ def run(out: Path, frames: int, seed: int, model_path: Path) -> dict:
     lines = [
         f"# CAD demo: {model_path.name} on an unseen synthetic street ({frames} frames, seed {seed})",
         "",
-        "| category | directions | accuracy | MAE (m) |",
-        "|---|---|---|---|",
+        markdown_table(scores),
     ]
-    for name in ("total", "free", "thin", "dynamic", "negative", "other"):
-        if f"{name}_count" in scores:
-            lines.append(
-                f"| {name} | {scores[name + '_count']} | {100 * scores[name + '_accuracy']:.1f}% | "
-                f"{scores[name + '_mae']:.3f} |"
-            )
     lines += [
         "",
-        f"Mean confidence {scores['confidence']:.3f}; inference (pillarize + model + decode) median "
+        f"Inference (pillarize + model + decode) median "
         f"{1000 * float(np.median(latencies)):.0f} ms per frame on this CPU.",
         "",
         "![frame](frame.png)",

@@ -49,3 +49,17 @@ def _scores(errors: np.ndarray, name: str) -> dict[str, float]:
         f"{name}_mae_correct": float(errors[correct].mean()) if correct.any() else float("nan"),
         f"{name}_count": int(errors.size),
     }
+
+
+def markdown_table(scores: dict[str, float]) -> str:
+    """The per-category table of a summary(), as `cad-train evaluate` and the demo print it."""
+    lines = ["| category | directions | accuracy | MAE (m) | MAE correct (m) |", "|---|---|---|---|---|"]
+    for name in ("total", *CATEGORY_NAMES):
+        if f"{name}_count" in scores:
+            lines.append(
+                f"| {name} | {scores[name + '_count']} | {100 * scores[name + '_accuracy']:.2f}% | "
+                f"{scores[name + '_mae']:.3f} | {scores[name + '_mae_correct']:.3f} |"
+            )
+    if "confidence" in scores:
+        lines.append(f"mean confidence: {scores['confidence']:.3f}")
+    return "\n".join(lines)

@@ -16,7 +16,7 @@ import torch.distributed as dist
 from torch.utils.data import DataLoader, DistributedSampler
 
 from cad_layer import __version__
-from cad_layer.decode import decode, decode_regression
+from cad_layer.decode import decode_output
 from cad_train.config import CADConfig
 from cad_train.data.samples import CADDataset, Collate, SampleRef
 from cad_train.losses import semi_supervised_loss
@@ -67,9 +67,7 @@ def resolve_device(name: str) -> torch.device:
 
 def predict_depths(net: CADNet, batch: dict, grid) -> tuple[torch.Tensor, torch.Tensor | None]:
     output = net(batch["features"], batch["pillar_index"], batch["batch_size"])
-    if net.regression:
-        return decode_regression(output, grid), None
-    return decode(output, grid)
+    return decode_output(output, grid, net.regression)
 
 
 def to_device(batch: dict, device: torch.device) -> dict:
