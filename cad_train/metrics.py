@@ -1,5 +1,5 @@
 """CAD metrics (paper, Experiments; design.md): accuracy, MAE, MAE over correct directions and
-confidence, in total and per category. Accumulated over frames, then summarised."""
+confidence, in total and per category; Worst-K; IHD. Accumulated over frames, then summarised."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import numpy as np
 from cad_layer.labels import CATEGORY_NAMES
 
 CORRECT_WITHIN = 0.5  # m: a direction is correct when |prediction - truth| <= 0.5 m
+WORST_K = (5, 20)
 
 
 @dataclass
@@ -17,16 +18,28 @@ class MetricAccumulator:
     errors: list[np.ndarray] = field(default_factory=list)
     categories: list[np.ndarray] = field(default_factory=list)
     confidences: list[np.ndarray] = field(default_factory=list)
+    worst: dict[int, list[float]] = field(default_factory=lambda: {k: [] for k in WORST_K})
+    ihd_count: int = 0
+    ihd_directions: int = 0
 
     def add(
         self, predicted: np.ndarray, truth: np.ndarray, categories: np.ndarray, confidence: np.ndarray | None = None
     ) -> None:
         """One frame (or a batch of frames, (B, N_phi)) of depths in metres."""
         predicted, truth = np.atleast_2d(predicted), np.atleast_2d(truth)
-        self.errors.append(np.abs(predicted - truth).reshape(-1))
+        errors = np.abs(predicted - truth)
+        self.errors.append(errors.reshape(-1))
+        ranked = -np.sort(-errors, axis=1)
+        for k in self.worst:
+            self.worst[k] += ranked[:, :k].mean(axis=1).tolist()
         self.categories.append(np.broadcast_to(np.atleast_2d(categories), truth.shape).reshape(-1))
         if confidence is not None:
             self.confidences.append(np.atleast_2d(confidence).reshape(-1))
+
+    def add_ihd(self, hits: int, directions: int) -> None:
+        """One frame's IHD: wrong predictions at historical dynamic points, directions that have any."""
+        self.ihd_count += hits
+        self.ihd_directions += directions
 
     def summary(self) -> dict[str, float]:
         if not self.errors:
@@ -38,7 +51,28 @@ class MetricAccumulator:
                 out.update(_scores(errors[categories == code], name))
         if self.confidences:
             out["confidence"] = float(np.concatenate(self.confidences).mean())
+        for k, values in self.worst.items():
+            out[f"worst_{k}"] = float(np.mean(values))
+        out["frames"] = len(self.worst[WORST_K[0]])
+        if self.ihd_directions:
+            out["ihd_count"] = self.ihd_count
+            out["ihd_ratio"] = self.ihd_count / self.ihd_directions
         return out
+
+
+def ihd_hits(predicted: np.ndarray, truth: np.ndarray, directions: np.ndarray, ranges: np.ndarray) -> tuple[int, int]:
+    """IHD of one frame (paper, Experiments): historical points of dynamic objects, given by their
+    direction index and range in the current frame, against a prediction.
+
+    Returns (directions whose prediction is wrong, |error| > 0.5 m, and stops within 0.5 m of such a
+    point; directions where such points appear). Historical points where the object still is are
+    not counted, since a prediction that stops there is correct."""
+    if directions.size == 0:
+        return 0, 0
+    wrong = np.abs(predicted - truth) > CORRECT_WITHIN
+    at_point = np.abs(predicted[directions] - ranges) <= CORRECT_WITHIN
+    hit_directions = np.unique(directions[at_point & wrong[directions]])
+    return int(hit_directions.size), int(np.unique(directions).size)
 
 
 def _scores(errors: np.ndarray, name: str) -> dict[str, float]:

@@ -1,4 +1,5 @@
-"""Unlabelled training frames from ROS 1 bags, read with rosbags (no ROS install needed).
+"""Frames from ROS 1 bags, read with rosbags (no ROS install needed): unlabelled training data,
+and, with their ground-truth LaserScans, evaluation data for `cad-eval bag`.
 
 A bag is converted once into a KITTI-style sequence (velodyne/*.bin, poses.txt), so that training
 reads bags and folders through one code path. Sensor poses come from /tf and /tf_static: the chain
@@ -7,6 +8,7 @@ from the cloud's frame up to the odom frame, at the cloud's stamp.
 
 from __future__ import annotations
 
+import json
 import logging
 from bisect import bisect_right
 from pathlib import Path
@@ -15,6 +17,7 @@ import numpy as np
 from rosbags.rosbag1 import Reader
 
 from cad_layer import pointcloud2_to_array
+from cad_layer.labels import write_depths
 from cad_train.sim.bag import typestore
 
 log = logging.getLogger(__name__)
@@ -78,8 +81,12 @@ def bag_to_sequence(
     points_topic: str | None = None,
     odom_frame: str = "odom",
     tolerance_s: float = 0.2,
+    truth_topic: str | None = None,
 ) -> Path:
-    """Writes out/velodyne/*.bin and out/poses.txt; returns out. Frames without a pose are skipped."""
+    """Writes out/velodyne/*.bin, out/poses.txt and out/times.txt (stamps, s); returns out. Frames
+    without a pose are skipped. With `truth_topic` (a LaserScan: ranges = accessible depths,
+    intensities = category codes, as cad-sim writes them) a scan with a cloud's exact stamp becomes
+    that frame's label (cad/<frame>.data, .category); clouds without one stay unlabelled."""
     bag, out = Path(bag), Path(out)
     store = typestore()
     tree = TransformTree()
@@ -91,11 +98,12 @@ def bag_to_sequence(
             raise ValueError(f"{bag}: no PointCloud2 topic" + (f" named {points_topic}" if points_topic else ""))
         if len({c.topic for c in clouds}) > 1:
             raise ValueError(f"{bag}: several PointCloud2 topics {sorted({c.topic for c in clouds})}; pick one")
+        truths = _truth_scans(reader, store, truth_topic, bag) if truth_topic else {}
         tfs = [c for c in reader.connections if c.topic in ("/tf", "/tf_static")]
         for connection, _, raw in reader.messages(connections=tfs):
             tree.add(store.deserialize_ros1(raw, connection.msgtype), connection.topic == "/tf_static")
         (out / "velodyne").mkdir(parents=True, exist_ok=True)
-        poses, skipped = [], 0
+        poses, stamps, skipped = [], [], 0
         for connection, _, raw in reader.messages(connections=clouds):
             msg = store.deserialize_ros1(raw, connection.msgtype)
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -104,11 +112,45 @@ def bag_to_sequence(
                 skipped += 1
                 continue
             points = pointcloud2_to_array(msg)
-            points.astype("<f4").tofile(out / "velodyne" / f"{len(poses):06d}.bin")
+            name = f"{len(poses):06d}"
+            points.astype("<f4").tofile(out / "velodyne" / f"{name}.bin")
+            if stamp in truths:
+                _write_truth(out / "cad", name, *truths[stamp][:2])
             poses.append(pose)
+            stamps.append(stamp)
     if skipped:
         log.warning("%s: %d clouds had no transform to %s and were skipped", bag, skipped, odom_frame)
     if not poses:
         raise ValueError(f"{bag}: no cloud could be placed in frame {odom_frame!r} (missing /tf?)")
     np.savetxt(out / "poses.txt", np.array([p[:3].reshape(-1) for p in poses]), fmt="%.9e")
+    (out / "times.txt").write_text("".join(f"{t / 1e9:.9f}\n" for t in stamps))
+    if truths:
+        depths, _, range_max = next(iter(truths.values()))
+        meta = {"grid": {"radius": range_max, "num_directions": len(depths)}, "source": str(bag.name)}
+        (out / "cad" / "meta.json").write_text(json.dumps(meta, indent=1))
     return out
+
+
+def _truth_scans(reader, store, topic: str, bag: Path) -> dict[int, tuple[np.ndarray, np.ndarray, float]]:
+    """stamp (ns) -> (depths, categories, range_max) of the ground-truth LaserScans."""
+    connections = [c for c in reader.connections if c.topic == topic]
+    if not connections:
+        raise ValueError(f"{bag}: no topic {topic} (topics: {sorted({c.topic for c in reader.connections})})")
+    if connections[0].msgtype != "sensor_msgs/msg/LaserScan":
+        raise ValueError(f"{bag}: {topic} is {connections[0].msgtype}, ground truth must be a LaserScan")
+    truths = {}
+    for connection, _, raw in reader.messages(connections=connections):
+        scan = store.deserialize_ros1(raw, connection.msgtype)
+        ranges = np.nan_to_num(np.asarray(scan.ranges, np.float64), nan=scan.range_max, posinf=scan.range_max)
+        categories = np.asarray(scan.intensities, np.float64)
+        if categories.size != ranges.size:
+            categories = np.zeros(ranges.size)
+        stamp = scan.header.stamp.sec * 1_000_000_000 + scan.header.stamp.nanosec
+        truths[stamp] = (np.minimum(ranges, scan.range_max), np.rint(categories).astype(np.uint8), scan.range_max)
+    return truths
+
+
+def _write_truth(folder: Path, name: str, depths: np.ndarray, categories: np.ndarray) -> None:
+    folder.mkdir(exist_ok=True)
+    write_depths(folder / f"{name}.data", depths)
+    categories.tofile(folder / f"{name}.category")

@@ -1,0 +1,128 @@
+"""The geometric baselines users run today, on the same frames and directions as CAD.
+
+HeightBand: pointcloud_to_laserscan's semantics. Points whose height above the ground lies in
+[min_height, max_height] (here: z in the sensor frame plus the sensor's mount height, a flat-ground
+assumption, as a base_link target frame gives), the nearest horizontal range per angle bin, R
+where none. Optionally on the merge of the current and history clouds (moved into the current frame).
+
+PolarGroundFit: the nearest non-ground point after a polar-bin ground fit. Along each direction the
+ground height is tracked outward bin by bin from the vehicle's footprint: a bin whose lowest point
+continues the ground (within a slope allowance) updates it, a bin that drops further than
+`drop_height` below it is a negative obstacle, and any point between `obstacle_height` above the
+ground and the vehicle height blocks. This sees curbs, drops and slopes the way a hand-tuned
+ground segmentation does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from cad_layer.profiles import VehicleProfile
+
+
+class BaselineParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def to_current_frame(frames: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Each frame's xyz moved into frames[0]'s sensor frame."""
+    inverse = np.linalg.inv(poses[0])
+    out = []
+    for points, pose in zip(frames, poses, strict=True):
+        m = inverse @ pose
+        out.append(points[:, :3].astype(np.float64) @ m[:3, :3].T + m[:3, 3])
+    return out
+
+
+def polar(xyz: np.ndarray, num_directions: int) -> tuple[np.ndarray, np.ndarray]:
+    """(direction index, horizontal range) of points; ray j is centred at -pi + (j + 0.5) 2pi/N."""
+    angle = np.arctan2(xyz[:, 1], xyz[:, 0])
+    index = np.floor((angle + np.pi) * (num_directions / (2 * np.pi))).astype(np.int64) % num_directions
+    return index, np.hypot(xyz[:, 0], xyz[:, 1])
+
+
+def nearest_per_direction(index: np.ndarray, ranges: np.ndarray, num_directions: int, radius: float) -> np.ndarray:
+    depths = np.full(num_directions, radius)
+    np.minimum.at(depths, index, np.minimum(ranges, radius))
+    return depths
+
+
+class HeightBand(BaselineParams):
+    kind: str = "height-band"
+    min_height: float = Field(0.15, description="m above the ground (pointcloud_to_laserscan min_height)")
+    max_height: float | None = Field(None, description="m above the ground; the vehicle height when None")
+    range_min: float = Field(0.0, ge=0)
+    merged_frames: int = Field(0, ge=0, description="history clouds merged into the current one")
+
+    @property
+    def num_frames(self) -> int:
+        return self.merged_frames + 1
+
+    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int) -> np.ndarray:
+        xyz = np.concatenate(to_current_frame(frames[: self.num_frames], poses[: self.num_frames]))
+        xyz = xyz[np.isfinite(xyz).all(axis=1)]
+        height = xyz[:, 2] + vehicle.sensor_height
+        top = vehicle.vehicle_height if self.max_height is None else self.max_height
+        index, ranges = polar(xyz, num_directions)
+        keep = (height >= self.min_height) & (height <= top) & (ranges >= self.range_min)
+        return nearest_per_direction(index[keep], ranges[keep], num_directions, radius)
+
+
+class PolarGroundFit(BaselineParams):
+    kind: str = "ground-fit"
+    obstacle_height: float = Field(0.15, gt=0, description="m above the fitted ground that blocks")
+    drop_height: float = Field(0.2, gt=0, description="m below the fitted ground that is a drop")
+    max_slope: float = Field(0.15, ge=0, description="ground rise or fall per metre still followed")
+    bin_size: float = Field(0.25, gt=0, description="radial bin (m)")
+    merged_frames: int = Field(0, ge=0)
+
+    @property
+    def num_frames(self) -> int:
+        return self.merged_frames + 1
+
+    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int) -> np.ndarray:
+        xyz = np.concatenate(to_current_frame(frames[: self.num_frames], poses[: self.num_frames]))
+        xyz = xyz[np.isfinite(xyz).all(axis=1)]
+        direction, ranges = polar(xyz, num_directions)
+        keep = ranges < radius
+        direction, ranges, z = direction[keep], ranges[keep], xyz[keep, 2] + vehicle.sensor_height
+        ring = (ranges / self.bin_size).astype(np.int64)
+        order = np.argsort(ring, kind="stable")
+        direction, ranges, z, ring = direction[order], ranges[order], z[order], ring[order]
+        starts = np.searchsorted(ring, np.arange(int(np.ceil(radius / self.bin_size)) + 1))
+
+        depths = np.full(num_directions, radius)
+        ground = np.zeros(num_directions)  # height of the last ground bin, from the footprint out
+        ground_at = np.zeros(num_directions)  # its range
+        for i in range(len(starts) - 1):
+            sl = slice(starts[i], starts[i + 1])
+            d, r, h = direction[sl], ranges[sl], z[sl]
+            if d.size == 0:
+                continue
+            open_ = depths[d] >= radius  # directions not yet blocked
+            allowance = self.max_slope * (r - ground_at[d])
+            above = h - ground[d]
+            blocking = (above > self.obstacle_height + allowance) & (h < vehicle.vehicle_height + ground[d])
+            np.minimum.at(depths, d[blocking & open_], r[blocking & open_])
+            lowest = np.full(num_directions, np.inf)
+            np.minimum.at(lowest, d, h)
+            seen = np.isfinite(lowest) & (depths >= radius)
+            reach = self.max_slope * (i * self.bin_size - ground_at)
+            drop = seen & (lowest < ground - self.drop_height - reach)
+            depths[drop] = np.minimum(depths[drop], ground_at[drop] + self.bin_size / 2)  # the edge
+            follow = seen & ~drop & (lowest <= ground + self.obstacle_height + reach)
+            ground[follow], ground_at[follow] = lowest[follow], (i + 0.5) * self.bin_size
+        return depths
+
+
+BASELINES = {"height-band": HeightBand, "ground-fit": PolarGroundFit}
+
+
+def baseline_from_dict(params: dict) -> HeightBand | PolarGroundFit:
+    kind = params.get("kind")
+    if kind not in BASELINES:
+        raise ValueError(f"unknown baseline {kind!r}; known: {sorted(BASELINES)}")
+    return BASELINES[kind](**params)

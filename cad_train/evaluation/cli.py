@@ -1,0 +1,144 @@
+"""cad-eval: score exported CAD models and the geometric baselines, side by side."""
+
+from __future__ import annotations
+
+import json
+import logging
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from pydantic import ValidationError
+
+from cad_train.cli_common import fail, version_option
+
+VersionOption = version_option("cad-eval")
+app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+
+MethodOption = Annotated[
+    list[str],
+    typer.Option(help="An exported model (.pt), height-band, height-band-merged or ground-fit; repeatable."),
+]
+JsonOption = Annotated[Path | None, typer.Option("--json", help="Write the scores as JSON here.")]
+PlotsOption = Annotated[Path | None, typer.Option(help="Write PNG plots into this folder.")]
+SaveOption = Annotated[Path | None, typer.Option(help="Write each prediction as <seq>/<frame>.data here.")]
+ParamsOption = Annotated[Path | None, typer.Option(help="Baseline parameters (JSON from `cad-eval tune`).")]
+DirectionsOption = Annotated[
+    int | None, typer.Option(help="Directions for the baselines; default: the first model's, else the labels'.")
+]
+
+
+@app.callback()
+def main(version: VersionOption = False) -> None:
+    """Evaluation of CAD models and baselines (accuracy, MAE, Worst-K, IHD, confidence, latency)."""
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+
+
+@app.command()
+def dataset(
+    data: Annotated[Path, typer.Argument(help="KITTI-layout root (sequences/) or one sequence folder.")],
+    method: MethodOption,
+    split: Annotated[str | None, typer.Option(help="benchmark.yaml split; default test when there is one.")] = None,
+    group: Annotated[str | None, typer.Option(help="Only this benchmark.yaml group.")] = None,
+    stride: Annotated[int, typer.Option(min=1, help="Score every n-th frame.")] = 1,
+    json_out: JsonOption = None,
+    plots: PlotsOption = None,
+    save_predictions: SaveOption = None,
+    baseline_params: ParamsOption = None,
+    directions: DirectionsOption = None,
+    device: Annotated[str, typer.Option(help="cpu or cuda, for models.")] = "cpu",
+) -> None:
+    """Score methods on a dataset's frames (labelled ones are scored, all are predicted)."""
+    from cad_train.evaluation.session import dataset_selection, run_methods
+
+    try:
+        selection = dataset_selection(data, split, group, stride)
+        run_methods(method, selection, json_out, plots, save_predictions, baseline_params, directions, device)
+    except (ValidationError, ValueError, FileNotFoundError) as error:
+        fail(error)
+
+
+@app.command()
+def bag(
+    bag_file: Annotated[Path, typer.Argument(metavar="BAG", help="ROS 1 bag with PointCloud2 and /tf.")],
+    method: MethodOption,
+    points_topic: Annotated[str | None, typer.Option(help="PointCloud2 topic; default: the only one.")] = None,
+    truth_topic: Annotated[str, typer.Option(help="Ground-truth LaserScan topic (as cad-sim writes).")] = (
+        "/cad/ground_truth"
+    ),
+    labels: Annotated[Path | None, typer.Option(help="Label folder (<frame>.data by cloud order) instead.")] = None,
+    odom_frame: Annotated[str, typer.Option(help="Fixed frame that places the history clouds.")] = "odom",
+    vehicle: Annotated[str, typer.Option(help="Vehicle profile (sensor height) for the baselines.")] = "ugv",
+    radius: Annotated[float | None, typer.Option(help="R (m); default: the ground truth's range_max.")] = None,
+    json_out: JsonOption = None,
+    plots: PlotsOption = None,
+    save_predictions: SaveOption = None,
+    baseline_params: ParamsOption = None,
+    directions: DirectionsOption = None,
+    device: Annotated[str, typer.Option(help="cpu or cuda, for models.")] = "cpu",
+) -> None:
+    """Score methods on a ROS 1 bag: clouds placed with /tf, ground truth from a LaserScan topic."""
+    from cad_layer.profiles import vehicle_profile
+    from cad_train.evaluation.session import bag_selection, run_methods
+
+    try:
+        with tempfile.TemporaryDirectory(prefix="cad-eval-") as tmp:
+            profile = vehicle_profile(vehicle)
+            selection = bag_selection(
+                bag_file, Path(tmp), points_topic, truth_topic, labels, odom_frame, profile, radius
+            )
+            run_methods(method, selection, json_out, plots, save_predictions, baseline_params, directions, device)
+    except (ValidationError, ValueError, FileNotFoundError) as error:
+        fail(error)
+
+
+@app.command()
+def tune(
+    data: Annotated[Path, typer.Argument(help="cad-sim benchmark set (with benchmark.yaml).")],
+    out: Annotated[Path, typer.Option(help="JSON file of the chosen parameters.")] = Path("baseline_params.json"),
+    stride: Annotated[int, typer.Option(min=1, help="Use every n-th training frame.")] = 10,
+    directions: Annotated[int, typer.Option(help="Directions (the models' N_phi).")] = 192,
+    radius: Annotated[float, typer.Option(help="R (m).")] = 15.0,
+) -> None:
+    """Choose each baseline's parameters on the training split."""
+    from cad_train.evaluation.session import dataset_selection
+    from cad_train.evaluation.tune import tune as run_tune
+
+    try:
+        best, tried = run_tune(dataset_selection(data, "train", None, stride), directions, radius)
+    except (ValidationError, ValueError, FileNotFoundError) as error:
+        fail(error)
+    out.write_text(json.dumps(best, indent=1) + "\n")
+    out.with_suffix(".candidates.json").write_text(json.dumps(tried, indent=1) + "\n")
+    typer.echo(json.dumps(best, indent=1))
+    typer.echo(f"wrote {out}")
+
+
+@app.command()
+def report(
+    data: Annotated[Path, typer.Argument(help="cad-sim benchmark set (cad-sim benchmark --out DIR).")],
+    out: Annotated[Path, typer.Option(help="The report to write.")] = Path("docs/results.md"),
+    work: Annotated[Path, typer.Option(help="Study models, runs and scores (reused when they match).")] = Path(
+        "out/results"
+    ),
+    model: Annotated[Path | None, typer.Option(help="The model of the main table; default: the shipped one.")] = None,
+    config: Annotated[Path, typer.Option(help="Preset the study models derive from.")] = Path("config/cpu.yaml"),
+    epochs: Annotated[int, typer.Option(min=1, help="Epochs of each study model.")] = 8,
+    max_samples: Annotated[int, typer.Option(min=1, help="Training samples of each ablation model.")] = 240,
+    labeled_fraction: Annotated[float, typer.Option(help="Labelled share in the semi-supervised study.")] = 0.25,
+    device: Annotated[str, typer.Option(help="cpu or cuda, for training and models.")] = "cpu",
+) -> None:
+    """Regenerate docs/results.md: CAD vs baselines, the ablation and the semi-supervised study."""
+    from cad_train.evaluation.report import StudyBudget, write_report
+
+    try:
+        budget = StudyBudget(config, epochs, max_samples, labeled_fraction)
+        path = write_report(data, out, work, model, budget, device)
+    except (ValidationError, ValueError, FileNotFoundError) as error:
+        fail(error)
+    typer.echo(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,154 @@
+"""One cad-eval run: which frames, which methods, and what gets printed and written."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import typer
+import yaml
+
+from cad_layer.profiles import UGV, VehicleProfile
+from cad_train.data.bags import bag_to_sequence
+from cad_train.data.kitti import Sequence, find_sequences
+from cad_train.evaluation import plots as plotting
+from cad_train.evaluation.methods import CADMethod, load_baseline_params, make_method
+from cad_train.evaluation.runner import EvalResult, evaluate
+from cad_train.evaluation.tables import comparison_table
+
+log = logging.getLogger(__name__)
+Selection = list[tuple[Sequence, list[int]]]
+
+
+def check_sequence(seq: Sequence) -> None:
+    """Poses for every scan, and no label without its scan."""
+    seq.poses  # noqa: B018  (raises with the reason when poses are missing or short)
+    labels = {p.stem for p in (seq.path / "cad").glob("*.data")}
+    orphans = labels - {p.stem for p in seq.scans}
+    if orphans:
+        raise ValueError(
+            f"{seq.path}: {len(orphans)} label files have no scan (e.g. cad/{min(orphans)}.data); "
+            f"{len(seq.scans)} scans, {len(labels)} labels"
+        )
+
+
+def dataset_selection(root: Path, split: str | None, group: str | None, stride: int) -> Selection:
+    sequences = find_sequences(root)
+    bench = root / "benchmark.yaml"
+    if bench.exists():
+        entries = {s["sequence"]: s for s in yaml.safe_load(bench.read_text())["sequences"]}
+        split = split or "test"
+        sequences = [
+            s
+            for s in sequences
+            if entries.get(s.name, {}).get("split") == split
+            and entries[s.name].get("labeled", True)
+            and (group is None or entries[s.name].get("group") == group)
+        ]
+    elif split or group:
+        raise ValueError(f"{root}: --split/--group need a benchmark.yaml (cad-sim benchmark)")
+    if not sequences:
+        raise ValueError(f"{root}: no sequences match split {split!r}" + (f", group {group!r}" if group else ""))
+    for seq in sequences:
+        check_sequence(seq)
+    return [(s, list(range(0, len(s), stride))) for s in sequences]
+
+
+def bag_selection(
+    bag: Path,
+    work: Path,
+    points_topic: str | None,
+    truth_topic: str,
+    labels: Path | None,
+    odom_frame: str,
+    vehicle: VehicleProfile = UGV,
+    radius: float | None = None,
+) -> Selection:
+    """The bag as a KITTI-style sequence; R from the ground-truth scans' range_max unless given."""
+    if not bag.is_file():
+        raise FileNotFoundError(f"no bag at {bag}")
+    target = work / bag.stem
+    bag_to_sequence(bag, target, points_topic, odom_frame, truth_topic=None if labels else truth_topic)
+    meta = json.loads((target / "cad" / "meta.json").read_text()) if (target / "cad" / "meta.json").exists() else {}
+    meta["vehicle"] = vehicle.model_dump()
+    if radius is not None:
+        meta["grid"] = {**meta.get("grid", {}), "radius": radius}
+    (target / "cad").mkdir(exist_ok=True)
+    (target / "cad" / "meta.json").write_text(json.dumps(meta, indent=1))
+    seq = Sequence(target)
+    if labels is not None:
+        files = sorted(labels.glob("*.data"))
+        if len(files) != len(seq):
+            raise ValueError(f"{labels}: {len(files)} label files for {len(seq)} clouds with a pose")
+        (target / "cad").mkdir(exist_ok=True)
+        for scan, label in zip(seq.scans, files, strict=True):
+            (target / "cad" / f"{scan.stem}.data").write_bytes(label.read_bytes())
+    scored = sum(seq.has_label(i) for i in range(len(seq)))
+    if scored == 0:
+        log.warning("%s: no cloud has ground truth (%s); predicting only", bag, labels or truth_topic)
+    return [(seq, list(range(len(seq))))]
+
+
+def _default_grid(selection: Selection, models: list[CADMethod]) -> tuple[int, float]:
+    if models:
+        return models[0].num_directions, models[0].radius
+    for seq, frames in selection:
+        for i in frames:
+            if seq.has_label(i):
+                return len(seq.depths(i)), float(seq.meta.get("grid", {}).get("radius", 15.0))
+    return 384, 15.0
+
+
+def score_methods(
+    specs: list[str],
+    selection: Selection,
+    save_predictions: Path | None = None,
+    baseline_params: Path | None = None,
+    directions: int | None = None,
+    device: str = "cpu",
+    keep_records: bool = False,
+) -> list[EvalResult]:
+    params = load_baseline_params(baseline_params)
+    models = [make_method(s, 0, 0.0, params, device) for s in specs if s not in params]
+    num_directions, radius = _default_grid(selection, models)
+    methods = iter(models)
+    results = []
+    for spec in specs:
+        method = make_method(spec, directions or num_directions, radius, params) if spec in params else next(methods)
+        save = save_predictions / method.name if save_predictions else None
+        results.append(evaluate(method, selection, save, keep_records))
+    return results
+
+
+def run_methods(
+    specs, selection: Selection, json_out, plots, save_predictions, baseline_params, directions, device
+) -> list[EvalResult]:
+    """Score, print the table, write the JSON and the plots."""
+    results = score_methods(specs, selection, save_predictions, baseline_params, directions, device, plots is not None)
+    rows = [r.as_dict() for r in results]
+    frames = sum(len(f) for _, f in selection)
+    typer.echo(f"{frames} frames of {len(selection)} sequence(s); scored: {rows[0].get('frames', 0)}")
+    typer.echo(comparison_table(rows))
+    if json_out:
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        json_out.write_text(json.dumps({"frames": frames, "methods": rows}, indent=1) + "\n")
+        typer.echo(f"wrote {json_out}")
+    if plots and rows[0].get("frames", 0):
+        for path in write_plots(results, selection, plots):
+            typer.echo(f"wrote {path}")
+    return results
+
+
+def write_plots(results: list[EvalResult], selection: Selection, folder: Path) -> list[Path]:
+    sequences = {seq.name: seq for seq, _ in selection}
+    first = results[0].records[len(results[0].records) // 2]
+    seq_name, stem = first.key.split("/")
+    seq = sequences[seq_name]
+    points = seq.scan([p.stem for p in seq.scans].index(stem))
+    radius = results[0].radius
+    return [
+        plotting.accuracy_by_category(results, folder / "accuracy_by_category.png"),
+        plotting.frame_top_view(results, points, folder / "frame_top_view.png", radius),
+        plotting.error_by_range(results, folder / "error_by_range.png", radius),
+    ]
