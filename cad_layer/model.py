@@ -20,6 +20,8 @@ from cad_layer.pillarize import PillarizedFrames
 
 MODEL_FORMAT = "cad-model/1"
 METADATA_FILE = "cad_model.json"
+# The pretrained default, shipped in the package's models/ folder (docs/training.md says how it was made).
+SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
 
 
 def _jit_load(path: Path, extra: dict, device: torch.device):

@@ -19,13 +19,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cad_layer.model import CADModel  # noqa: E402
+from cad_layer.model import SHIPPED_MODEL, CADModel  # noqa: E402
 from cad_train.data.kitti import resample_directions  # noqa: E402
 from cad_train.metrics import MetricAccumulator, markdown_table  # noqa: E402
 from cad_train.sim.generate import SequenceConfig, frame_stream  # noqa: E402
 from cad_train.sim.preview import draw_frame  # noqa: E402
 
-SHIPPED = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
+SHIPPED = SHIPPED_MODEL
 
 
 def run(out: Path, frames: int, seed: int, model_path: Path) -> dict:

@@ -6,6 +6,7 @@ import signal
 import socket
 import subprocess
 import time
+from pathlib import Path
 
 
 def free_port() -> int:
@@ -46,3 +47,64 @@ def roscore(timeout: float = 30.0):
         except subprocess.TimeoutExpired:
             os.killpg(process.pid, signal.SIGKILL)
             process.wait()
+
+
+def wait_for(predicate, timeout: float, what: str, poll: float = 0.2) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"timed out after {timeout:.0f} s waiting for {what}")
+        time.sleep(poll)
+
+
+def _stop(process: subprocess.Popen) -> int:
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGINT)
+    try:
+        return process.wait(timeout=15)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        return process.wait()
+
+
+@contextlib.contextmanager
+def node(env: dict, log_path, params: dict | None = None, ready: str = "waiting for sensor_msgs/PointCloud2"):
+    """`rosrun cad_layer cad_costmap_node` with private params; waits for `ready` in its log."""
+    args = [f"_{k}:={v}" for k, v in (params or {}).items()]
+    with open(log_path, "w") as log:
+        process = subprocess.Popen(
+            ["rosrun", "cad_layer", "cad_costmap_node", *args], env=env, stdout=log, stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )  # fmt: skip
+    try:
+        wait_for(lambda: ready in Path(log_path).read_text() or process.poll() is not None, 90, f"log {ready!r}")
+        yield process
+    finally:
+        _stop(process)
+
+
+@contextlib.contextmanager
+def record(env: dict, out, topics: list[str]):
+    """`rosbag record` of topics into out; waits until it subscribes to the first."""
+    process = subprocess.Popen(
+        ["rosbag", "record", "-q", "-O", str(out), *topics], env=env,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )  # fmt: skip
+
+    def subscribed() -> bool:
+        info = subprocess.run(["rostopic", "info", topics[0]], env=env, capture_output=True, text=True).stdout
+        return "record" in info.split("Subscribers:")[-1]
+
+    try:
+        wait_for(subscribed, 30, f"rosbag record to subscribe to {topics[0]}")
+        yield process
+    finally:
+        _stop(process)
+        wait_for(lambda: os.path.exists(out), 10, f"{out} to be written")
+
+
+def play(env: dict, bag, rate: float = 1.0, timeout: float = 120) -> None:
+    subprocess.run(
+        ["rosbag", "play", "-q", "--clock", "-r", str(rate), str(bag)], env=env, check=True, timeout=timeout,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip

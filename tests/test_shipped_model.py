@@ -1,14 +1,12 @@
 """The model shipped in models/ loads with this runtime and finds borders in an unseen world."""
 
-from pathlib import Path
-
 import numpy as np
 
-from cad_layer.model import CADModel
+from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.data.kitti import resample_directions
 from cad_train.sim.generate import SequenceConfig, frame_stream
 
-SHIPPED = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
+SHIPPED = SHIPPED_MODEL
 
 
 def test_shipped_model_loads_and_works_on_a_world_it_never_saw():

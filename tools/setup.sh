@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 VENV=build/venv
 APT_PACKAGES=(
   ros-core rosbash python3-rospy python3-rosbag python3-tf2-ros python3-sensor-msgs python3-nav-msgs
-  python3-geometry-msgs python3-visualization-msgs python3-roslaunch python3-rostest
+  python3-geometry-msgs python3-visualization-msgs python3-diagnostic-msgs python3-roslaunch python3-rostest
   libsensor-msgs-dev libnav-msgs-dev libpcl-dev libeigen3-dev
   python3-venv python3-dev cmake make g++ git
 )

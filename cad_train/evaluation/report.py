@@ -17,7 +17,7 @@ from pathlib import Path
 
 import torch
 
-from cad_layer.model import CADModel
+from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.config import CADConfig
 from cad_train.evaluation import studies
 from cad_train.evaluation.methods import make_method
@@ -27,7 +27,7 @@ from cad_train.evaluation.session import dataset_selection, write_plots
 from cad_train.evaluation.tune import tune
 
 log = logging.getLogger(__name__)
-SHIPPED = Path(__file__).resolve().parents[2] / "models" / "cad_cpu_sim.pt"
+SHIPPED = SHIPPED_MODEL
 BASELINES = ("height-band", "height-band-merged", "ground-fit")
 TUNE_STRIDE, STUDY_STRIDE = 10, 2
 

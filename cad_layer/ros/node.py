@@ -1,0 +1,222 @@
+"""cad_costmap_node: PointCloud2 + tf -> CAD rays as LaserScan, OccupancyGrid, border Marker.
+
+Thin on purpose: convert the message (C++ parser), look up poses with tf2, call CADRuntime,
+publish. Clouds wait in a one-slot mailbox, so a slow model drops old clouds instead of queueing.
+"""
+
+from __future__ import annotations
+
+import collections
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import rospy
+import tf2_ros
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Header
+
+from cad_layer import outputs
+from cad_layer.model import SHIPPED_MODEL, CADModel
+from cad_layer.pointcloud2 import pointcloud2_to_array
+from cad_layer.ros import messages
+from cad_layer.ros.params import NodeParams
+from cad_layer.ros.slot import LatestSlot
+from cad_layer.runtime import CADRuntime
+
+NAME = "cad_costmap_node"
+
+
+def resolve_model_path(path: str) -> Path:
+    return Path(path).expanduser() if path else SHIPPED_MODEL
+
+
+class CADCostmapNode:
+    def __init__(self, params: NodeParams):
+        self.p = params
+        model = CADModel.load(resolve_model_path(params.model_path), params.device)  # raises with the reason
+        self.runtime = CADRuntime(model, None if params.num_history < 0 else params.num_history)
+        self.grid = model.grid
+        self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
+        self.tf_listener = tf2_ros.TransformListener(self.tf)
+        self.scan_pub = rospy.Publisher("cad/scan", messages.LaserScan, queue_size=1)
+        self.grid_pub = (
+            rospy.Publisher("cad/grid", messages.OccupancyGrid, queue_size=1) if params.publish_grid else None
+        )
+        self.border_pub = (
+            rospy.Publisher("cad/border", messages.Marker, queue_size=1) if params.publish_border else None
+        )
+        self.diag_pub = rospy.Publisher("/diagnostics", messages.DiagnosticArray, queue_size=5)
+        self.cells, self.corner = outputs.grid_cells(params.grid_size, params.grid_resolution)
+        self.slot = LatestSlot()
+        self.latency_ms: collections.deque[float] = collections.deque(maxlen=200)
+        self.counts = collections.Counter()
+        self.last_stamp: float | None = None
+        self.stale_reported = False
+        self.lock = threading.Lock()
+        self.sub = rospy.Subscriber("points", PointCloud2, self.on_cloud, queue_size=1, buff_size=1 << 25)
+        self.log_start(model)
+
+    def log_start(self, model: CADModel) -> None:
+        rospy.loginfo("%s: parameters %s", NAME, self.p.model_dump())
+        rospy.loginfo(
+            "%s: model %s (%s, f=%d used of %d, %d x %d bins, R %.1f m); directions below confidence %.2f "
+            "are published unknown (NaN / -1)",
+            NAME, resolve_model_path(self.p.model_path), model.meta["fusion"], self.runtime.num_history,
+            model.num_frames - 1, self.grid.num_radial, self.grid.num_directions, self.grid.radius,
+            self.p.min_confidence,
+        )  # fmt: skip
+        rospy.loginfo(
+            "%s: waiting for sensor_msgs/PointCloud2 on %s and tf %s <- <cloud frame>",
+            NAME, self.sub.resolved_name, self.p.odom_frame,
+        )  # fmt: skip
+
+    # -- the loop ---------------------------------------------------------------------------
+    def spin(self) -> None:
+        next_diag = time.monotonic() + self.p.diagnostics_period
+        while not rospy.is_shutdown():
+            item = self.slot.take(timeout=0.05)
+            if item is not None:
+                self.stale_reported = False
+                self.process(*item)
+            elif self._input_stopped():
+                self._report_stale()
+            if time.monotonic() >= next_diag:
+                self.publish_diagnostics()
+                next_diag = time.monotonic() + self.p.diagnostics_period
+
+    def _input_stopped(self) -> bool:
+        last = self.slot.last_receipt
+        return last is not None and time.monotonic() - last > self.p.input_timeout
+
+    def _report_stale(self) -> None:
+        if not self.stale_reported:
+            rospy.logwarn(
+                "%s: no cloud on %s for %.1f s: publishing nothing until clouds return (outputs would be stale)",
+                NAME, self.sub.resolved_name, self.p.input_timeout,
+            )  # fmt: skip
+            self.stale_reported = True
+
+    # -- one cloud: converted and placed on arrival, inferred when the worker is free ---------------
+    def on_cloud(self, msg: PointCloud2) -> None:
+        received = time.monotonic()
+        frame = msg.header.frame_id.lstrip("/")
+        if not frame or (self.p.sensor_frame and frame != self.p.sensor_frame):
+            self.counts["wrong_frame"] += 1
+            rospy.logwarn_throttle(
+                5.0,
+                "%s: dropped a cloud in frame %r (expected %s)",
+                NAME,
+                frame,
+                self.p.sensor_frame or "a named frame",
+            )
+            return
+        try:
+            points = pointcloud2_to_array(msg)
+        except ValueError as error:
+            self.counts["malformed"] += 1
+            rospy.logwarn_throttle(5.0, "%s: dropped a malformed cloud: %s", NAME, error)
+            return
+        if not np.isfinite(points[:, :3]).all(axis=1).any():
+            self.counts["empty"] += 1
+            rospy.logwarn_throttle(5.0, "%s: empty or all-NaN cloud (%d points): nothing published", NAME, len(points))
+            return
+        stamp = msg.header.stamp.to_sec()
+        if self.last_stamp is not None and stamp < self.last_stamp:
+            self.tf.clear()  # a bag started again: its transforms start again too
+            rospy.logwarn(
+                "%s: time jumped back %.2f s (bag loop?): history and tf cleared", NAME, self.last_stamp - stamp
+            )
+        period = stamp - self.last_stamp if self.last_stamp is not None and stamp > self.last_stamp else 0.0
+        self.last_stamp = stamp
+        pose = self.lookup(self.p.odom_frame, frame, msg.header.stamp)
+        if pose is None:
+            self.counts["no_pose"] += 1
+            rospy.logwarn_throttle(
+                5.0, "%s: no tf %s <- %s at %.3f: single-frame prediction", NAME, self.p.odom_frame, frame, stamp
+            )
+        with self.lock:
+            self.runtime.push(stamp, points, pose)
+            inputs = self.runtime.inputs()
+        self.slot.put((msg.header, frame, period, inputs), received)
+
+    def process(self, item, received: float) -> None:
+        header, frame, period, inputs = item
+        if time.monotonic() - received > self.p.input_timeout:
+            self.counts["expired"] += 1  # waited longer than the input timeout: stale
+            return
+        result = self.runtime.predict(inputs)
+        if result.frames_used < self.runtime.num_history + 1:
+            self.counts["partial_history"] += 1
+        self.publish(header, frame, result, period)
+        self.latency_ms.append(1e3 * (time.monotonic() - received))
+        self.counts["published"] += 1
+
+    def lookup(self, target: str, source: str, stamp) -> np.ndarray | None:
+        try:
+            t = self.tf.lookup_transform(target, source, stamp, rospy.Duration(self.p.transform_tolerance))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+            return None
+        except tf2_ros.TransformException:
+            return None
+        return messages.transform_to_matrix(t.transform)
+
+    def publish(self, header: Header, frame: str, result, period: float) -> None:
+        known = outputs.known_mask(result.confidence, self.p.min_confidence)
+        radius = self.grid.radius
+        ranges = outputs.scan_ranges(result.depths, known, radius, self.p.use_inf)
+        out_header = Header(stamp=header.stamp, frame_id=frame)
+        self.scan_pub.publish(messages.laser_scan(out_header, ranges, result.confidence, radius, period))
+        if self.grid_pub is not None:
+            self.grid_pub.publish(self.grid_message(out_header, frame, result.depths, known))
+        if self.border_pub is not None:
+            xy = outputs.border_points(result.depths, known, radius)
+            self.border_pub.publish(messages.border_marker(out_header, xy))
+
+    def grid_message(self, header: Header, frame: str, depths: np.ndarray, known: np.ndarray):
+        """The window centred on base_frame (or the sensor when it cannot be placed)."""
+        grid_frame, cells = frame, self.cells
+        if self.p.base_frame and self.p.base_frame != frame:
+            base_to_sensor = self.lookup(frame, self.p.base_frame, header.stamp)
+            if base_to_sensor is None:
+                rospy.logwarn_throttle(5.0, "%s: no tf %s <- %s: cad/grid in %s", NAME, frame, self.p.base_frame, frame)
+            else:
+                grid_frame = self.p.base_frame
+                flat = np.concatenate([cells.reshape(-1, 2), np.zeros((cells[..., 0].size, 1))], axis=1)
+                cells = (flat @ base_to_sensor[:3, :3].T + base_to_sensor[:3, 3])[:, :2].reshape(cells.shape)
+        data = outputs.occupancy(depths, known, self.grid.radius, cells)
+        grid_header = Header(stamp=header.stamp, frame_id=grid_frame)
+        return messages.occupancy_grid(grid_header, data, self.p.grid_resolution, self.corner, header.stamp)
+
+    def publish_diagnostics(self) -> None:
+        lat = np.asarray(self.latency_ms)
+        stale = self._input_stopped()
+        level = messages.STALE if stale or self.slot.received == 0 else messages.OK
+        if not stale and (self.counts["no_pose"] or self.counts["malformed"]):
+            level = messages.WARN if level == messages.OK else level
+        message = "waiting for clouds" if self.slot.received == 0 else ("input stopped" if stale else "running")
+        values = {
+            "latency_ms_median": float(np.median(lat)) if lat.size else float("nan"),
+            "latency_ms_p95": float(np.percentile(lat, 95)) if lat.size else float("nan"),
+            "received": self.slot.received,
+            "dropped_while_busy": self.slot.dropped,
+            "time_jumps": self.runtime.time_jumps,
+            **dict(self.counts),
+        }
+        header = Header(stamp=rospy.Time.now())
+        self.diag_pub.publish(messages.diagnostics(header, f"{NAME}: {rospy.get_name()}", level, message, values))
+
+
+def main() -> None:
+    rospy.init_node(NAME)
+    try:
+        params = NodeParams.read(rospy.get_param)
+        node = CADCostmapNode(params)
+    except (ValueError, FileNotFoundError) as error:
+        rospy.logfatal("%s: cannot start: %s", NAME, error)
+        raise SystemExit(1) from None
+    worker = threading.Thread(target=node.spin, name="cad_inference", daemon=True)
+    worker.start()
+    rospy.spin()
+    worker.join(timeout=2.0)

@@ -1,0 +1,35 @@
+"""The node's parameters: every one read once, with its default, in this one place (and documented
+again in launch/cad_costmap.launch)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class NodeParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    model_path: str = Field("", description="exported model (.pt); empty: the shipped models/cad_cpu_sim.pt")
+    device: Literal["cpu", "cuda"] = "cpu"
+    num_history: int = Field(-1, ge=-1, description="history clouds fused; -1: the model's f")
+    odom_frame: str = Field("odom", min_length=1, description="fixed frame that places history clouds")
+    base_frame: str = Field("base_link", description="frame of cad/grid; empty: the cloud's frame")
+    sensor_frame: str = Field("", description="accept clouds only in this frame; empty: any frame")
+    transform_tolerance: float = Field(0.1, ge=0, description="s to wait for tf at a cloud's stamp")
+    use_inf: bool = Field(True, description="free-to-R directions as +inf (REP 117), else range_max")
+    min_confidence: float = Field(0.0, ge=0, le=1, description="below: the direction is published unknown")
+    grid_size: float = Field(30.0, gt=0, description="m, side of the rolling cad/grid window")
+    grid_resolution: float = Field(0.1, gt=0, description="m per cell of cad/grid")
+    publish_grid: bool = True
+    publish_border: bool = True
+    input_timeout: float = Field(1.0, gt=0, description="s without a cloud before the node says outputs stopped")
+    diagnostics_period: float = Field(1.0, gt=0, description="s between /diagnostics summaries")
+
+    @classmethod
+    def read(cls, get_param: Callable[[str, object], object]) -> NodeParams:
+        """From a `rospy.get_param`-like function of (private name, default)."""
+        defaults = cls().model_dump()
+        return cls(**{name: get_param(f"~{name}", default) for name, default in defaults.items()})

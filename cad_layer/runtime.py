@@ -1,0 +1,81 @@
+"""The obstacle layer's core loop without ROS: keep the last f clouds with their poses, run the
+model on what can be placed, and say what was used. The ROS node only converts and publishes.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from cad_layer.model import CADModel
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class RayResult:
+    depths: np.ndarray  # (N_phi,) metres, in the current cloud's sensor frame
+    confidence: np.ndarray  # (N_phi,) max probability
+    frames_used: int  # the current cloud plus the history frames that could be placed
+    inference_ms: float
+
+
+@dataclass
+class _Frame:
+    stamp: float
+    points: np.ndarray
+    pose: np.ndarray | None  # sensor -> odom, None when no transform was found
+
+
+class CADRuntime:
+    """Feeds clouds to a CADModel with their history.
+
+    `push(stamp, points, pose)` every cloud as it arrives (cheap), `predict()` on the newest when
+    there is time: the history stays the consecutive clouds the model was trained on, even when
+    inference skips some. `pose` is the cloud's sensor -> odom transform, or None when tf could not
+    place it. History frames without a pose are left out; with no pose for the newest cloud the
+    model runs on it alone (single frame). A stamp earlier than the last clears the history (a bag
+    started again)."""
+
+    def __init__(self, model: CADModel, num_history: int | None = None):
+        available = model.num_frames - 1
+        if num_history is not None and not 0 <= num_history <= available:
+            raise ValueError(f"num_history must be within 0..{available} (the model's f), got {num_history}")
+        self.model = model
+        self.num_history = available if num_history is None else num_history
+        self.frames: deque[_Frame] = deque(maxlen=self.num_history + 1)  # newest first
+        self.time_jumps = 0
+
+    def clear(self) -> None:
+        self.frames.clear()
+
+    def push(self, stamp: float, points: np.ndarray, pose: np.ndarray | None) -> None:
+        if self.frames and stamp < self.frames[0].stamp:
+            log.warning("time jumped back %.3f s (bag loop?): history cleared", self.frames[0].stamp - stamp)
+            self.frames.clear()
+            self.time_jumps += 1
+        self.frames.appendleft(_Frame(stamp, points, pose))
+
+    def inputs(self) -> tuple[list[np.ndarray], list[np.ndarray], float]:
+        """(frames, poses, stamp) for the newest cloud: itself and its history frames that are placed."""
+        if not self.frames:
+            raise ValueError("no cloud pushed yet")
+        newest = self.frames[0]
+        if newest.pose is None:
+            return [newest.points], [np.eye(4)], newest.stamp
+        placed = [f for f in self.frames if f.pose is not None]
+        return [f.points for f in placed], [f.pose for f in placed], newest.stamp
+
+    def predict(self, inputs: tuple[list[np.ndarray], list[np.ndarray], float] | None = None) -> RayResult:
+        frames, poses, _ = inputs or self.inputs()
+        start = time.perf_counter()
+        depths, confidence = self.model.infer(frames, poses)
+        return RayResult(depths, confidence, len(frames), 1e3 * (time.perf_counter() - start))
+
+    def step(self, stamp: float, points: np.ndarray, pose: np.ndarray | None) -> RayResult:
+        self.push(stamp, points, pose)
+        return self.predict()

@@ -1,0 +1,183 @@
+"""cad_costmap_node against a real roscore (Debian's ROS 1), a generated bag and rosbag play/record.
+
+One node run plays malformed clouds and then the bag, and is recorded; the tests below read that
+recording. Further runs: a bag without /tf (single-frame fallback) and models that must not load.
+"""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rosbags.rosbag1 import Reader, Writer
+
+from cad_layer.labels import read_depths
+from cad_layer.model import SHIPPED_MODEL, CADModel
+from cad_layer.outputs import FREE, OCCUPIED, UNKNOWN
+from cad_train.sim.bag import typestore
+from cad_train.sim.generate import SequenceConfig, generate_sequence
+from tests.ros_master import node, play, record, roscore
+
+pytestmark = pytest.mark.ros
+FRAMES = 16
+TOPICS = ["/cad/scan", "/cad/grid", "/cad/border", "/diagnostics", "/points"]
+
+
+def read_topic(bag, topic):
+    store = typestore()
+    with Reader(bag) as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        return [store.deserialize_ros1(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
+
+
+def stamp(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def drop_tf(src, dst):
+    """The bag without /tf: no cloud can be placed in odom."""
+    store = typestore()
+    with Reader(src) as reader, Writer(dst) as writer:
+        out = {}
+        for c in reader.connections:
+            if c.topic != "/tf":
+                latching = int(c.topic == "/tf_static")
+                out[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=store, latching=latching)
+        for c, t, raw in reader.messages():
+            if c.id in out:
+                writer.write(out[c.id], t, raw)
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ros_node")
+    bag = root / "street.bag"
+    generate_sequence(SequenceConfig(scenario="street", frames=FRAMES, seed=7, sequence="s"), root / "data", bag)
+    return root, bag
+
+
+@pytest.fixture(scope="module")
+def played(world):
+    root, bag = world
+    with roscore() as env:
+        subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
+        with node(env, root / "node.log"), record(env, root / "out.bag", TOPICS):
+            bad = subprocess.run(
+                [sys.executable, "tests/ros_bad_clouds.py"], env=env, capture_output=True, text=True, timeout=60
+            )
+            assert bad.returncode == 0, bad.stderr
+            play(env, bag, rate=0.5)
+            subprocess.run(["sleep", "2.5"], check=True)  # longer than input_timeout: outputs must stop
+    return root, bag, root / "out.bag", (root / "node.log").read_text()
+
+
+def test_scans_match_offline_predictions_for_the_same_frames(played, tmp_path):
+    root, bag, out, _ = played
+    predictions = tmp_path / "pred"
+    subprocess.run(
+        ["cad-eval", "bag", str(bag), "--method", str(SHIPPED_MODEL), "--save-predictions", str(predictions)],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    clouds = [stamp(m) for m in read_topic(bag, "/points")]
+    scans = read_topic(out, "/cad/scan")
+    model = CADModel.load(SHIPPED_MODEL)
+    n, radius = model.grid.num_directions, model.grid.radius
+    assert len(scans) >= 3  # how many depends on this machine: the newest cloud wins, others drop
+    for scan in scans:
+        assert len(scan.ranges) == n and scan.header.frame_id == "lidar"
+        assert scan.angle_min == pytest.approx(-np.pi + np.pi / n, abs=1e-6)
+        assert scan.angle_increment == pytest.approx(2 * np.pi / n, abs=1e-7)
+        assert scan.range_max == pytest.approx(radius)
+        frame = clouds.index(stamp(scan))
+        offline = read_depths(predictions / "cad_cpu_sim" / "street" / f"{frame:06d}.data")
+        ranges = np.asarray(scan.ranges, np.float64)
+        assert np.isinf(ranges).sum() == (offline >= radius - 1e-6).sum()  # free to R -> +inf (REP 117)
+        agree = np.isclose(np.minimum(ranges, radius), offline, atol=1e-4)
+        assert agree.mean() >= 0.99, f"frame {frame}: {agree.mean():.3f} of the rays agree"
+
+
+def test_the_grid_agrees_with_the_scan(played):
+    _, _, out, _ = played
+    scans = {stamp(m): m for m in read_topic(out, "/cad/scan")}
+    grids = read_topic(out, "/cad/grid")
+    assert grids and all(g.header.frame_id == "base_link" for g in grids)
+    grid = grids[len(grids) // 2]
+    scan = scans[stamp(grid)]
+    data = np.asarray(grid.data, np.int8).reshape(grid.info.height, grid.info.width)
+    res, corner = grid.info.resolution, grid.info.origin.position.x
+
+    def cell(x, y):  # base_link == lidar in x, y (the sensor sits straight above base_link)
+        return data[int((y - corner) // res), int((x - corner) // res)]
+
+    checked = 0
+    for j, r in enumerate(scan.ranges):
+        angle = scan.angle_min + j * scan.angle_increment
+        direction = np.array([np.cos(angle), np.sin(angle)])
+        if np.isfinite(r) and 1.0 < r < scan.range_max - 1.0:
+            assert cell(*(direction * (r - 0.4))) == FREE
+            assert cell(*(direction * (r + 0.4))) == OCCUPIED
+            checked += 1
+        elif np.isinf(r):
+            assert cell(*(direction * (scan.range_max - 0.4))) == FREE
+        beyond = direction * (scan.range_max + 0.5)
+        if np.abs(beyond).max() < -corner - res:  # the window's corners lie beyond R
+            assert cell(*beyond) == UNKNOWN
+    assert checked > 10
+
+
+def test_malformed_clouds_are_logged_and_survived(played):
+    _, _, out, log = played
+    assert "dropped a malformed cloud" in log
+    assert "empty or all-NaN cloud" in log
+    assert "dropped a cloud in frame ''" in log
+    assert len(read_topic(out, "/cad/scan")) > 0  # the good clouds after them were processed
+    last = read_topic(out, "/diagnostics")[-1].status[0]
+    values = {kv.key: kv.value for kv in last.values}
+    assert int(values["malformed"]) == 2 and int(values["empty"]) == 2 and int(values["wrong_frame"]) == 1
+    assert "Traceback" not in log
+
+
+def test_a_stop_of_the_input_stops_the_output(played):
+    _, bag, out, log = played
+    assert "no cloud on /points for 1.0 s: publishing nothing" in log
+    scans, clouds = read_topic(out, "/cad/scan"), [stamp(m) for m in read_topic(bag, "/points")]
+    assert len(scans) <= len(clouds) and stamp(scans[-1]) <= clouds[-1]
+    last = read_topic(out, "/diagnostics")[-1].status[0]
+    assert last.message == "input stopped"
+    values = {kv.key: float(kv.value) for kv in last.values}
+    assert values["latency_ms_median"] > 0 and values["published"] == len(scans)
+
+
+def test_missing_transforms_degrade_to_single_frame_without_stopping(world, tmp_path):
+    _, bag = world
+    no_tf = tmp_path / "no_tf.bag"
+    drop_tf(bag, no_tf)
+    with roscore() as env:
+        subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
+        with node(env, tmp_path / "node.log", {"transform_tolerance": 0.05}), record(env, tmp_path / "o.bag", TOPICS):
+            play(env, no_tf, rate=0.5)
+    log = (tmp_path / "node.log").read_text()
+    assert "no tf odom <- lidar" in log and "single-frame prediction" in log
+    scans = read_topic(tmp_path / "o.bag", "/cad/scan")
+    assert len(scans) >= 3
+    model = CADModel.load(SHIPPED_MODEL)
+    from cad_layer import pointcloud2_to_array
+
+    clouds = {stamp(m): m for m in read_topic(no_tf, "/points")}
+    scan = scans[-1]
+    single, _ = model.infer([pointcloud2_to_array(clouds[stamp(scan)])], [np.eye(4)])
+    ranges = np.minimum(np.asarray(scan.ranges, np.float64), model.grid.radius)
+    assert np.isclose(ranges, single, atol=1e-4).mean() >= 0.99
+
+
+@pytest.mark.parametrize(
+    "bad, message", [("/nonexistent/model.pt", "no model file at"), ("package.xml", "is not a TorchScript CAD model")]
+)
+def test_a_missing_or_foreign_model_refuses_to_start(tmp_path, bad, message):
+    with roscore() as env:
+        run = subprocess.run(
+            ["rosrun", "cad_layer", "cad_costmap_node", f"_model_path:={bad}"],
+            env=env, capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+    assert run.returncode == 1
+    assert "cannot start" in run.stdout + run.stderr and message in run.stdout + run.stderr
