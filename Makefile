@@ -27,6 +27,7 @@ bench: setup  ## benchmarks; figures go to docs/benchmarks.md by hand
 	$(PY) -m benchmarks.bench_pillarize
 	$(PY) -m benchmarks.bench_raycast
 	$(PY) -m benchmarks.bench_train
+	$(PY) -m benchmarks.bench_node_latency
 
 sanitize: setup  ## the native tests and the Python tests of the native code under ASan + UBSan
 	bash tools/sanitize.sh

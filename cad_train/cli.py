@@ -49,6 +49,7 @@ def fit(
     unlabeled: Annotated[list[Path], typer.Option(help="Unlabelled dataset folder or ROS 1 bag; repeatable.")] = [],  # noqa: B006
     device: Annotated[str, typer.Option(help="cpu or cuda.")] = "cpu",
     resume: Annotated[bool, typer.Option(help="Continue from out/checkpoints/last.pt.")] = False,
+    init: Annotated[Path | None, typer.Option(help="Start from this checkpoint's weights (fine-tune).")] = None,
     labeled_fraction: Annotated[float | None, typer.Option(help="Keep labels of this share of frames.")] = None,
     labeled_frames: Annotated[Path | None, typer.Option(help="File of sequence/frame keys that keep labels.")] = None,
     epochs: Annotated[int | None, typer.Option(help="Override the config's epochs.")] = None,
@@ -81,7 +82,7 @@ def fit(
             data, folders, cfg.train.labeled_fraction, keys, cfg.train.frame_stride, cfg.train.seed, not labeled_only
         )
         summary = {"data": [str(p) for p in data], "unlabeled": [str(p) for p in unlabeled]}
-        best = run_fit(cfg, train_refs, val_refs, out, device, resume, summary)
+        best = run_fit(cfg, train_refs, val_refs, out, device, resume, summary, init)
     except (ValidationError, ValueError, FileNotFoundError) as error:
         fail(error)
     typer.echo(f"best checkpoint: {best}")

@@ -172,8 +172,10 @@ def fit(
     device_name: str = "cpu",
     resume: bool = False,
     data_summary: dict | None = None,
+    init: Path | None = None,
 ) -> Path:
-    """Trains, validating each epoch; returns the best checkpoint's path."""
+    """Trains, validating each epoch; returns the best checkpoint's path. `init`: start from the
+    weights of another checkpoint of the same architecture (fine-tuning), with a fresh schedule."""
     rank, world, device = _init_distributed(device_name)
     torch.manual_seed(cfg.train.seed)
     grid = cfg.grid.spec()
@@ -189,7 +191,15 @@ def fit(
         make_loader(CADDataset(val_refs, grid, cfg.model.num_history), cfg, shuffle=False) if val_refs else None
     )
 
-    model = CADNet(cfg.grid, cfg.model).to(device)
+    model = CADNet(cfg.grid, cfg.model)
+    if init is not None:
+        state = torch.load(init, map_location="cpu", weights_only=False)
+        try:
+            model.load_state_dict(state["model"])
+        except (KeyError, RuntimeError) as error:
+            raise ValueError(f"{init}: not a checkpoint of this model configuration ({error})") from None
+        log.info("weights from %s", init)
+    model = model.to(device)
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(
             model, device_ids=[device.index] if device.type == "cuda" else None
@@ -204,6 +214,7 @@ def fit(
         "train_samples": len(train_refs),
         "val_samples": len(val_refs),
         "labeled_train_samples": sum(r.labeled for r in train_refs),
+        **({"init": Path(init).name} if init else {}),
     }
     start_epoch, best = 0, float("inf")
     if resume and (checkpoints / "last.pt").exists():

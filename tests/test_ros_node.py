@@ -14,24 +14,14 @@ from rosbags.rosbag1 import Reader, Writer
 from cad_layer.labels import read_depths
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.outputs import FREE, OCCUPIED, UNKNOWN
+from cad_layer.ros.processes import node, play, record, roscore
+from cad_train.data.bags import read_messages, stamp_ns
 from cad_train.sim.bag import typestore
 from cad_train.sim.generate import SequenceConfig, generate_sequence
-from tests.ros_master import node, play, record, roscore
 
 pytestmark = pytest.mark.ros
 FRAMES = 16
 TOPICS = ["/cad/scan", "/cad/grid", "/cad/border", "/diagnostics", "/points"]
-
-
-def read_topic(bag, topic):
-    store = typestore()
-    with Reader(bag) as reader:
-        connections = [c for c in reader.connections if c.topic == topic]
-        return [store.deserialize_ros1(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
-
-
-def stamp(msg) -> int:
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 def drop_tf(src, dst):
@@ -78,8 +68,8 @@ def test_scans_match_offline_predictions_for_the_same_frames(played, tmp_path):
         ["cad-eval", "bag", str(bag), "--method", str(SHIPPED_MODEL), "--save-predictions", str(predictions)],
         check=True, capture_output=True,
     )  # fmt: skip
-    clouds = [stamp(m) for m in read_topic(bag, "/points")]
-    scans = read_topic(out, "/cad/scan")
+    clouds = [stamp_ns(m) for m in read_messages(bag, "/points")]
+    scans = read_messages(out, "/cad/scan")
     model = CADModel.load(SHIPPED_MODEL)
     n, radius = model.grid.num_directions, model.grid.radius
     assert len(scans) >= 3  # how many depends on this machine: the newest cloud wins, others drop
@@ -88,7 +78,7 @@ def test_scans_match_offline_predictions_for_the_same_frames(played, tmp_path):
         assert scan.angle_min == pytest.approx(-np.pi + np.pi / n, abs=1e-6)
         assert scan.angle_increment == pytest.approx(2 * np.pi / n, abs=1e-7)
         assert scan.range_max == pytest.approx(radius)
-        frame = clouds.index(stamp(scan))
+        frame = clouds.index(stamp_ns(scan))
         offline = read_depths(predictions / "cad_cpu_sim" / "street" / f"{frame:06d}.data")
         ranges = np.asarray(scan.ranges, np.float64)
         assert np.isinf(ranges).sum() == (offline >= radius - 1e-6).sum()  # free to R -> +inf (REP 117)
@@ -98,11 +88,11 @@ def test_scans_match_offline_predictions_for_the_same_frames(played, tmp_path):
 
 def test_the_grid_agrees_with_the_scan(played):
     _, _, out, _ = played
-    scans = {stamp(m): m for m in read_topic(out, "/cad/scan")}
-    grids = read_topic(out, "/cad/grid")
+    scans = {stamp_ns(m): m for m in read_messages(out, "/cad/scan")}
+    grids = read_messages(out, "/cad/grid")
     assert grids and all(g.header.frame_id == "base_link" for g in grids)
     grid = grids[len(grids) // 2]
-    scan = scans[stamp(grid)]
+    scan = scans[stamp_ns(grid)]
     data = np.asarray(grid.data, np.int8).reshape(grid.info.height, grid.info.width)
     res, corner = grid.info.resolution, grid.info.origin.position.x
 
@@ -130,8 +120,8 @@ def test_malformed_clouds_are_logged_and_survived(played):
     assert "dropped a malformed cloud" in log
     assert "empty or all-NaN cloud" in log
     assert "dropped a cloud in frame ''" in log
-    assert len(read_topic(out, "/cad/scan")) > 0  # the good clouds after them were processed
-    last = read_topic(out, "/diagnostics")[-1].status[0]
+    assert len(read_messages(out, "/cad/scan")) > 0  # the good clouds after them were processed
+    last = read_messages(out, "/diagnostics")[-1].status[0]
     values = {kv.key: kv.value for kv in last.values}
     assert int(values["malformed"]) == 2 and int(values["empty"]) == 2 and int(values["wrong_frame"]) == 1
     assert "Traceback" not in log
@@ -140,9 +130,9 @@ def test_malformed_clouds_are_logged_and_survived(played):
 def test_a_stop_of_the_input_stops_the_output(played):
     _, bag, out, log = played
     assert "no cloud on /points for 1.0 s: publishing nothing" in log
-    scans, clouds = read_topic(out, "/cad/scan"), [stamp(m) for m in read_topic(bag, "/points")]
-    assert len(scans) <= len(clouds) and stamp(scans[-1]) <= clouds[-1]
-    last = read_topic(out, "/diagnostics")[-1].status[0]
+    scans, clouds = read_messages(out, "/cad/scan"), [stamp_ns(m) for m in read_messages(bag, "/points")]
+    assert len(scans) <= len(clouds) and stamp_ns(scans[-1]) <= clouds[-1]
+    last = read_messages(out, "/diagnostics")[-1].status[0]
     assert last.message == "input stopped"
     values = {kv.key: float(kv.value) for kv in last.values}
     assert values["latency_ms_median"] > 0 and values["published"] == len(scans)
@@ -158,14 +148,14 @@ def test_missing_transforms_degrade_to_single_frame_without_stopping(world, tmp_
             play(env, no_tf, rate=0.5)
     log = (tmp_path / "node.log").read_text()
     assert "no tf odom <- lidar" in log and "single-frame prediction" in log
-    scans = read_topic(tmp_path / "o.bag", "/cad/scan")
+    scans = read_messages(tmp_path / "o.bag", "/cad/scan")
     assert len(scans) >= 3
     model = CADModel.load(SHIPPED_MODEL)
     from cad_layer import pointcloud2_to_array
 
-    clouds = {stamp(m): m for m in read_topic(no_tf, "/points")}
+    clouds = {stamp_ns(m): m for m in read_messages(no_tf, "/points")}
     scan = scans[-1]
-    single, _ = model.infer([pointcloud2_to_array(clouds[stamp(scan)])], [np.eye(4)])
+    single, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scan)])], [np.eye(4)])
     ranges = np.minimum(np.asarray(scan.ranges, np.float64), model.grid.radius)
     assert np.isclose(ranges, single, atol=1e-4).mean() >= 0.99
 

@@ -1,6 +1,10 @@
 """The model shipped in models/ loads with this runtime and finds borders in an unseen world."""
 
+import os
+import subprocess
+
 import numpy as np
+import pytest
 
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.data.kitti import resample_directions
@@ -25,10 +29,15 @@ def test_shipped_model_loads_and_works_on_a_world_it_never_saw():
     assert accuracy > 0.7, accuracy
 
 
-def test_demo_writes_a_report_and_a_picture(tmp_path):
+@pytest.mark.ros
+def test_demo_plays_a_bag_through_the_node_and_leaves_no_process_behind(tmp_path):
     from cad_train.demo import run
 
-    scores = run(tmp_path, frames=6, seed=3, model_path=SHIPPED)
+    row = run(tmp_path, frames=8, seed=3, model_path=SHIPPED, rate=0.5)
     report = (tmp_path / "report.md").read_text()
-    assert "| total | 1152 |" in report and 0 <= scores["total_accuracy"] <= 1
+    assert "| cad_costmap_node |" in report and "| height-band |" in report
+    assert 0 <= row["total_accuracy"] <= 1 and row["frames"] >= 1
+    assert int(row["node"]["received"]) == 8
     assert (tmp_path / "frame.png").read_bytes()[:4] == b"\x89PNG"
+    children = subprocess.run(["pgrep", "-P", str(os.getpid())], capture_output=True, text=True).stdout.split()
+    assert children == []

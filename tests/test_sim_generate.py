@@ -11,10 +11,10 @@ from rosbags.rosbag1 import Reader
 
 from cad_layer import pointcloud2_to_array
 from cad_layer.labels import CATEGORY_NAMES, read_depths
+from cad_layer.ros.processes import roscore
 from cad_train.sim.bag import GROUND_TRUTH_TOPIC, POINTS_TOPIC, typestore
 from cad_train.sim.benchmark_set import load_benchmark_set
 from cad_train.sim.generate import SequenceConfig, generate_sequence
-from tests.ros_master import roscore
 
 CONFIG = SequenceConfig(scenario="street", frames=4, seed=11, sensor="vlp16")
 

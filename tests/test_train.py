@@ -13,11 +13,11 @@ import torch
 from cad_layer import pillarize
 from cad_layer.decode import decode
 from cad_layer.model import METADATA_FILE, CADModel
+from cad_layer.ros.processes import free_port
 from cad_train.data.kitti import find_sequences, resample_directions
 from cad_train.data.selection import select
 from cad_train.export import export, load_checkpoint, script
 from cad_train.train import fit
-from tests.ros_master import free_port
 from tests.tiny import tiny_config, tiny_dataset, write_config
 
 CLI = [sys.executable, "-m", "cad_train"]
@@ -280,3 +280,21 @@ def test_benchmark_set_splits_and_its_unlabelled_sequences(tmp_path):
     assert {r.sequence.name for r in val} == {"va"}
     labelled_only, _ = select([tmp_path], [], include_unlabeled=False)
     assert {r.sequence.name for r in labelled_only} == {"tr"}
+
+
+def test_fit_can_start_from_another_checkpoints_weights(tmp_path):
+    data = tiny_dataset(tmp_path / "data", frames=6)
+    cfg = tiny_config(train={"epochs": 1})
+    first = fit(cfg, *select([data.parent.parent], []), tmp_path / "a")
+    frozen = tiny_config(train={"epochs": 1, "lr": 1e-12})  # so small that the weights stay put
+    second = fit(frozen, *select([data.parent.parent], []), tmp_path / "b", init=first)
+    a, b = torch.load(first, weights_only=False)["model"], torch.load(second, weights_only=False)["model"]
+    assert all(
+        torch.allclose(a[k].float(), b[k].float(), atol=1e-6)
+        for k in a
+        if "running_" not in k and "num_batches" not in k
+    )
+    assert torch.load(second, weights_only=False)["data"]["init"] == first.name
+    other = tiny_config(model={"unet_channels": 8})
+    with pytest.raises(ValueError, match="not a checkpoint of this model configuration"):
+        fit(other, *select([data.parent.parent], []), tmp_path / "c", init=first)

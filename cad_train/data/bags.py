@@ -154,3 +154,15 @@ def _write_truth(folder: Path, name: str, depths: np.ndarray, categories: np.nda
     folder.mkdir(exist_ok=True)
     write_depths(folder / f"{name}.data", depths)
     categories.tofile(folder / f"{name}.category")
+
+
+def read_messages(bag: str | Path, topic: str) -> list:
+    """Every message of one topic, deserialized with rosbags (an empty list when the topic is absent)."""
+    store = typestore()
+    with Reader(Path(bag)) as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        return [store.deserialize_ros1(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
+
+
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec

@@ -1,4 +1,6 @@
-"""A real ROS master (Debian's roscore) on a free loopback port, for tests that need one."""
+"""ROS 1 processes for the demo, the benchmarks and the tests: a fresh roscore on a free loopback
+port, the node under rosrun, rosbag record and play. Subprocesses only; nothing here imports rospy,
+so one Python process can use several masters one after another."""
 
 import contextlib
 import os
