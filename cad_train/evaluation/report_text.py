@@ -42,9 +42,9 @@ DIFFERENCES = """## Where and why our numbers differ from the paper's
 
 - **Model size and schedule.** The paper trains its full network (R 15 m, 128 x 384 bins) for 400
   epochs on a GPU. Every model here uses the CPU preset (`config/cpu.yaml`: 64 x 192 bins, narrower
-  channels, 16 epochs for the shipped model and fewer for the study models, see above) on two CPU
-  cores. A radial bin is 0.23 m instead of 0.12 m, so the MAE over correct directions cannot get
-  near the paper's 0.05 m: half a bin alone is 0.12 m.
+  channels, tens of epochs for the shipped model and 8 for each study model) on two CPU cores.
+  Accuracy and MAE are therefore well below the paper's; the MAE over correct directions is not,
+  since it mostly measures where inside its 0.23 m bin a border falls.
 - **Data.** The paper's SIM is a Gazebo world with its own sensor; ours is `cad-sim`'s benchmark set
   (VLP-16, five scenario families) with exact ground truth. The paper's ablation and
   semi-supervised tables are on KITTI; ours are on the synthetic set, with groups A (street, canal)
@@ -53,6 +53,11 @@ DIFFERENCES = """## Where and why our numbers differ from the paper's
 - **Study budgets.** The ablation and semi-supervised models are small budgets by design (the whole
   report must be regenerable on a laptop CPU). Differences between rows smaller than the spread
   one would see across seeds should not be read as findings; one seed per row was run.
+- **Semi-supervised.** The paper's gain from unlabelled data (lower MAE, higher confidence) does
+  not show at these budgets: with a quarter of a group's labelled frames and 8 epochs the
+  unlabelled terms (entropy and variance, lambda 0.5) pull the predictions before the labelled
+  term has shaped them. docs/training.md records the same at other sizes and lambdas, and what we
+  would try next; the shipped model is trained on labelled data only.
 - **Free directions.** The paper reports thin, dynamic, negative, others and total; we add free
   (directions whose ground truth is R), where the geometric baselines are strong.
 - **IHD** uses the same four history frames for every method (the paper's f = 4), so single-frame
