@@ -7,6 +7,7 @@ import os
 import signal
 import socket
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -17,12 +18,25 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+PACKAGE_ROOT = Path(__file__).resolve().parents[2]  # the folder with package.xml
+
+
+def package_env(base) -> dict:
+    """`base` with this package on ROS_PACKAGE_PATH and this interpreter's bin first on PATH, so that
+    rosrun finds the node and its `#!/usr/bin/env python3` is the interpreter that has torch."""
+    env = dict(base)
+    paths = [p for p in env.get("ROS_PACKAGE_PATH", "").split(":") if p]
+    env["ROS_PACKAGE_PATH"] = ":".join([str(PACKAGE_ROOT), *(p for p in paths if p != str(PACKAGE_ROOT))])
+    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
+    return env
+
+
 @contextlib.contextmanager
 def roscore(timeout: float = 30.0):
     """Yields an environment (dict) whose ROS_MASTER_URI points at a fresh master; stops it after."""
     port = free_port()
     env = dict(
-        os.environ,
+        package_env(os.environ),
         ROS_MASTER_URI=f"http://127.0.0.1:{port}",
         ROS_IP="127.0.0.1",
         ROS_HOME=os.environ.get("ROS_HOME", "/tmp/cad_layer_ros_home"),
@@ -80,6 +94,9 @@ def node(env: dict, log_path, params: dict | None = None, ready: str = "waiting 
         )  # fmt: skip
     try:
         wait_for(lambda: ready in Path(log_path).read_text() or process.poll() is not None, 90, f"log {ready!r}")
+        if process.poll() is not None:
+            tail = Path(log_path).read_text().strip().splitlines()[-3:]
+            raise RuntimeError(f"cad_costmap_node exited ({process.returncode}): " + " | ".join(tail))
         yield process
     finally:
         _stop(process)
@@ -105,8 +122,10 @@ def record(env: dict, out, topics: list[str]):
         wait_for(lambda: os.path.exists(out), 10, f"{out} to be written")
 
 
-def play(env: dict, bag, rate: float = 1.0, timeout: float = 120) -> None:
+def play(env: dict, bag, rate: float = 1.0, timeout: float = 120, delay: float = 1.0) -> None:
+    """`rosbag play --clock`; `delay` s after advertising, so that subscribers connect before the
+    first message (without it the first cloud is often lost)."""
     subprocess.run(
-        ["rosbag", "play", "-q", "--clock", "-r", str(rate), str(bag)], env=env, check=True, timeout=timeout,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        ["rosbag", "play", "-q", "--clock", "-d", str(delay), "-r", str(rate), str(bag)], env=env, check=True,
+        timeout=timeout, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
