@@ -1,5 +1,6 @@
 """The shipped launch files, costmap YAML and RViz config agree with the node they configure."""
 
+import os
 import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -8,13 +9,15 @@ import pytest
 import yaml
 
 from cad_layer.ros.params import NodeParams
+from cad_layer.ros.processes import package_env
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def dump_params(*args) -> dict:
-    out = subprocess.run(["roslaunch", "--dump-params", *args], capture_output=True, text=True, check=True).stdout
-    return yaml.safe_load(out)
+    env = package_env(os.environ)  # $(find cad_layer) in playback.launch
+    out = subprocess.run(["roslaunch", "--dump-params", *args], capture_output=True, text=True, check=True, env=env)
+    return yaml.safe_load(out.stdout)
 
 
 @pytest.mark.ros

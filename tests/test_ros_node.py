@@ -65,7 +65,8 @@ def test_scans_match_offline_predictions_for_the_same_frames(played, tmp_path):
     root, bag, out, _ = played
     predictions = tmp_path / "pred"
     subprocess.run(
-        ["cad-eval", "bag", str(bag), "--method", str(SHIPPED_MODEL), "--save-predictions", str(predictions)],
+        [sys.executable, "-m", "cad_train.evaluation.cli", "bag", str(bag), "--method", str(SHIPPED_MODEL),
+         "--save-predictions", str(predictions)],
         check=True, capture_output=True,
     )  # fmt: skip
     clouds = [stamp_ns(m) for m in read_messages(bag, "/points")]
