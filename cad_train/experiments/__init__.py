@@ -1,1 +1,0 @@
-"""Experiments whose results go into docs/ (each rerunnable with one command)."""
