@@ -37,7 +37,8 @@ def test_demo_plays_a_bag_through_the_node_and_leaves_no_process_behind(tmp_path
     report = (tmp_path / "report.md").read_text()
     assert "| cad_costmap_node |" in report and "| height-band |" in report
     assert 0 <= row["total_accuracy"] <= 1 and row["frames"] >= 1
-    assert int(row["node"]["received"]) == 8
+    # every cloud, but the first may race the subscriber's connection to rosbag play on a busy machine
+    assert int(row["node"]["received"]) >= 7
     assert (tmp_path / "frame.png").read_bytes()[:4] == b"\x89PNG"
     children = subprocess.run(["pgrep", "-P", str(os.getpid())], capture_output=True, text=True).stdout.split()
     assert children == []

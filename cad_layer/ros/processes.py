@@ -122,7 +122,7 @@ def record(env: dict, out, topics: list[str]):
         wait_for(lambda: os.path.exists(out), 10, f"{out} to be written")
 
 
-def play(env: dict, bag, rate: float = 1.0, timeout: float = 120, delay: float = 1.0) -> None:
+def play(env: dict, bag, rate: float = 1.0, timeout: float = 120, delay: float = 2.0) -> None:
     """`rosbag play --clock`; `delay` s after advertising, so that subscribers connect before the
     first message (without it the first cloud is often lost)."""
     subprocess.run(
