@@ -79,7 +79,11 @@ class CADCostmapNode:
             item = self.slot.take(timeout=0.05)
             if item is not None:
                 self.stale_reported = False
-                self.process(*item)
+                try:
+                    self.process(*item)
+                except Exception as error:  # a bad frame must not stop the worker: log it, go on
+                    self.counts["failed"] += 1
+                    rospy.logerr_throttle(5.0, "%s: inference failed, frame dropped: %r", NAME, error)
             elif self._input_stopped():
                 self._report_stale()
             if time.monotonic() >= next_diag:
