@@ -13,20 +13,6 @@ from visualization_msgs.msg import Marker
 from cad_layer.outputs import ray_angles
 
 
-def transform_to_matrix(transform) -> np.ndarray:
-    """geometry_msgs/Transform -> 4x4."""
-    q, t = transform.rotation, transform.translation
-    x, y, z, w = q.x, q.y, q.z, q.w
-    m = np.eye(4)
-    m[:3, :3] = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ]
-    m[:3, 3] = [t.x, t.y, t.z]
-    return m
-
-
 def laser_scan(header: Header, ranges: np.ndarray, confidence: np.ndarray, radius: float, period: float) -> LaserScan:
     n = len(ranges)
     angles = ray_angles(n)

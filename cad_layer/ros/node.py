@@ -24,6 +24,7 @@ from cad_layer.ros import messages
 from cad_layer.ros.params import NodeParams
 from cad_layer.ros.slot import LatestSlot
 from cad_layer.runtime import CADRuntime
+from cad_layer.transforms import transform_to_matrix
 
 NAME = "cad_costmap_node"
 
@@ -160,11 +161,9 @@ class CADCostmapNode:
     def lookup(self, target: str, source: str, stamp) -> np.ndarray | None:
         try:
             t = self.tf.lookup_transform(target, source, stamp, rospy.Duration(self.p.transform_tolerance))
-        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+        except tf2_ros.TransformException:  # lookup, connectivity, extrapolation, timeout
             return None
-        except tf2_ros.TransformException:
-            return None
-        return messages.transform_to_matrix(t.transform)
+        return transform_to_matrix(t.transform)
 
     def publish(self, header: Header, frame: str, result, period: float) -> None:
         known = outputs.known_mask(result.confidence, self.p.min_confidence)

@@ -18,22 +18,10 @@ from rosbags.rosbag1 import Reader
 
 from cad_layer import pointcloud2_to_array
 from cad_layer.labels import write_depths
+from cad_layer.transforms import transform_to_matrix
 from cad_train.sim.bag import typestore
 
 log = logging.getLogger(__name__)
-
-
-def _matrix(transform) -> np.ndarray:
-    q, t = transform.rotation, transform.translation
-    x, y, z, w = q.x, q.y, q.z, q.w
-    m = np.eye(4)
-    m[:3, :3] = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ]
-    m[:3, 3] = [t.x, t.y, t.z]
-    return m
 
 
 class TransformTree:
@@ -47,13 +35,13 @@ class TransformTree:
         for tf in msg.transforms:
             child, parent = tf.child_frame_id.lstrip("/"), tf.header.frame_id.lstrip("/")
             if static:
-                self.static[child] = (parent, _matrix(tf.transform))
+                self.static[child] = (parent, transform_to_matrix(tf.transform))
                 continue
             stamp = tf.header.stamp.sec * 1_000_000_000 + tf.header.stamp.nanosec
             _, stamps, mats = self.links.setdefault(child, (parent, [], []))
             k = bisect_right(stamps, stamp)
             stamps.insert(k, stamp)
-            mats.insert(k, _matrix(tf.transform))
+            mats.insert(k, transform_to_matrix(tf.transform))
 
     def lookup(self, target: str, source: str, stamp: int, tolerance_ns: int) -> np.ndarray | None:
         """target <- source at stamp, or None when the chain is broken or too old."""

@@ -26,6 +26,17 @@ from cad_layer.profiles import VehicleProfile
 class BaselineParams(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
+    merged_frames: int = Field(0, ge=0, description="history clouds merged into the current one")
+
+    @property
+    def num_frames(self) -> int:
+        return self.merged_frames + 1
+
+    def merged_points(self, frames, poses) -> np.ndarray:
+        """Finite xyz of the current cloud and its merged history, in the current sensor frame."""
+        xyz = np.concatenate(to_current_frame(frames[: self.num_frames], poses[: self.num_frames]))
+        return xyz[np.isfinite(xyz).all(axis=1)]
+
 
 def to_current_frame(frames: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> list[np.ndarray]:
     """Each frame's xyz moved into frames[0]'s sensor frame."""
@@ -55,15 +66,9 @@ class HeightBand(BaselineParams):
     min_height: float = Field(0.15, description="m above the ground (pointcloud_to_laserscan min_height)")
     max_height: float | None = Field(None, description="m above the ground; the vehicle height when None")
     range_min: float = Field(0.0, ge=0)
-    merged_frames: int = Field(0, ge=0, description="history clouds merged into the current one")
-
-    @property
-    def num_frames(self) -> int:
-        return self.merged_frames + 1
 
     def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int) -> np.ndarray:
-        xyz = np.concatenate(to_current_frame(frames[: self.num_frames], poses[: self.num_frames]))
-        xyz = xyz[np.isfinite(xyz).all(axis=1)]
+        xyz = self.merged_points(frames, poses)
         height = xyz[:, 2] + vehicle.sensor_height
         top = vehicle.vehicle_height if self.max_height is None else self.max_height
         index, ranges = polar(xyz, num_directions)
@@ -77,15 +82,9 @@ class PolarGroundFit(BaselineParams):
     drop_height: float = Field(0.2, gt=0, description="m below the fitted ground that is a drop")
     max_slope: float = Field(0.15, ge=0, description="ground rise or fall per metre still followed")
     bin_size: float = Field(0.25, gt=0, description="radial bin (m)")
-    merged_frames: int = Field(0, ge=0)
-
-    @property
-    def num_frames(self) -> int:
-        return self.merged_frames + 1
 
     def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int) -> np.ndarray:
-        xyz = np.concatenate(to_current_frame(frames[: self.num_frames], poses[: self.num_frames]))
-        xyz = xyz[np.isfinite(xyz).all(axis=1)]
+        xyz = self.merged_points(frames, poses)
         direction, ranges = polar(xyz, num_directions)
         keep = ranges < radius
         direction, ranges, z = direction[keep], ranges[keep], xyz[keep, 2] + vehicle.sensor_height
