@@ -16,9 +16,14 @@ import torch
 
 from cad_layer import FEATURE_NAMES, GridSpec, __version__, pillarize
 from cad_layer.decode import decode_output
+from cad_layer.ground import INPUT_FRAME, ground_transform
 from cad_layer.pillarize import PillarizedFrames
 
 MODEL_FORMAT = "cad-model/1"
+FRAME_HELP = (
+    "pass sensor_height (m of the LiDAR above the ground) or model_frame (sensor -> ground, "
+    "cad_layer.ground): the model works in the ground frame"
+)
 METADATA_FILE = "cad_model.json"
 # The pretrained default, shipped in the package's models/ folder (docs/training.md says how it was made).
 SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
@@ -69,16 +74,28 @@ class CADModel:
             confidence = torch.ones_like(depth)
         return depth[0].cpu().numpy().astype(np.float64), confidence[0].cpu().numpy().astype(np.float64)
 
-    def infer(self, frames: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    def infer(
+        self,
+        frames: Sequence[np.ndarray],
+        poses: Sequence[np.ndarray],
+        sensor_height: float | None = None,
+        model_frame: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """frames[0] is the current scan; with fewer than num_frames the oldest one repeats (as in
-        training at the start of a sequence), with more the oldest are dropped."""
+        training at the start of a sequence), with more the oldest are dropped. The points are moved
+        into the ground frame by `model_frame` (sensor -> ground, with tilt) or, for a level mount, by
+        `sensor_height` alone; one of them is required."""
+        if model_frame is None:
+            if sensor_height is None:
+                raise ValueError(f"no sensor height: {FRAME_HELP}")
+            model_frame = ground_transform(sensor_height)
         if len(frames) == 0 or len(frames) != len(poses):
             raise ValueError(f"need as many poses as frames, at least one; got {len(frames)} and {len(poses)}")
         frames, poses = list(frames[: self.num_frames]), list(poses[: self.num_frames])
         while len(frames) < self.num_frames:
             frames.append(frames[-1])
             poses.append(poses[-1])
-        return self.infer_pillarized(pillarize(frames, poses, self.grid))
+        return self.infer_pillarized(pillarize(frames, poses, self.grid, model_frame))
 
 
 def check_metadata(meta: dict, path: Path | str = "model") -> None:
@@ -88,6 +105,12 @@ def check_metadata(meta: dict, path: Path | str = "model") -> None:
         raise ValueError(
             f"{path}: trained on features {meta.get('feature_names')}, the pillarizer gives "
             f"{list(FEATURE_NAMES)} (cad_layer {__version__})"
+        )
+    frame = meta.get("input_frame", "sensor")  # files before the ground frame carried no entry
+    if frame != INPUT_FRAME:
+        raise ValueError(
+            f"{path}: trained on points in the {frame!r} frame; this runtime feeds the model points in the "
+            f"{INPUT_FRAME!r} frame (origin on the ground below the LiDAR): retrain it with `cad-train fit`"
         )
     missing = {"grid", "num_history", "head"} - set(meta)
     if missing:

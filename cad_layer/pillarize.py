@@ -1,6 +1,7 @@
 """Multi-frame polar pillarization: the typed front of the native core.
 
-Feature layout (columns of ``PillarizedFrames.features``), all in the current sensor frame:
+Feature layout (columns of ``PillarizedFrames.features``), all in the model frame (the current
+sensor frame moved by ``model_frame``: for CAD models the levelled ground below the LiDAR):
 
 ====== ===========================================================
 x y z  point position after moving the frame into the current one
@@ -48,13 +49,17 @@ class PillarizedFrames:
 
 
 def pillarize(
-    frames: Sequence[np.ndarray], poses: Sequence[np.ndarray] | np.ndarray, grid: GridSpec
+    frames: Sequence[np.ndarray],
+    poses: Sequence[np.ndarray] | np.ndarray,
+    grid: GridSpec,
+    model_frame: np.ndarray | None = None,
 ) -> PillarizedFrames:
     """Pillarize the current frame ``frames[0]`` and its history ``frames[1:]``.
 
     ``frames[k]`` is an (N_k, 4) float32 array (x, y, z, intensity) in its own sensor frame and
-    ``poses[k]`` its 4x4 sensor -> odom pose. Non-finite points and points outside the cylinder are
-    dropped. Raises ValueError on bad input.
+    ``poses[k]`` its 4x4 sensor -> odom pose. ``model_frame`` (rigid 4x4, current sensor -> the
+    model's frame, see cad_layer.ground) moves the points on; None keeps the current sensor frame.
+    Non-finite points and points outside the cylinder are dropped. Raises ValueError on bad input.
     """
     if isinstance(frames, np.ndarray):
         raise ValueError("pillarize: frames must be a sequence of (N, 4) arrays, one per frame")
@@ -63,7 +68,10 @@ def pillarize(
     for k, pose in enumerate(pose_list):
         if pose.dtype.kind not in "fiu":
             raise ValueError(f"frame {k}: pose must be a numeric 4x4 array, got dtype {pose.dtype}")
-    features, index, counts = _native._pillarize(points, pose_list, **grid.as_native_kwargs())
+    target = np.eye(4) if model_frame is None else np.asarray(model_frame)
+    if target.dtype.kind not in "fiu":
+        raise ValueError(f"model_frame must be a numeric 4x4 array, got dtype {target.dtype}")
+    features, index, counts = _native._pillarize(points, pose_list, **grid.as_native_kwargs(), model_frame=target)
     return PillarizedFrames(features, index, counts, grid)
 
 

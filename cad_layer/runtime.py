@@ -8,6 +8,7 @@ import logging
 import time
 from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -24,11 +25,19 @@ class RayResult:
     inference_ms: float
 
 
+class Inputs(NamedTuple):
+    frames: list[np.ndarray]
+    poses: list[np.ndarray]
+    stamp: float
+    model_frame: np.ndarray | None
+
+
 @dataclass
 class _Frame:
     stamp: float
     points: np.ndarray
     pose: np.ndarray | None  # sensor -> odom, None when no transform was found
+    model_frame: np.ndarray | None  # sensor -> ground (cad_layer.ground), None: the runtime's default
 
 
 class CADRuntime:
@@ -39,9 +48,10 @@ class CADRuntime:
     inference skips some. `pose` is the cloud's sensor -> odom transform, or None when tf could not
     place it. History frames without a pose are left out; with no pose for the newest cloud the
     model runs on it alone (single frame). A stamp earlier than the last clears the history (a bag
-    started again)."""
+    started again). `model_frame` (sensor -> ground, cad_layer.ground) places the clouds for the
+    model: the default given here, or one per cloud in `push` (tf knows the mount)."""
 
-    def __init__(self, model: CADModel, num_history: int | None = None):
+    def __init__(self, model: CADModel, num_history: int | None = None, model_frame: np.ndarray | None = None):
         available = model.num_frames - 1
         if num_history is not None and not 0 <= num_history <= available:
             raise ValueError(f"num_history must be within 0..{available} (the model's f), got {num_history}")
@@ -49,33 +59,39 @@ class CADRuntime:
         self.num_history = available if num_history is None else num_history
         self.frames: deque[_Frame] = deque(maxlen=self.num_history + 1)  # newest first
         self.time_jumps = 0
+        self.model_frame = model_frame
 
     def clear(self) -> None:
         self.frames.clear()
 
-    def push(self, stamp: float, points: np.ndarray, pose: np.ndarray | None) -> None:
+    def push(
+        self, stamp: float, points: np.ndarray, pose: np.ndarray | None, model_frame: np.ndarray | None = None
+    ) -> None:
         if self.frames and stamp < self.frames[0].stamp:
             log.warning("time jumped back %.3f s (bag loop?): history cleared", self.frames[0].stamp - stamp)
             self.frames.clear()
             self.time_jumps += 1
-        self.frames.appendleft(_Frame(stamp, points, pose))
+        self.frames.appendleft(_Frame(stamp, points, pose, model_frame))
 
-    def inputs(self) -> tuple[list[np.ndarray], list[np.ndarray], float]:
-        """(frames, poses, stamp) for the newest cloud: itself and its history frames that are placed."""
+    def inputs(self) -> Inputs:
+        """The newest cloud with its history frames that are placed, and its model frame."""
         if not self.frames:
             raise ValueError("no cloud pushed yet")
         newest = self.frames[0]
+        model_frame = self.model_frame if newest.model_frame is None else newest.model_frame
         if newest.pose is None:
-            return [newest.points], [np.eye(4)], newest.stamp
+            return Inputs([newest.points], [np.eye(4)], newest.stamp, model_frame)
         placed = [f for f in self.frames if f.pose is not None]
-        return [f.points for f in placed], [f.pose for f in placed], newest.stamp
+        return Inputs([f.points for f in placed], [f.pose for f in placed], newest.stamp, model_frame)
 
-    def predict(self, inputs: tuple[list[np.ndarray], list[np.ndarray], float] | None = None) -> RayResult:
-        frames, poses, _ = inputs or self.inputs()
+    def predict(self, inputs: Inputs | None = None) -> RayResult:
+        frames, poses, _, model_frame = inputs or self.inputs()
         start = time.perf_counter()
-        depths, confidence = self.model.infer(frames, poses)
+        depths, confidence = self.model.infer(frames, poses, model_frame=model_frame)
         return RayResult(depths, confidence, len(frames), 1e3 * (time.perf_counter() - start))
 
-    def step(self, stamp: float, points: np.ndarray, pose: np.ndarray | None) -> RayResult:
-        self.push(stamp, points, pose)
+    def step(
+        self, stamp: float, points: np.ndarray, pose: np.ndarray | None, model_frame: np.ndarray | None = None
+    ) -> RayResult:
+        self.push(stamp, points, pose, model_frame)
         return self.predict()

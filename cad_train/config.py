@@ -43,6 +43,9 @@ class ModelConfig(Strict):
     embed_channels: int = Field(16, ge=2, description="SAM query/key width")
     unet_channels: int = Field(32, ge=4, description="first encoder stage; doubles per stage")
     intensity_scale: float = Field(1.0, gt=0, description="intensities are divided by this (255 for 8-bit sensors)")
+    use_intensity: bool = Field(
+        True, description="false: the intensity column is zeroed (sensors disagree on its scale; some send none)"
+    )
 
 
 class LossConfig(Strict):

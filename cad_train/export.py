@@ -9,6 +9,7 @@ from pathlib import Path
 import torch
 
 from cad_layer import FEATURE_NAMES, __version__
+from cad_layer.ground import INPUT_FRAME
 from cad_layer.model import METADATA_FILE, MODEL_FORMAT, check_metadata
 from cad_train.config import CADConfig
 from cad_train.model import CADNet
@@ -38,6 +39,8 @@ def metadata(cfg: CADConfig, state: dict) -> dict:
         "fusion": cfg.model.fusion,
         "head": cfg.model.head,
         "intensity_scale": cfg.model.intensity_scale,
+        "use_intensity": cfg.model.use_intensity,
+        "input_frame": INPUT_FRAME,
         "epoch": state.get("epoch"),
         "best_val_mae": state.get("best_val_mae"),
         "training_data": state.get("data", {}),

@@ -9,6 +9,8 @@
   <arg name="device" default="cpu" doc="cpu or cuda"/>
   <arg name="odom_frame" default="odom" doc="fixed frame that places the history clouds (REP 105)"/>
   <arg name="base_frame" default="base_link" doc="frame of cad/grid; empty: the cloud's frame"/>
+  <arg name="ground_frame" default="base_footprint" doc="frame on the ground below the robot (REP 120)"/>
+  <arg name="sensor_height" default="0.0" doc="m of the LiDAR above the ground when tf lacks ground_frame; 0: none"/>
 
   <node pkg="cad_layer" type="cad_costmap_node" name="cad_costmap_node" output="screen">
     <remap from="points" to="$(arg cloud_in)"/>
@@ -27,6 +29,12 @@
     <!-- Frame of cad/grid, a rolling window centred on it; empty or unknown: the cloud's frame.
          cad/scan and cad/border are always in the cloud's frame, where the rays start. -->
     <param name="base_frame" value="$(arg base_frame)"/>
+    <!-- The model works in the ground frame below the LiDAR: tf ground_frame <- cloud frame gives the
+         LiDAR's height and its roll and pitch (read once per cloud frame; a time jump reads it again). -->
+    <param name="ground_frame" value="$(arg ground_frame)"/>
+    <!-- Fallback when that transform is missing: the LiDAR's height above the ground (m, level mount).
+         0 with no transform: clouds are dropped with an error naming both. -->
+    <param name="sensor_height" value="$(arg sensor_height)"/>
     <!-- Accept clouds only in this frame (empty: any named frame). -->
     <param name="sensor_frame" value=""/>
     <!-- Seconds to wait for tf at a cloud's stamp before falling back. -->

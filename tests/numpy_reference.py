@@ -25,18 +25,22 @@ def rigid_transform(current: np.ndarray, history: np.ndarray) -> np.ndarray:
     return t.astype(np.float32)
 
 
-def reference_pillarize(frames, poses, grid):
+def reference_pillarize(frames, poses, grid, model_frame=None):
     """Returns (features (M, 8) float32, pillar_index (M,) int64, frame_counts (f+1,) int64).
 
     Positions, range and the crop are float32 (the feature precision); the direction (arctan2) and
-    the pillar-centre offsets are float64.
+    the pillar-centre offsets are float64. `model_frame` (current sensor -> model frame) moves frame
+    k by model_frame @ inv(pose_0) @ pose_k.
     """
     f32 = np.float32
     dr = grid.radius / grid.num_radial
     dphi = 2.0 * np.pi / grid.num_directions
     features, indices, counts = [], [], []
     for k, (frame, pose) in enumerate(zip(frames, poses, strict=True)):
-        t = np.eye(4, dtype=f32)[:3] if k == 0 else rigid_transform(poses[0], pose)
+        if model_frame is None:
+            t = np.eye(4, dtype=f32)[:3] if k == 0 else rigid_transform(poses[0], pose)
+        else:
+            t = (np.asarray(model_frame) @ np.linalg.inv(poses[0]) @ pose)[:3].astype(f32)
         p = frame[np.isfinite(frame).all(axis=1)]
         x, y, z = (t[r, 0] * p[:, 0] + t[r, 1] * p[:, 1] + t[r, 2] * p[:, 2] + t[r, 3] for r in range(3))
         r = np.sqrt(x * x + y * y)

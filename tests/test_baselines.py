@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 
+from cad_layer.ground import ground_transform
 from cad_layer.profiles import UGV
 from cad_train.evaluation.baselines import HeightBand, PolarGroundFit, baseline_from_dict
 
 N, R = 8, 10.0  # direction 4 looks along +x, direction 6 along +y
+MOUNT = ground_transform(UGV.sensor_height)  # the LiDAR 0.8 m above the ground, level
 
 
 def cloud(*xyz):
@@ -30,7 +32,7 @@ def test_height_band_keeps_points_between_min_height_and_the_vehicle_height_abov
         (0, 7, z0 + 0.8),  # along +y
         (0, -30, 0),  # beyond R
     )
-    depths = HeightBand(min_height=0.3).predict([frame], [pose()], UGV, R, N)
+    depths = HeightBand(min_height=0.3).predict([frame], [pose()], UGV, R, N, MOUNT)
     expected = np.full(N, R)
     expected[4], expected[6] = 5.0, 7.0
     np.testing.assert_allclose(depths, expected)
@@ -40,13 +42,24 @@ def test_merged_height_band_moves_history_into_the_current_frame():
     current = cloud((5, 0, 0))
     history = cloud((2, 0, 0))  # seen from 1 m further along x: 3 m ahead of the current sensor
     band = HeightBand(min_height=0.3, merged_frames=1)
-    assert band.predict([current, history], [pose(0.0), pose(1.0)], UGV, R, N)[4] == pytest.approx(3.0)
-    assert HeightBand(min_height=0.3).predict([current, history], [pose(0.0), pose(1.0)], UGV, R, N)[4] == 5.0
+    assert band.predict([current, history], [pose(0.0), pose(1.0)], UGV, R, N, MOUNT)[4] == pytest.approx(3.0)
+    assert HeightBand(min_height=0.3).predict([current, history], [pose(0.0), pose(1.0)], UGV, R, N, MOUNT)[4] == 5.0
+
+
+def test_height_band_works_above_the_ground_of_a_tilted_mount():
+    mount = ground_transform(1.7, pitch_deg=5.0)
+    ground = np.array([[x, y, 0.0, 1.0] for x in np.arange(-9, 9.5, 0.5) for y in (-3, 0, 3)])
+    post = np.array([[6.0, 0.0, h, 1.0] for h in (0.5, 1.0)])  # 0.5-1.0 m above the road, 6 m ahead
+    in_sensor = (np.linalg.inv(mount) @ np.vstack([ground, post]).T).T[:, :3]
+    depths = HeightBand(min_height=0.3).predict([cloud(*in_sensor)], [pose()], UGV, R, N, mount)
+    expected = np.full(N, R)
+    expected[4] = 6.0  # the pitched ground 9 m ahead would sit 0.8 m "high" without the levelling
+    np.testing.assert_allclose(depths, expected, atol=1e-6)
 
 
 def test_height_band_ignores_nan_points():
     frame = cloud((np.nan, 0, 0), (5, 0, 0))
-    assert HeightBand().predict([frame], [pose()], UGV, R, N)[4] == pytest.approx(5.0)
+    assert HeightBand().predict([frame], [pose()], UGV, R, N, MOUNT)[4] == pytest.approx(5.0)
 
 
 def ray(angle, r0, r1, height_of_range, step=0.05):
@@ -60,7 +73,7 @@ def test_ground_fit_finds_a_drop_an_obstacle_and_leaves_a_gentle_slope_free():
     slope = ray(-np.pi / 2, 0.5, 9.5, lambda r: 0.01 * r)  # 1% rise: drivable
     frame = cloud(*np.vstack([drop, wall, slope]))
     fit = PolarGroundFit(obstacle_height=0.1, drop_height=0.15, max_slope=0.02)
-    depths = fit.predict([frame], [pose()], UGV, R, N)
+    depths = fit.predict([frame], [pose()], UGV, R, N, MOUNT)
     assert abs(depths[4] - 6.0) <= fit.bin_size + 0.05
     assert depths[6] == pytest.approx(4.0, abs=0.01)
     assert depths[2] == R  # the slope along -y
@@ -70,7 +83,7 @@ def test_ground_fit_finds_a_drop_an_obstacle_and_leaves_a_gentle_slope_free():
 def test_ground_fit_lets_overhangs_above_the_vehicle_pass():
     ground = ray(0.0, 0.5, 9.5, lambda r: 0 * r)
     canopy = ray(0.0, 3.0, 5.0, lambda r: 0 * r + 1.5)  # above the 1.0 m vehicle
-    depths = PolarGroundFit().predict([cloud(*np.vstack([ground, canopy]))], [pose()], UGV, R, N)
+    depths = PolarGroundFit().predict([cloud(*np.vstack([ground, canopy]))], [pose()], UGV, R, N, MOUNT)
     assert depths[4] == R
 
 

@@ -57,7 +57,7 @@ def test_dataset_prints_the_table_and_writes_json_predictions_and_plots(bench, t
     # the saved prediction is the baseline's answer for that frame, at the labels' 64 directions
     seq = Sequence(bench / "sequences" / "test_street")
     band = HeightBand(**DEFAULT_BASELINES["height-band"])
-    expected = band.predict([seq.scan(2)], [seq.poses[2]], sequence_vehicle(seq), 8.0, 64)
+    expected = band.predict([seq.scan(2)], [seq.poses[2]], sequence_vehicle(seq), 8.0, 64, seq.model_frame)
     np.testing.assert_allclose(read_depths(tmp_path / "pred" / "height-band" / "test_street" / "000002.data"), expected)
 
 
@@ -141,7 +141,7 @@ def test_an_exported_model_is_scored_with_its_history(tmp_path):
     assert code == 0, out
     model, seq = CADModel.load(SHIPPED), Sequence(tmp_path / "data" / "sequences" / "s")
     history = [2, 1, 0, 0, 0]
-    expected, _ = model.infer([seq.scan(i) for i in history], [seq.poses[i] for i in history])
+    expected, _ = model.infer([seq.scan(i) for i in history], [seq.poses[i] for i in history], sensor_height=0.8)
     np.testing.assert_allclose(read_depths(tmp_path / "pred" / "cad_cpu_sim" / "s" / "000002.data"), expected)
 
 

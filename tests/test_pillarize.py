@@ -191,3 +191,42 @@ def test_direction_angles_follow_the_laserscan_convention():
     angles = PAPER_GRID.direction_angles()
     assert angles[0] == pytest.approx(-math.pi + math.pi / 384)
     np.testing.assert_allclose(np.diff(angles), 2 * math.pi / 384)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_model_frame_moves_every_frame_into_the_ground_frame(seed):
+    from cad_layer.ground import ground_transform
+
+    rng = np.random.default_rng(seed)
+    frames = [lidar_like_cloud(rng, 4000) for _ in range(3)]
+    poses = [random_rigid_pose(rng) for _ in range(3)]
+    model_frame = ground_transform(1.4, roll_deg=3.0, pitch_deg=-4.0)
+    result = pillarize(frames, poses, SMALL_GRID, model_frame)
+    features, index, counts = reference_pillarize(frames, poses, SMALL_GRID, model_frame)
+    # float64 products in another order natively: a point on a bin edge may fall either way.
+    assert abs(len(index) - len(result.pillar_index)) <= 3
+    same = result.pillar_index[: len(index)] == index[: len(result.pillar_index)]
+    assert same.mean() > 0.999
+    n = min(len(index), len(result.pillar_index))
+    np.testing.assert_allclose(result.features[:n][same[:n], :5], features[:n][same[:n], :5], atol=1e-4)
+    np.testing.assert_array_equal(np.abs(result.frame_counts - counts) <= 3, True)
+
+
+def test_ground_frame_puts_the_ground_at_zero_whatever_the_mount_height():
+    from cad_layer.ground import ground_transform
+
+    ring = np.array([[5.0 * math.cos(a), 5.0 * math.sin(a), 0.0, 0.1] for a in np.linspace(-3, 3, 50)], np.float32)
+    for height in (0.3, 0.8, 1.73, 2.2):
+        cloud = ring.copy()
+        cloud[:, 2] = -height  # the road, seen from a LiDAR `height` m above it
+        result = pillarize([cloud], [np.eye(4)], SMALL_GRID, ground_transform(height))
+        np.testing.assert_allclose(result.features[:, 2], 0.0, atol=1e-6)
+        np.testing.assert_allclose(result.features[:, 4], 5.0, atol=1e-5)  # ranges from the LiDAR's axis
+
+
+def test_model_frame_must_be_rigid():
+    cloud = np.zeros((1, 4), np.float32)
+    with pytest.raises(ValueError, match="model frame is not rigid"):
+        pillarize([cloud], [np.eye(4)], SMALL_GRID, np.diag([2.0, 1.0, 1.0, 1.0]))
+    with pytest.raises(ValueError, match="model_frame must be a 4x4"):
+        pillarize([cloud], [np.eye(4)], SMALL_GRID, np.eye(3))

@@ -24,13 +24,13 @@ FRAMES = 16
 TOPICS = ["/cad/scan", "/cad/grid", "/cad/border", "/diagnostics", "/points"]
 
 
-def drop_tf(src, dst):
-    """The bag without /tf: no cloud can be placed in odom."""
+def drop_tf(src, dst, topics=("/tf",)):
+    """The bag without /tf: no cloud can be placed in odom (without /tf_static: no mount either)."""
     store = typestore()
     with Reader(src) as reader, Writer(dst) as writer:
         out = {}
         for c in reader.connections:
-            if c.topic != "/tf":
+            if c.topic not in topics:
                 latching = int(c.topic == "/tf_static")
                 out[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=store, latching=latching)
         for c, t, raw in reader.messages():
@@ -156,9 +156,34 @@ def test_missing_transforms_degrade_to_single_frame_without_stopping(world, tmp_
 
     clouds = {stamp_ns(m): m for m in read_messages(no_tf, "/points")}
     scan = scans[-1]
-    single, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scan)])], [np.eye(4)])
+    single, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scan)])], [np.eye(4)], sensor_height=0.8)
     ranges = np.minimum(np.asarray(scan.ranges, np.float64), model.grid.radius)
     assert np.isclose(ranges, single, atol=1e-4).mean() >= 0.99
+
+
+def test_without_a_mount_in_tf_the_sensor_height_parameter_places_the_ground(world, tmp_path):
+    _, bag = world
+    bare = tmp_path / "bare.bag"
+    drop_tf(bag, bare, ("/tf", "/tf_static"))
+    logs = {}
+    for name, params in (("fallback", {"sensor_height": 0.8}), ("none", {})):
+        with roscore() as env:
+            subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
+            with node(env, tmp_path / f"{name}.log", params), record(env, tmp_path / f"{name}.bag", TOPICS):
+                play(env, bare, rate=0.5)
+        logs[name] = (tmp_path / f"{name}.log").read_text()
+    assert "using ~sensor_height 0.80 m" in logs["fallback"]
+    scans = read_messages(tmp_path / "fallback.bag", "/cad/scan")
+    assert len(scans) >= 3
+    from cad_layer import pointcloud2_to_array
+
+    clouds = {stamp_ns(m): m for m in read_messages(bare, "/points")}
+    model = CADModel.load(SHIPPED_MODEL)
+    expected, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scans[-1])])], [np.eye(4)], sensor_height=0.8)
+    ranges = np.minimum(np.asarray(scans[-1].ranges, np.float64), model.grid.radius)
+    assert np.isclose(ranges, expected, atol=1e-4).mean() >= 0.99
+    assert "the LiDAR's height is unknown" in logs["none"]
+    assert read_messages(tmp_path / "none.bag", "/cad/scan") == []
 
 
 @pytest.mark.parametrize(

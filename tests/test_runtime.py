@@ -3,12 +3,15 @@
 import numpy as np
 import pytest
 
+from cad_layer.ground import ground_transform
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.outputs import FREE, OCCUPIED, UNKNOWN, border_points, grid_cells, occupancy, ray_angles, scan_ranges
 from cad_layer.ros.params import NodeParams
 from cad_layer.ros.slot import LatestSlot
 from cad_layer.runtime import CADRuntime
 from cad_train.sim.generate import SequenceConfig, frame_stream
+
+MOUNT = ground_transform(0.8)  # cad-sim's UGV: the LiDAR 0.8 m above the ground, level
 
 
 @pytest.fixture(scope="module")
@@ -23,25 +26,25 @@ def clouds():
 
 
 def test_history_is_the_consecutive_clouds_newest_first(model, clouds):
-    runtime = CADRuntime(model)
+    runtime = CADRuntime(model, model_frame=MOUNT)
     for k, (points, pose) in enumerate(clouds):
         runtime.push(0.1 * k, points, pose)
-    frames, poses, stamp = runtime.inputs()
-    assert stamp == pytest.approx(0.5) and len(frames) == 5
+    frames, poses, stamp, model_frame = runtime.inputs()
+    assert stamp == pytest.approx(0.5) and len(frames) == 5 and model_frame is MOUNT
     assert frames[0] is clouds[5][0] and frames[4] is clouds[1][0]
-    expected, _ = model.infer([c[0] for c in clouds[5:0:-1]], [c[1] for c in clouds[5:0:-1]])
+    expected, _ = model.infer([c[0] for c in clouds[5:0:-1]], [c[1] for c in clouds[5:0:-1]], sensor_height=0.8)
     np.testing.assert_array_equal(runtime.predict().depths, expected)
 
 
 def test_clouds_without_a_pose_fall_back(model, clouds):
-    runtime = CADRuntime(model)
+    runtime = CADRuntime(model, model_frame=MOUNT)
     runtime.push(0.0, clouds[0][0], clouds[0][1])
     runtime.push(0.1, clouds[1][0], None)  # a history frame tf could not place: left out
     runtime.push(0.2, clouds[2][0], clouds[2][1])
-    frames, _, _ = runtime.inputs()
+    frames, *_ = runtime.inputs()
     assert [f is c for f, c in zip(frames, (clouds[2][0], clouds[0][0]), strict=True)] == [True, True]
     runtime.push(0.3, clouds[3][0], None)  # the newest cannot be placed: alone, in its own frame
-    frames, poses, _ = runtime.inputs()
+    frames, poses, *_ = runtime.inputs()
     assert len(frames) == 1 and frames[0] is clouds[3][0] and np.array_equal(poses[0], np.eye(4))
     assert runtime.predict().frames_used == 1
 
@@ -52,6 +55,18 @@ def test_a_time_jump_back_clears_the_history(model, clouds):
         runtime.push(10.0 + k, *clouds[k])
     runtime.push(1.0, *clouds[3])
     assert len(runtime.inputs()[0]) == 1 and runtime.time_jumps == 1
+
+
+def test_each_cloud_may_bring_its_own_mount_and_none_is_refused(model, clouds):
+    runtime = CADRuntime(model)
+    runtime.push(0.0, *clouds[0])
+    with pytest.raises(ValueError, match="no sensor height"):
+        runtime.predict()
+    tilted = ground_transform(0.8, pitch_deg=3.0)
+    runtime.push(0.1, *clouds[1], tilted)
+    assert runtime.inputs().model_frame is tilted
+    expected, _ = model.infer([clouds[1][0], clouds[0][0]], [clouds[1][1], clouds[0][1]], model_frame=tilted)
+    np.testing.assert_array_equal(runtime.predict().depths, expected)
 
 
 def test_num_history_is_bounded_by_the_model(model):

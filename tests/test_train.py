@@ -80,17 +80,17 @@ def test_exported_model_equals_the_eager_model_and_carries_its_metadata(trained,
     assert model.meta["fusion"] == "sam" and model.meta["training_data"]["train_samples"] > 0
     seq = find_sequences(data)[0]
     frames, poses = [seq.scan(i) for i in (4, 3, 2)], [seq.poses[i] for i in (4, 3, 2)]
-    batch = pillarize(frames, poses, cfg.grid.spec())
+    batch = pillarize(frames, poses, cfg.grid.spec(), seq.model_frame)
     features, index = torch.from_numpy(batch.features), torch.from_numpy(batch.pillar_index)
     with torch.no_grad():
         eager = net(features, index, 1)
         scripted = script(net)(features, index, 1)
     torch.testing.assert_close(scripted, eager, rtol=1e-5, atol=1e-5)
-    depth, confidence = model.infer(frames, poses)
+    depth, confidence = model.infer(frames, poses, model_frame=seq.model_frame)
     expected_depth, expected_confidence = decode(eager, cfg.grid.spec())
     np.testing.assert_allclose(depth, expected_depth[0].numpy(), atol=1e-6)
     np.testing.assert_allclose(confidence, expected_confidence[0].numpy(), atol=1e-5)
-    depth_one, _ = model.infer(frames[:1], poses[:1])  # a missing history repeats the current frame
+    depth_one, _ = model.infer(frames[:1], poses[:1], sensor_height=0.8)  # a missing history repeats the current frame
     assert depth_one.shape == depth.shape
 
 
@@ -103,6 +103,7 @@ def test_models_that_do_not_match_the_runtime_refuse_to_load(trained, tmp_path):
     for change, message in [
         ({"feature_names": ["x", "y", "z"]}, "trained on features"),
         ({"format": "cad-model/0"}, "model format"),
+        ({"input_frame": "sensor"}, "trained on points in the 'sensor' frame"),
     ]:
         bad = tmp_path / "bad.pt"
         torch.jit.save(module, str(bad), _extra_files={METADATA_FILE: json.dumps({**meta, **change})})

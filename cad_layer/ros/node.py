@@ -18,6 +18,7 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
 from cad_layer import outputs
+from cad_layer.ground import ground_from_mount, ground_transform, mount_of
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.pointcloud2 import pointcloud2_to_array
 from cad_layer.ros import messages
@@ -54,6 +55,7 @@ class CADCostmapNode:
         self.latency_ms: collections.deque[float] = collections.deque(maxlen=200)
         self.counts = collections.Counter()
         self.last_stamp: float | None = None
+        self.model_frames: dict[str, np.ndarray] = {}  # cloud frame -> sensor -> ground, while tf is static
         self.stale_reported = False
         self.lock = threading.Lock()
         self.sub = rospy.Subscriber("points", PointCloud2, self.on_cloud, queue_size=1, buff_size=1 << 25)
@@ -69,8 +71,10 @@ class CADCostmapNode:
             self.p.min_confidence,
         )  # fmt: skip
         rospy.loginfo(
-            "%s: waiting for sensor_msgs/PointCloud2 on %s and tf %s <- <cloud frame>",
-            NAME, self.sub.resolved_name, self.p.odom_frame,
+            "%s: waiting for sensor_msgs/PointCloud2 on %s, tf %s <- <cloud frame> (history) and tf %s <- "
+            "<cloud frame> (the LiDAR's height; fallback ~sensor_height %s)",
+            NAME, self.sub.resolved_name, self.p.odom_frame, self.p.ground_frame,
+            f"{self.p.sensor_height:.2f} m" if self.p.sensor_height > 0 else "unset",
         )  # fmt: skip
 
     # -- the loop ---------------------------------------------------------------------------
@@ -130,11 +134,20 @@ class CADCostmapNode:
         stamp = msg.header.stamp.to_sec()
         if self.last_stamp is not None and stamp < self.last_stamp:
             self.tf.clear()  # a bag started again: its transforms start again too
+            self.model_frames.clear()
             rospy.logwarn(
                 "%s: time jumped back %.2f s (bag loop?): history and tf cleared", NAME, self.last_stamp - stamp
             )
         period = stamp - self.last_stamp if self.last_stamp is not None and stamp > self.last_stamp else 0.0
         self.last_stamp = stamp
+        model_frame = self.model_frame(frame)
+        if model_frame is None:
+            self.counts["no_sensor_height"] += 1
+            rospy.logerr_throttle(
+                5.0, "%s: dropped a cloud: no tf %s <- %s and no ~sensor_height, so the LiDAR's height is unknown",
+                NAME, self.p.ground_frame, frame,
+            )  # fmt: skip
+            return
         pose = self.lookup(self.p.odom_frame, frame, msg.header.stamp)
         if pose is None:
             self.counts["no_pose"] += 1
@@ -142,7 +155,7 @@ class CADCostmapNode:
                 5.0, "%s: no tf %s <- %s at %.3f: single-frame prediction", NAME, self.p.odom_frame, frame, stamp
             )
         with self.lock:
-            self.runtime.push(stamp, points, pose)
+            self.runtime.push(stamp, points, pose, model_frame)
             inputs = self.runtime.inputs()
         self.slot.put((msg.header, frame, period, inputs), received)
 
@@ -158,9 +171,29 @@ class CADCostmapNode:
         self.latency_ms.append(1e3 * (time.monotonic() - received))
         self.counts["published"] += 1
 
-    def lookup(self, target: str, source: str, stamp) -> np.ndarray | None:
+    def model_frame(self, frame: str) -> np.ndarray | None:
+        """Sensor -> ground from tf ground_frame <- frame (cached: mounts are static), else ~sensor_height."""
+        if frame in self.model_frames:
+            return self.model_frames[frame]
+        # The latest mount, without waiting: a static transform has no stamp to wait for.
+        mount = self.lookup(self.p.ground_frame, frame, rospy.Time(0), wait=False) if self.p.ground_frame else None
         try:
-            t = self.tf.lookup_transform(target, source, stamp, rospy.Duration(self.p.transform_tolerance))
+            if mount is not None:
+                self.model_frames[frame] = ground_from_mount(mount)
+                rospy.loginfo("%s: LiDAR mount from tf %s <- %s: %s", NAME, self.p.ground_frame, frame, mount_of(mount))
+                return self.model_frames[frame]
+        except ValueError as error:
+            rospy.logerr_throttle(5.0, "%s: tf %s <- %s is no mount: %s", NAME, self.p.ground_frame, frame, error)
+        if self.p.sensor_height > 0:
+            rospy.logwarn_once("%s: no tf %s <- %s: using ~sensor_height %.2f m, level", NAME, self.p.ground_frame,
+                               frame, self.p.sensor_height)  # fmt: skip
+            return ground_transform(self.p.sensor_height)
+        return None
+
+    def lookup(self, target: str, source: str, stamp, wait: bool = True) -> np.ndarray | None:
+        try:
+            timeout = rospy.Duration(self.p.transform_tolerance if wait else 0.0)
+            t = self.tf.lookup_transform(target, source, stamp, timeout)
         except tf2_ros.TransformException:  # lookup, connectivity, extrapolation, timeout
             return None
         return transform_to_matrix(t.transform)

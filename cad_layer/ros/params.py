@@ -17,6 +17,14 @@ class NodeParams(BaseModel):
     num_history: int = Field(-1, ge=-1, description="history clouds fused; -1: the model's f")
     odom_frame: str = Field("odom", min_length=1, description="fixed frame that places history clouds")
     base_frame: str = Field("base_link", description="frame of cad/grid; empty: the cloud's frame")
+    ground_frame: str = Field(
+        "base_footprint",
+        description="frame on the ground below the robot; tf ground_frame <- cloud frame gives "
+        "the LiDAR's height and tilt (the model works in the ground frame)",
+    )
+    sensor_height: float = Field(
+        0.0, ge=0, le=5.0, description="m of the LiDAR above the ground, used when that tf is missing; 0: none"
+    )
     sensor_frame: str = Field("", description="accept clouds only in this frame; empty: any frame")
     transform_tolerance: float = Field(0.1, ge=0, description="s to wait for tf at a cloud's stamp")
     use_inf: bool = Field(True, description="free-to-R directions as +inf (REP 117), else range_max")

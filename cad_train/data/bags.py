@@ -17,6 +17,7 @@ import numpy as np
 from rosbags.rosbag1 import Reader
 
 from cad_layer import pointcloud2_to_array
+from cad_layer.ground import mount_of
 from cad_layer.labels import write_depths
 from cad_layer.transforms import transform_to_matrix
 from cad_train.sim.bag import typestore
@@ -70,11 +71,13 @@ def bag_to_sequence(
     odom_frame: str = "odom",
     tolerance_s: float = 0.2,
     truth_topic: str | None = None,
+    ground_frame: str = "base_footprint",
 ) -> Path:
     """Writes out/velodyne/*.bin, out/poses.txt and out/times.txt (stamps, s); returns out. Frames
-    without a pose are skipped. With `truth_topic` (a LaserScan: ranges = accessible depths,
-    intensities = category codes, as cad-sim writes them) a scan with a cloud's exact stamp becomes
-    that frame's label (cad/<frame>.data, .category); clouds without one stay unlabelled."""
+        without a pose are skipped. With `truth_topic` (a LaserScan: ranges = accessible depths,
+        intensities = category codes, as cad-sim writes them) a scan with a cloud's exact stamp becomes
+        that frame's label (cad/<frame>.data, .category); clouds without one stay unlabelled. The LiDAR's
+    mount (height and tilt over `ground_frame`, from /tf_static) goes into cad/meta.json when known."""
     bag, out = Path(bag), Path(out)
     store = typestore()
     tree = TransformTree()
@@ -91,7 +94,7 @@ def bag_to_sequence(
         for connection, _, raw in reader.messages(connections=tfs):
             tree.add(store.deserialize_ros1(raw, connection.msgtype), connection.topic == "/tf_static")
         (out / "velodyne").mkdir(parents=True, exist_ok=True)
-        poses, stamps, skipped = [], [], 0
+        poses, stamps, skipped, mount = [], [], 0, None
         for connection, _, raw in reader.messages(connections=clouds):
             msg = store.deserialize_ros1(raw, connection.msgtype)
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -99,6 +102,8 @@ def bag_to_sequence(
             if pose is None:
                 skipped += 1
                 continue
+            if mount is None:
+                mount = tree.lookup(ground_frame, msg.header.frame_id, stamp, int(tolerance_s * 1e9))
             points = pointcloud2_to_array(msg)
             name = f"{len(poses):06d}"
             points.astype("<f4").tofile(out / "velodyne" / f"{name}.bin")
@@ -112,10 +117,14 @@ def bag_to_sequence(
         raise ValueError(f"{bag}: no cloud could be placed in frame {odom_frame!r} (missing /tf?)")
     np.savetxt(out / "poses.txt", np.array([p[:3].reshape(-1) for p in poses]), fmt="%.9e")
     (out / "times.txt").write_text("".join(f"{t / 1e9:.9f}\n" for t in stamps))
+    meta: dict = {"source": str(bag.name)}
     if truths:
         depths, _, range_max = next(iter(truths.values()))
-        meta = {"grid": {"radius": range_max, "num_directions": len(depths)}, "source": str(bag.name)}
-        (out / "cad" / "meta.json").write_text(json.dumps(meta, indent=1))
+        meta["grid"] = {"radius": range_max, "num_directions": len(depths)}
+    if mount is not None:
+        meta["mount"] = mount_of(mount)
+    (out / "cad").mkdir(parents=True, exist_ok=True)
+    (out / "cad" / "meta.json").write_text(json.dumps(meta, indent=1))
     return out
 
 

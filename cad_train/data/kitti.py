@@ -8,8 +8,15 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+import yaml
 
+from cad_layer.ground import check_sensor_height, ground_transform
 from cad_layer.labels import read_depths
+
+# Beside poses.txt in a KITTI-layout sequence: `sensor_height: 1.73` (m of the LiDAR above the
+# ground), optionally `roll_deg` and `pitch_deg` of the mount.
+SENSOR_FILE = "sensor.yaml"
+HEIGHT_TOLERANCE = 0.01  # m; two sources of one sequence's height may differ by rounding only
 
 
 def read_calib_tr(path: Path) -> np.ndarray:
@@ -41,9 +48,12 @@ def read_poses(sequence: Path) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Sequence:
-    """One sequence folder: sequences/<name>/ with velodyne/, poses.txt and optionally cad/."""
+    """One sequence folder: sequences/<name>/ with velodyne/, poses.txt and optionally cad/.
+
+    `sensor_height` (m) overrides the height the sequence's metadata gives (cad-eval --sensor-height)."""
 
     path: Path
+    sensor_height: float | None = None
 
     @property
     def name(self) -> str:
@@ -68,6 +78,41 @@ class Sequence:
         path = self.path / "cad" / "meta.json"
         return json.loads(path.read_text()) if path.exists() else {}
 
+    @cached_property
+    def mount(self) -> dict:
+        """sensor_height, roll_deg, pitch_deg of the LiDAR over the ground, from sensor.yaml or cad-sim's
+        meta.json (both may be present if they agree), or the override; ValueError when none is known."""
+        sources = {}
+        path = self.path / SENSOR_FILE
+        if path.exists():
+            data = yaml.safe_load(path.read_text()) or {}
+            if not isinstance(data, dict) or "sensor_height" not in data:
+                raise ValueError(f"{path}: needs `sensor_height: <m of the LiDAR above the ground>`")
+            sources[str(path)] = data
+        meta_mount = self.meta.get("mount")
+        if meta_mount is None and self.meta.get("format") == "cad-sim/1" and "vehicle" in self.meta:
+            meta_mount = {"sensor_height": self.meta["vehicle"]["sensor_height"]}  # v1 sets: level mounts
+        if meta_mount:
+            sources[str(self.path / "cad" / "meta.json")] = meta_mount
+        heights = {name: float(m["sensor_height"]) for name, m in sources.items()}
+        if len(heights) == 2 and abs(np.subtract(*heights.values())) > HEIGHT_TOLERANCE:
+            raise ValueError(f"{self.path}: contradicting sensor heights {heights}; fix one or pass --sensor-height")
+        mount = next(iter(sources.values()), {})
+        if self.sensor_height is not None:
+            mount = {**mount, "sensor_height": self.sensor_height}
+        if "sensor_height" not in mount:
+            raise ValueError(
+                f"{self.path}: no sensor height known: write {SENSOR_FILE} beside poses.txt "
+                f"(sensor_height: <m>) or pass --sensor-height"
+            )
+        check_sensor_height(mount["sensor_height"], f"{self.path}: sensor_height")
+        return {k: float(mount.get(k, 0.0)) for k in ("sensor_height", "roll_deg", "pitch_deg")}
+
+    @cached_property
+    def model_frame(self) -> np.ndarray:
+        """Sensor -> ground frame of this sequence's LiDAR (cad_layer.ground)."""
+        return ground_transform(**self.mount)
+
     def __len__(self) -> int:
         return len(self.scans)
 
@@ -91,15 +136,17 @@ class Sequence:
         return np.fromfile(path, dtype=np.uint8) if path.exists() else None
 
 
-def find_sequences(root: str | Path) -> list[Sequence]:
+def find_sequences(root: str | Path, sensor_height: float | None = None) -> list[Sequence]:
     """A dataset root (with sequences/), or one sequence folder."""
     root = Path(root)
+    if sensor_height is not None:
+        check_sensor_height(sensor_height, "--sensor-height")
     if (root / "velodyne").is_dir():
-        return [Sequence(root)]
+        return [Sequence(root, sensor_height)]
     folders = sorted(p for p in (root / "sequences").glob("*") if (p / "velodyne").is_dir())
     if not folders:
         raise FileNotFoundError(f"{root}: no sequences/<name>/velodyne folders (KITTI layout)")
-    return [Sequence(p) for p in folders]
+    return [Sequence(p, sensor_height) for p in folders]
 
 
 def resample_directions(values: np.ndarray, num_directions: int, categories: np.ndarray | None = None):

@@ -39,7 +39,7 @@ class CADDataset(Dataset):
     def __getitem__(self, item: int) -> dict:
         ref = self.refs[item]
         frames, poses = self.frames_of(ref)
-        batch = pillarize(frames, poses, self.grid)
+        batch = pillarize(frames, poses, self.grid, ref.sequence.model_frame)
         depths = np.full(self.grid.num_directions, self.grid.radius)
         categories = np.zeros(self.grid.num_directions, np.uint8)
         has_label = ref.sequence.has_label(ref.index)

@@ -1,8 +1,8 @@
 """The geometric baselines users run today, on the same frames and directions as CAD.
 
 HeightBand: pointcloud_to_laserscan's semantics. Points whose height above the ground lies in
-[min_height, max_height] (here: z in the sensor frame plus the sensor's mount height, a flat-ground
-assumption, as a base_link target frame gives), the nearest horizontal range per angle bin, R
+[min_height, max_height] (z in the ground frame below the LiDAR, levelled by the mount's tilt: a
+flat-ground assumption, as a base_footprint target frame gives), the nearest horizontal range per angle bin, R
 where none. Optionally on the merge of the current and history clouds (moved into the current frame).
 
 PolarGroundFit: the nearest non-ground point after a polar-bin ground fit. Along each direction the
@@ -32,15 +32,18 @@ class BaselineParams(BaseModel):
     def num_frames(self) -> int:
         return self.merged_frames + 1
 
-    def merged_points(self, frames, poses) -> np.ndarray:
-        """Finite xyz of the current cloud and its merged history, in the current sensor frame."""
-        xyz = np.concatenate(to_current_frame(frames[: self.num_frames], poses[: self.num_frames]))
+    def merged_points(self, frames, poses, model_frame: np.ndarray) -> np.ndarray:
+        """Finite xyz of the current cloud and its merged history, in the current ground frame."""
+        n = self.num_frames
+        xyz = np.concatenate(to_current_frame(frames[:n], poses[:n], model_frame))
         return xyz[np.isfinite(xyz).all(axis=1)]
 
 
-def to_current_frame(frames: Sequence[np.ndarray], poses: Sequence[np.ndarray]) -> list[np.ndarray]:
-    """Each frame's xyz moved into frames[0]'s sensor frame."""
-    inverse = np.linalg.inv(poses[0])
+def to_current_frame(
+    frames: Sequence[np.ndarray], poses: Sequence[np.ndarray], model_frame: np.ndarray | None = None
+) -> list[np.ndarray]:
+    """Each frame's xyz moved into frames[0]'s sensor frame, and on by `model_frame` when given."""
+    inverse = np.linalg.inv(poses[0]) if model_frame is None else np.asarray(model_frame) @ np.linalg.inv(poses[0])
     out = []
     for points, pose in zip(frames, poses, strict=True):
         m = inverse @ pose
@@ -67,9 +70,9 @@ class HeightBand(BaselineParams):
     max_height: float | None = Field(None, description="m above the ground; the vehicle height when None")
     range_min: float = Field(0.0, ge=0)
 
-    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int) -> np.ndarray:
-        xyz = self.merged_points(frames, poses)
-        height = xyz[:, 2] + vehicle.sensor_height
+    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int, model_frame):
+        xyz = self.merged_points(frames, poses, model_frame)
+        height = xyz[:, 2]
         top = vehicle.vehicle_height if self.max_height is None else self.max_height
         index, ranges = polar(xyz, num_directions)
         keep = (height >= self.min_height) & (height <= top) & (ranges >= self.range_min)
@@ -83,11 +86,11 @@ class PolarGroundFit(BaselineParams):
     max_slope: float = Field(0.15, ge=0, description="ground rise or fall per metre still followed")
     bin_size: float = Field(0.25, gt=0, description="radial bin (m)")
 
-    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int) -> np.ndarray:
-        xyz = self.merged_points(frames, poses)
+    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int, model_frame):
+        xyz = self.merged_points(frames, poses, model_frame)
         direction, ranges = polar(xyz, num_directions)
         keep = ranges < radius
-        direction, ranges, z = direction[keep], ranges[keep], xyz[keep, 2] + vehicle.sensor_height
+        direction, ranges, z = direction[keep], ranges[keep], xyz[keep, 2]
         ring = (ranges / self.bin_size).astype(np.int64)
         order = np.argsort(ring, kind="stable")
         direction, ranges, z, ring = direction[order], ranges[order], z[order], ring[order]

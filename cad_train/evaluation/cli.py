@@ -24,6 +24,10 @@ JsonOption = Annotated[Path | None, typer.Option("--json", help="Write the score
 PlotsOption = Annotated[Path | None, typer.Option(help="Write PNG plots into this folder.")]
 SaveOption = Annotated[Path | None, typer.Option(help="Write each prediction as <seq>/<frame>.data here.")]
 ParamsOption = Annotated[Path | None, typer.Option(help="Baseline parameters (JSON from `cad-eval tune`).")]
+HeightOption = Annotated[
+    float | None,
+    typer.Option(help="m of the LiDAR above the ground; overrides the dataset's (sensor.yaml, meta.json, tf)."),
+]
 DirectionsOption = Annotated[
     int | None, typer.Option(help="Directions for the baselines; default: the first model's, else the labels'.")
 ]
@@ -47,13 +51,14 @@ def dataset(
     save_predictions: SaveOption = None,
     baseline_params: ParamsOption = None,
     directions: DirectionsOption = None,
+    sensor_height: HeightOption = None,
     device: Annotated[str, typer.Option(help="cpu or cuda, for models.")] = "cpu",
 ) -> None:
     """Score methods on a dataset's frames (labelled ones are scored, all are predicted)."""
     from cad_train.evaluation.session import dataset_selection, run_methods
 
     try:
-        selection = dataset_selection(data, split, group, stride)
+        selection = dataset_selection(data, split, group, stride, sensor_height)
         run_methods(method, selection, json_out, plots, save_predictions, baseline_params, directions, device)
     except (ValidationError, ValueError, FileNotFoundError) as error:
         fail(error)
@@ -69,16 +74,18 @@ def bag(
     ),
     labels: Annotated[Path | None, typer.Option(help="Label folder (<frame>.data by cloud order) instead.")] = None,
     odom_frame: Annotated[str, typer.Option(help="Fixed frame that places the history clouds.")] = "odom",
-    vehicle: Annotated[str, typer.Option(help="Vehicle profile (sensor height) for the baselines.")] = "ugv",
+    vehicle: Annotated[str, typer.Option(help="Vehicle profile (vehicle and step height).")] = "ugv",
     radius: Annotated[float | None, typer.Option(help="R (m); default: the ground truth's range_max.")] = None,
     json_out: JsonOption = None,
     plots: PlotsOption = None,
     save_predictions: SaveOption = None,
     baseline_params: ParamsOption = None,
     directions: DirectionsOption = None,
+    sensor_height: HeightOption = None,
     device: Annotated[str, typer.Option(help="cpu or cuda, for models.")] = "cpu",
 ) -> None:
-    """Score methods on a ROS 1 bag: clouds placed with /tf, ground truth from a LaserScan topic."""
+    """Score methods on a ROS 1 bag: clouds placed with /tf, ground truth from a LaserScan topic. The
+    LiDAR's height and tilt come from tf base_footprint <- cloud frame, or --sensor-height."""
     from cad_layer.profiles import vehicle_profile
     from cad_train.evaluation.session import bag_selection, run_methods
 
@@ -86,9 +93,31 @@ def bag(
         with tempfile.TemporaryDirectory(prefix="cad-eval-") as tmp:
             profile = vehicle_profile(vehicle)
             selection = bag_selection(
-                bag_file, Path(tmp), points_topic, truth_topic, labels, odom_frame, profile, radius
+                bag_file, Path(tmp), points_topic, truth_topic, labels, odom_frame, profile, radius, sensor_height
             )
             run_methods(method, selection, json_out, plots, save_predictions, baseline_params, directions, device)
+    except (ValidationError, ValueError, FileNotFoundError) as error:
+        fail(error)
+
+
+@app.command()
+def real(
+    scans: Annotated[
+        list[Path], typer.Argument(help="Real scans (.bin), or folders of them; see cad-eval real --help.")
+    ],
+    method: MethodOption,
+    sensor_height: HeightOption = None,
+    plots: PlotsOption = None,
+    json_out: JsonOption = None,
+    baseline_params: ParamsOption = None,
+) -> None:
+    """Real scans: the share of directions blocked within 2 m, the accuracy where a SemanticKITTI .label
+    lies beside the scan, and top views with every method's border. Heights from sensor.yaml beside
+    the scans or --sensor-height; history frames from poses.txt."""
+    from cad_train.evaluation.session import run_real
+
+    try:
+        run_real(scans, method, sensor_height, plots, json_out, baseline_params)
     except (ValidationError, ValueError, FileNotFoundError) as error:
         fail(error)
 

@@ -31,8 +31,8 @@ class CADMethod:
         self.radius = self.model.grid.radius
         self.description = f"CADNet {self.model.meta['fusion']}/{self.model.meta['head']}, f={self.num_frames - 1}"
 
-    def predict(self, frames, poses, vehicle: VehicleProfile) -> tuple[np.ndarray, np.ndarray | None]:
-        return self.model.infer(frames, poses)
+    def predict(self, frames, poses, vehicle: VehicleProfile, model_frame: np.ndarray):
+        return self.model.infer(frames, poses, model_frame=model_frame)
 
 
 class BaselineMethod:
@@ -42,8 +42,9 @@ class BaselineMethod:
         self.num_directions, self.radius = num_directions, radius
         self.description = f"{params.kind} {params.model_dump(exclude={'kind'})}"
 
-    def predict(self, frames, poses, vehicle: VehicleProfile) -> tuple[np.ndarray, np.ndarray | None]:
-        return self.params.predict(frames, poses, vehicle, self.radius, self.num_directions), None
+    def predict(self, frames, poses, vehicle: VehicleProfile, model_frame: np.ndarray):
+        """(depths, None): `model_frame` (sensor -> ground) gives the heights above the ground."""
+        return self.params.predict(frames, poses, vehicle, self.radius, self.num_directions, model_frame), None
 
 
 def load_baseline_params(path: Path | None) -> dict[str, dict]:

@@ -43,6 +43,7 @@ class EvalResult:
     predicted: int
     radius: float
     records: list[FrameRecord] = field(default_factory=list)
+    breakdown: dict[str, dict] = field(default_factory=dict)  # "sensor vlp16", "scenario street" -> scores
 
     def as_dict(self) -> dict:
         lat = np.asarray(self.latency_ms)
@@ -59,6 +60,13 @@ class EvalResult:
 def sequence_vehicle(sequence: Sequence, default: VehicleProfile = UGV) -> VehicleProfile:
     vehicle = sequence.meta.get("vehicle")
     return VehicleProfile(**vehicle) if vehicle else default
+
+
+def sequence_groups(sequence: Sequence) -> list[str]:
+    """The breakdown keys of a sequence: its sensor and its scenario, where its metadata names them."""
+    config = sequence.meta.get("config", {})
+    sensor = sequence.meta.get("sensor", {}).get("name") or config.get("sensor")
+    return [f"{kind} {name}" for kind, name in (("sensor", sensor), ("scenario", config.get("scenario"))) if name]
 
 
 def dynamic_ids(sequence: Sequence) -> np.ndarray:
@@ -109,6 +117,7 @@ def evaluate(
 ) -> EvalResult:
     """`selection`: (sequence, frame indices) pairs, each frame predicted from frames i, i-1, ..."""
     scores, latency, records, predicted = MetricAccumulator(), [], [], 0
+    groups: dict[str, MetricAccumulator] = {}
     total = sum(len(frames) for _, frames in selection)
     items = ((seq, i) for seq, frames in selection for i in frames)
     caches: dict[Path, FrameCache] = {}
@@ -118,7 +127,7 @@ def evaluate(
         frames, poses = [cache.scan(j) for j in history], [seq.poses[j] for j in history]
         vehicle = sequence_vehicle(seq, default_vehicle)
         start = time.perf_counter()
-        depths, confidence = method.predict(frames, poses, vehicle)
+        depths, confidence = method.predict(frames, poses, vehicle, seq.model_frame)
         latency.append(1e3 * (time.perf_counter() - start))
         predicted += 1
         if save_dir is not None:
@@ -130,6 +139,8 @@ def evaluate(
         truth = np.minimum(truth, method.radius)
         cats = np.zeros(len(truth), np.uint8) if cats is None else cats
         scores.add(depths, truth, cats, confidence)
+        for key in sequence_groups(seq):
+            groups.setdefault(key, MetricAccumulator()).add(depths, truth, cats, confidence)
         dynamic = dynamic_ids(seq)
         if dynamic.size:
             window = [max(i - k, 0) for k in range(IHD_HISTORY + 1)]
@@ -141,4 +152,5 @@ def evaluate(
     if predicted == 0:
         raise ValueError("no frames selected")
     summary = scores.summary() if scores.errors else {"frames": 0}
-    return EvalResult(method.name, method.description, summary, latency, predicted, method.radius, records)
+    breakdown = {key: groups[key].summary() for key in sorted(groups)} if len(groups) > 2 else {}
+    return EvalResult(method.name, method.description, summary, latency, predicted, method.radius, records, breakdown)

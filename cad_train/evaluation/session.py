@@ -15,7 +15,7 @@ from cad_train.data.kitti import Sequence, find_sequences
 from cad_train.evaluation import plots as plotting
 from cad_train.evaluation.methods import CADMethod, load_baseline_params, make_method
 from cad_train.evaluation.runner import EvalResult, evaluate
-from cad_train.evaluation.tables import comparison_table
+from cad_train.evaluation.tables import breakdown_table, comparison_table
 
 log = logging.getLogger(__name__)
 Selection = list[tuple[Sequence, list[int]]]
@@ -33,8 +33,10 @@ def check_sequence(seq: Sequence) -> None:
         )
 
 
-def dataset_selection(root: Path, split: str | None, group: str | None, stride: int) -> Selection:
-    sequences = find_sequences(root)
+def dataset_selection(
+    root: Path, split: str | None, group: str | None, stride: int, sensor_height: float | None = None
+) -> Selection:
+    sequences = find_sequences(root, sensor_height)
     bench = root / "benchmark.yaml"
     if bench.exists():
         entries = {s["sequence"]: s for s in yaml.safe_load(bench.read_text())["sequences"]}
@@ -52,6 +54,7 @@ def dataset_selection(root: Path, split: str | None, group: str | None, stride: 
         raise ValueError(f"{root}: no sequences match split {split!r}" + (f", group {group!r}" if group else ""))
     for seq in sequences:
         check_sequence(seq)
+        seq.model_frame  # noqa: B018  (raises now, naming the sequence, when no sensor height is known)
     return [(s, list(range(0, len(s), stride))) for s in sequences]
 
 
@@ -64,6 +67,7 @@ def bag_selection(
     odom_frame: str,
     vehicle: VehicleProfile = UGV,
     radius: float | None = None,
+    sensor_height: float | None = None,
 ) -> Selection:
     """The bag as a KITTI-style sequence; R from the ground-truth scans' range_max unless given."""
     if not bag.is_file():
@@ -76,7 +80,7 @@ def bag_selection(
         meta["grid"] = {**meta.get("grid", {}), "radius": radius}
     (target / "cad").mkdir(exist_ok=True)
     (target / "cad" / "meta.json").write_text(json.dumps(meta, indent=1))
-    seq = Sequence(target)
+    seq = Sequence(target, sensor_height)
     if labels is not None:
         files = sorted(labels.glob("*.data"))
         if len(files) != len(seq):
@@ -130,8 +134,13 @@ def run_methods(
     frames = sum(len(f) for _, f in selection)
     typer.echo(f"{frames} frames of {len(selection)} sequence(s); scored: {rows[0].get('frames', 0)}")
     typer.echo(comparison_table(rows))
+    breakdown = breakdown_table(results)
+    if breakdown:
+        typer.echo("\nBy sensor and scenario (total accuracy %, MAE m):\n" + breakdown)
     if json_out:
         json_out.parent.mkdir(parents=True, exist_ok=True)
+        for row, result in zip(rows, results, strict=True):
+            row["breakdown"] = result.breakdown
         json_out.write_text(json.dumps({"frames": frames, "methods": rows}, indent=1) + "\n")
         typer.echo(f"wrote {json_out}")
     if plots and rows[0].get("frames", 0):
@@ -152,3 +161,38 @@ def write_plots(results: list[EvalResult], selection: Selection, folder: Path) -
         plotting.frame_top_view(results, points, folder / "frame_top_view.png", radius),
         plotting.error_by_range(results, folder / "error_by_range.png", radius),
     ]
+
+
+def run_real(
+    scans: list[Path],
+    specs: list[str],
+    sensor_height: float | None,
+    plots: Path | None,
+    json_out: Path | None,
+    baseline_params: Path | None,
+) -> list[dict]:
+    from cad_train.evaluation.real import read_scan, score_scan, top_view
+
+    # A folder stands for its newest scan, so that the ones before it are its history.
+    files = [p for s in scans for p in (sorted(s.glob("*.bin"))[-1:] if s.is_dir() else [s])]
+    if not files:
+        raise ValueError("no scans given")
+    params = load_baseline_params(baseline_params)
+    methods = [make_method(spec, 192, 15.0, params) for spec in specs]
+    directions = next((m.num_directions for m in methods if isinstance(m, CADMethod)), 192)
+    methods = [m if isinstance(m, CADMethod) else make_method(m.name, directions, 15.0, params) for m in methods]
+    table = []
+    for path in files:
+        scan = read_scan(path, max(m.num_frames for m in methods) - 1, sensor_height)
+        rows = {m.name: score_scan(m, scan) for m in methods}
+        for name, row in rows.items():
+            entry = {"scan": scan.name, "method": name, "sensor_height": scan.mount["sensor_height"]}
+            entry |= {k: v for k, v in row.items() if k != "depths"}
+            table.append(entry)
+            acc = f"  accuracy {100 * row['accuracy']:5.1f}%" if "accuracy" in row else ""
+            typer.echo(f"{scan.name:28s} {name:20s} blocked < 2 m {100 * row['blocked_2m']:5.1f}%{acc}")
+        if plots is not None:
+            typer.echo(f"  top view: {top_view(scan, rows, plots / f'real_{scan.name}.png')}")
+    if json_out is not None:
+        json_out.write_text(json.dumps(table, indent=1) + "\n")
+    return table

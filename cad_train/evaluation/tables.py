@@ -35,6 +35,23 @@ def comparison_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def breakdown_table(results) -> str:
+    """Total accuracy (%) and MAE (m) per sensor and per scenario, one column pair per method."""
+    keys = sorted({k for r in results for k in r.breakdown}, key=lambda k: (not k.startswith("sensor"), k))
+    if not keys:
+        return ""
+    head = "| group | frames | " + " | ".join(f"{r.method} acc. | {r.method} MAE" for r in results) + " |"
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for key in keys:
+        first = next(r.breakdown[key] for r in results if key in r.breakdown)
+        cells = " | ".join(
+            f"{_pct(r.breakdown.get(key, {}), 'total_accuracy')} | {_m(r.breakdown.get(key, {}), 'total_mae')}"
+            for r in results
+        )
+        lines.append(f"| {key} | {first.get('frames', '-')} | {cells} |")
+    return "\n".join(lines)
+
+
 def paper_style_table(rows: list[dict], quoted: list[dict] | None = None) -> str:
     """The paper's table shape: accuracy (%) and MAE over correct directions (m) per category."""
     names = ("thin", "dynamic", "negative", "other", "total")

@@ -31,7 +31,7 @@ class CADNet(nn.Module):
         self.fusion = model.fusion
         self.regression = model.head == "regression"
         scale = torch.ones(len(FEATURE_NAMES))
-        scale[INTENSITY] = 1.0 / model.intensity_scale
+        scale[INTENSITY] = 1.0 / model.intensity_scale if model.use_intensity else 0.0
         self.register_buffer("feature_scale", scale, persistent=False)
         c = model.pillar_channels
         # "merge" pillarizes all frames into one grid and tells them apart by a time feature.

@@ -1,8 +1,9 @@
 """ROS 1 bags of a simulated sequence, written with rosbags (no ROS install needed).
 
-Topics: PointCloud2 on the sensor frame, /tf odom -> base_link per frame, /tf_static
-base_link -> sensor (latched), and the ground truth as a LaserScan (one ray per CAD direction,
-ranges = accessible depth, R where free; intensities = category codes).
+Topics: PointCloud2 on the sensor frame, /tf odom -> base_footprint per frame, /tf_static
+base_footprint -> sensor (the mount: height and tilt) and base_footprint -> base_link (latched),
+and the ground truth as a LaserScan (one ray per CAD direction, ranges = accessible depth, R where
+free; intensities = category codes).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 POINTS_TOPIC, GROUND_TRUTH_TOPIC = "/points", "/cad/ground_truth"
-ODOM_FRAME, BASE_FRAME, SENSOR_FRAME = "odom", "base_link", "lidar"
+ODOM_FRAME, FOOTPRINT_FRAME, BASE_FRAME, SENSOR_FRAME = "odom", "base_footprint", "base_link", "lidar"
 
 
 def typestore():
@@ -42,7 +43,8 @@ def quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
 
 
 class BagWriter:
-    def __init__(self, path: str | Path, sensor_height: float, num_directions: int, radius: float):
+    def __init__(self, path: str | Path, mount: np.ndarray, num_directions: int, radius: float):
+        """`mount`: base_footprint -> sensor (height and tilt, cad_layer.ground.ground_transform)."""
         self.store = typestore()
         self.t = self.store.types
         path = Path(path)
@@ -57,8 +59,7 @@ class BagWriter:
         )
         self.truth = self.writer.add_connection(GROUND_TRUTH_TOPIC, "sensor_msgs/msg/LaserScan", typestore=self.store)
         self.num_directions, self.radius = num_directions, radius
-        self.mount = np.eye(4)
-        self.mount[2, 3] = sensor_height  # base_link -> sensor
+        self.mount = np.asarray(mount, np.float64)
         self.seq = 0
 
     def _header(self, stamp_ns: int, frame: str):
@@ -87,12 +88,15 @@ class BagWriter:
     ) -> None:
         T = self.t
         if self.seq == 0:
-            static = self._transform(stamp_ns, BASE_FRAME, SENSOR_FRAME, self.mount)
+            static = [
+                self._transform(stamp_ns, FOOTPRINT_FRAME, SENSOR_FRAME, self.mount),
+                self._transform(stamp_ns, FOOTPRINT_FRAME, BASE_FRAME, np.eye(4)),
+            ]
             self._write(
-                self.tf_static, stamp_ns, T["tf2_msgs/msg/TFMessage"](transforms=[static]), "tf2_msgs/msg/TFMessage"
+                self.tf_static, stamp_ns, T["tf2_msgs/msg/TFMessage"](transforms=static), "tf2_msgs/msg/TFMessage"
             )
         base = sensor_pose @ np.linalg.inv(self.mount)  # the vehicle tilts with the sensor on it
-        tf = T["tf2_msgs/msg/TFMessage"](transforms=[self._transform(stamp_ns, ODOM_FRAME, BASE_FRAME, base)])
+        tf = T["tf2_msgs/msg/TFMessage"](transforms=[self._transform(stamp_ns, ODOM_FRAME, FOOTPRINT_FRAME, base)])
         self._write(self.tf, stamp_ns, tf, "tf2_msgs/msg/TFMessage")
         fields = [
             T["sensor_msgs/msg/PointField"](name=n, offset=4 * i, datatype=7, count=1)

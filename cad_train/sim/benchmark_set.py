@@ -9,6 +9,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cad_train.sim.generate import SequenceConfig, generate_sequence
+from cad_train.sim.randomise import randomised
 
 
 class BenchmarkEntry(SequenceConfig):
@@ -34,7 +35,9 @@ def load_benchmark_set(path: str | Path) -> BenchmarkSet:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no benchmark set config at {path}")
-    return BenchmarkSet(**yaml.safe_load(path.read_text()))
+    data = yaml.safe_load(path.read_text())
+    data["sequences"] = [randomised(e) if e.get("randomise") else e for e in data.get("sequences", [])]
+    return BenchmarkSet(**data)
 
 
 def generate_benchmark_set(spec: BenchmarkSet, out: str | Path, bags: bool = False) -> list[Path]:

@@ -113,15 +113,22 @@ def benchmark(
 
 @app.command()
 def realism(
-    real: Annotated[Path, typer.Option(help="A real KITTI/SemanticKITTI .bin scan (HDL-64E).")],
+    real: Annotated[Path, typer.Option(help="A real .bin scan (float32 x y z intensity, sensor frame).")],
     out: Annotated[Path, typer.Option(help="PNG with both frames and their distributions.")] = Path("realism.png"),
+    sensor: Annotated[str, typer.Option(help="The cad-sim sensor model of the real scan's LiDAR.")] = "hdl64",
+    sensor_height: Annotated[float, typer.Option(help="m of the LiDAR above the ground.")] = 1.73,
 ) -> None:
-    """Compare a synthetic HDL-64E street frame with a real scan; prints a markdown table."""
+    """Compare a real scan with a synthetic street frame of the same sensor and height; prints a table."""
     from cad_train.sim.realism import compare, markdown_table
+    from cad_train.sim.sensors import sensor_model
 
     if not real.exists():
         fail(FileNotFoundError(f"no scan at {real}"))
-    real_stats, synthetic_stats = compare(real, real.with_suffix(".label"), out)
+    try:
+        sensor_model(sensor)
+        real_stats, synthetic_stats = compare(real, real.with_suffix(".label"), out, sensor, sensor_height)
+    except ValueError as error:
+        fail(error)
     typer.echo(markdown_table(real_stats, synthetic_stats))
     typer.echo(f"wrote {out}")
 

@@ -8,18 +8,20 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cad_layer import GridSpec, __version__
+from cad_layer.ground import ground_transform
 from cad_layer.labels import CATEGORY_NAMES
 from cad_layer.profiles import VehicleProfile, vehicle_profile
 from cad_train.progress import progress
 from cad_train.sim.bag import BagWriter
 from cad_train.sim.dataset import SequenceWriter
 from cad_train.sim.ground_truth import accessible_depth
-from cad_train.sim.lidar import simulate_scan
+from cad_train.sim.lidar import SensorEffects, simulate_scan
 from cad_train.sim.scenarios import FAMILIES, build_world
 from cad_train.sim.sensors import SensorModel, sensor_model
 from cad_train.sim.world import World
 
 DEFAULT_VEHICLE = {"hdl64": "car"}  # every other sensor rides on the UGV by default
+SWEEP_STEPS = 8  # poses per sweep when the effects ask for sweep motion
 
 
 class SequenceConfig(BaseModel):
@@ -36,6 +38,9 @@ class SequenceConfig(BaseModel):
     params: dict = Field(default_factory=dict)
     start_time: float = Field(0.0, ge=0.0)
     ego_tilt_deg: float = Field(0.5, ge=0.0, le=10.0, description="amplitude of the ego's pitch and roll sway")
+    mount_tilt_deg: tuple[float, float] = Field((0.0, 0.0), description="roll, pitch of the LiDAR on the vehicle")
+    height_error: float = Field(0.0, ge=-0.5, le=0.5, description="m; the recorded mount height minus the true one")
+    effects: SensorEffects = SensorEffects()
     num_directions: int = Field(384, ge=4)
     radius: float = Field(15.0, gt=0.0)
     sequence: str = Field("00", pattern=r"^[A-Za-z0-9_\-]+$")
@@ -58,6 +63,12 @@ class SequenceConfig(BaseModel):
     def grid(self) -> GridSpec:
         return GridSpec(radius=self.radius, num_directions=self.num_directions)
 
+    def mount(self) -> dict[str, float]:
+        """The mount as a user would record it (tf, sensor.yaml): height (with its error) and tilt."""
+        roll, pitch = self.mount_tilt_deg
+        height = self.resolved_vehicle().sensor_height + self.height_error
+        return {"sensor_height": round(height, 4), "roll_deg": roll, "pitch_deg": pitch}
+
 
 def check_margin(world: World, pose: np.ndarray, radius: float) -> None:
     x0, y0, x1, y1 = world.ground.extent
@@ -79,13 +90,23 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
     beam_offsets = rng.normal(0.0, sensor.beam_jitter_deg, sensor.num_beams)  # this sensor's calibration
     sway = np.deg2rad(config.ego_tilt_deg) * rng.uniform(0.5, 1.0, 2)
     phase = rng.uniform(0, 2 * np.pi, 2)
+    mount_roll, mount_pitch = np.deg2rad(config.mount_tilt_deg)
+
+    def sensor_pose(t: float) -> np.ndarray:
+        pitch, roll = sway * np.sin(2 * np.pi * t / np.array([3.7, 2.9]) + phase)
+        return world.ego_pose(t, vehicle.sensor_height, pitch + mount_pitch, roll + mount_roll)
+
     for k in range(config.frames):
         t = config.start_time + k / sensor.rate_hz
-        pitch, roll = sway * np.sin(2 * np.pi * t / np.array([3.7, 2.9]) + phase)
-        pose = world.ego_pose(t, vehicle.sensor_height, pitch, roll)
+        pose = sensor_pose(t)
         check_margin(world, pose, config.radius)
         primitives = world.primitives_at(t)
-        scan = simulate_scan(world, primitives, native_ground, sensor, pose, rng, beam_offsets)
+        sweep = None
+        if config.effects.sweep_motion:  # the sweep ends at t, the frame's stamp
+            sweep = np.stack(
+                [sensor_pose(t - (SWEEP_STEPS - 1 - s) / (SWEEP_STEPS * sensor.rate_hz)) for s in range(SWEEP_STEPS)]
+            )
+        scan = simulate_scan(world, primitives, native_ground, sensor, pose, rng, beam_offsets, config.effects, sweep)
         depths, categories = accessible_depth(world.ground, primitives, pose, angles, vehicle, config.radius)
         yield k, t, pose, scan, depths, categories
 
@@ -97,6 +118,7 @@ def sequence_meta(config: SequenceConfig, world: World) -> dict:
         "config": config.model_dump(),
         "sensor": config.resolved_sensor().model_dump(),
         "vehicle": config.resolved_vehicle().model_dump(),
+        "mount": config.mount(),
         "grid": {"num_directions": config.num_directions, "radius": config.radius},
         "categories": list(CATEGORY_NAMES),
         "objects": [{"id": o.object_id, "name": o.name, "dynamic": o.dynamic, "thin": o.thin} for o in world.objects],
@@ -106,8 +128,9 @@ def sequence_meta(config: SequenceConfig, world: World) -> dict:
 def generate_sequence(config: SequenceConfig, out: str | Path, bag: str | Path | None = None) -> Path:
     world = build_world(config.scenario, config.seed, **config.params)
     writer = SequenceWriter(out, config.sequence)
-    vehicle = config.resolved_vehicle()
-    bag_writer = BagWriter(bag, vehicle.sensor_height, config.num_directions, config.radius) if bag else None
+    bag_writer = (
+        BagWriter(bag, ground_transform(**config.mount()), config.num_directions, config.radius) if bag else None
+    )
     try:
         for k, t, pose, scan, depths, categories in progress(
             frame_stream(config, world), f"{config.scenario} {config.sequence}", total=config.frames

@@ -1,10 +1,14 @@
-"""One LiDAR frame: cast the sensor's beams into the world, then noise, dropout and intensity."""
+"""One LiDAR frame: cast the sensor's beams into the world, then noise, dropout and intensity, and
+the artefacts real drivers deliver (SensorEffects): sweep motion, ego-body returns, mixed pixels,
+dark-surface dropouts, the intensity scale of the make."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from cad_layer import _native
 from cad_train.sim.ground import MATERIALS
@@ -12,6 +16,29 @@ from cad_train.sim.sensors import SensorModel
 from cad_train.sim.world import Primitives, World
 
 GROUND_HIT, OBJECT_HIT = 1, 2
+# A return from the robot's own body: no object, SemanticKITTI class 0 (unlabeled). The caster's
+# kinds are 0 none, 1 ground, 2 object, 3 absorbed (water, glass).
+EGO_HIT = 4
+INTENSITY_SCALE = {"unit": 1.0, "byte": 255.0, "reflectivity": 255.0, "none": 0.0}
+
+
+class SensorEffects(BaseModel):
+    """What differs between a clean beam model and a real driver's cloud (drawn per sequence)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    intensity: Literal["unit", "byte", "reflectivity", "none"] = Field(
+        "unit", description="0..1 remission (KITTI), 0..255, Ouster-style reflectivity, or no intensity (zeros)"
+    )
+    range_noise_scale: float = Field(1.0, ge=0.0, le=5.0)
+    dark_dropout: float = Field(0.0, ge=0.0, le=1.0, description="extra loss on dark surfaces (remission < 0.15)")
+    mixed_pixels: float = Field(0.0, ge=0.0, le=1.0, description="share of depth edges with a return in between")
+    sweep_motion: bool = Field(False, description="rays fired over the sweep from the moving ego (no deskew)")
+    ego_body: tuple[float, float, float, float] | None = Field(
+        None, description="the robot's body as a box: front, back, half width (m) and its top below the sensor"
+    )
+
+
 _MATERIAL_CLASS = np.array([cls for cls, _ in MATERIALS.values()], np.uint32)
 _MATERIAL_REMISSION = np.array([r for _, r in MATERIALS.values()], np.float32)
 
@@ -32,26 +59,37 @@ def simulate_scan(
     pose: np.ndarray,
     rng: np.random.Generator,
     beam_offsets_deg: np.ndarray | None = None,
+    effects: SensorEffects | None = None,
+    sweep_poses: np.ndarray | None = None,
 ) -> Scan:
     """Returns of one sweep from `pose` (sensor -> world); the world is frozen during the sweep.
 
     `beam_offsets_deg` are the lasers' fixed elevation errors (a calibration, drawn once per sensor).
+    `sweep_poses` (S, 4, 4), oldest first, are the sensor poses over the sweep when the effects ask
+    for sweep motion: azimuth column c is fired from pose floor(c S / steps), and its returns are
+    reported in that pose's frame, as a driver without deskewing does.
     """
-    directions = sensor.directions(rng.uniform(0, 2 * np.pi / sensor.azimuth_steps), beam_offsets_deg)
+    effects = effects or SensorEffects()
+    directions = sensor.directions(rng.uniform(0, 2 * np.pi / sensor.azimuth_steps), beam_offsets_deg, rng)
     if sensor.angle_noise_deg > 0:
         directions = directions + rng.normal(0, np.deg2rad(sensor.angle_noise_deg), directions.shape)
         directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    world_dirs = directions @ pose[:3, :3].T
-    origins = np.broadcast_to(pose[:3, 3], world_dirs.shape)
+    ray_poses = _ray_poses(pose, sweep_poses if effects.sweep_motion else None, sensor.azimuth_steps, len(directions))
+    world_dirs = np.einsum("nij,nj->ni", ray_poses[:, :3, :3], directions)
+    origins = np.ascontiguousarray(ray_poses[:, :3, 3])
     ranges, cos_incidence, primitive_id, kind = _native._cast_rays(
         ground, primitives.boxes, primitives.cylinders, origins, world_dirs, sensor.max_range
     )
-    hit = ((kind == GROUND_HIT) | (kind == OBJECT_HIT)) & (ranges >= sensor.min_range)
+    if effects.ego_body is not None:
+        _ego_body_returns(directions, ranges, kind, effects.ego_body)
+    if effects.mixed_pixels > 0:
+        _mixed_pixels(ranges, kind, sensor.azimuth_steps, effects.mixed_pixels, rng)
+    hit = ((kind == GROUND_HIT) | (kind == OBJECT_HIT) | (kind == EGO_HIT)) & (ranges >= sensor.min_range)
     loss = sensor.dropout + sensor.far_dropout * (np.where(hit, ranges, 0.0) / sensor.max_range) ** 2
     keep = hit & (rng.random(len(ranges)) >= loss)
     ranges, cos_incidence, primitive_id, kind = ranges[keep], cos_incidence[keep], primitive_id[keep], kind[keep]
-    directions, world_dirs = directions[keep], world_dirs[keep]
-    world_xyz = pose[:3, 3] + world_dirs * ranges[:, None]
+    directions, world_dirs, origins = directions[keep], world_dirs[keep], origins[keep]
+    world_xyz = origins + world_dirs * ranges[:, None]
 
     is_object = kind == OBJECT_HIT
     row = np.where(is_object, primitive_id.astype(np.int64) - 1, 0)
@@ -66,6 +104,49 @@ def simulate_scan(
     semantic = np.where(
         is_object, primitives.semantic[row] if len(primitives.semantic) else 0, _MATERIAL_CLASS[material]
     ).astype(np.uint32)
-    noisy = ranges + rng.normal(0, sensor.range_noise, len(ranges))
-    points = np.column_stack([directions * noisy[:, None], np.clip(intensity, 0.0, 1.0)]).astype(np.float32)
+    ego = kind == EGO_HIT
+    semantic[ego], intensity[ego] = 0, 0.1
+    if effects.dark_dropout > 0:  # dark paint and wet asphalt return too little light
+        lost = (remission < 0.15) & ~ego & (rng.random(len(ranges)) < effects.dark_dropout)
+        keep = ~lost
+        ranges, directions, world_xyz, intensity = ranges[keep], directions[keep], world_xyz[keep], intensity[keep]
+        object_id, semantic = object_id[keep], semantic[keep]
+    noisy = ranges + rng.normal(0, sensor.range_noise * effects.range_noise_scale, len(ranges))
+    scaled = np.clip(intensity, 0.0, 1.0) * INTENSITY_SCALE[effects.intensity]
+    if effects.intensity != "unit":
+        scaled = np.round(scaled)  # 8-bit and 16-bit drivers send integers
+    points = np.column_stack([directions * noisy[:, None], scaled]).astype(np.float32)
     return Scan(points, object_id, semantic | (object_id << np.uint32(16)), world_xyz)
+
+
+def _ray_poses(pose: np.ndarray, sweep: np.ndarray | None, steps: int, rays: int) -> np.ndarray:
+    """The pose each ray is fired from: `pose` for all, or the sweep's pose of its azimuth column."""
+    if sweep is None:
+        return np.broadcast_to(pose, (rays, 4, 4))
+    column = np.arange(rays) % steps
+    return sweep[(column * len(sweep)) // steps]
+
+
+def _ego_body_returns(directions: np.ndarray, ranges: np.ndarray, kind: np.ndarray, body) -> None:
+    """Rays that meet the robot's own body (a box below the sensor) end there (in place)."""
+    front, back, half_width, top = body
+    low = np.array([-back, -half_width, -50.0])
+    high = np.array([front, half_width, -top])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = low / directions, high / directions
+    enter = np.nanmax(np.minimum(t1, t2), axis=1)
+    leave = np.nanmin(np.maximum(t1, t2), axis=1)
+    meets = (enter > 0) & (enter <= leave) & ((enter < ranges) | (kind == 0) | (kind == 3))
+    ranges[meets], kind[meets] = enter[meets], EGO_HIT
+
+
+def _mixed_pixels(ranges: np.ndarray, kind: np.ndarray, steps: int, share: float, rng: np.random.Generator) -> None:
+    """At depth edges a beam's footprint covers both surfaces; some returns land in between (in place)."""
+    r = ranges.reshape(-1, steps)
+    k = kind.reshape(-1, steps)
+    nxt = np.roll(r, -1, axis=1)
+    with np.errstate(invalid="ignore"):  # misses are +inf
+        jump = np.abs(r - nxt) > 0.5
+    edge = (k > 0) & (np.roll(k, -1, axis=1) > 0) & jump & (rng.random(r.shape) < share)
+    mix = rng.uniform(0.2, 0.8, r.shape)
+    r[edge] = (mix * r + (1 - mix) * nxt)[edge]

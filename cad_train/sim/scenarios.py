@@ -37,6 +37,9 @@ class StreetParams(FamilyParams):
     parked_cars: int = Field(6, ge=0, le=40)
     moving_cars: int = Field(2, ge=0, le=20)
     cyclists: int = Field(2, ge=0, le=20)
+    clear_ego_track: bool = Field(
+        False, description="keep traffic and walkers off the ego's track (off: the v1 sets, where some pass through it)"
+    )
 
 
 class CanalParams(FamilyParams):
@@ -98,7 +101,8 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
     _, ys = g.cell_centres(rows, cols)
     g.surface[rows, cols] = 0.06 * (1 - (ys / road) ** 2)  # the road's crown
     g.roughen(rng)
-    ego_y = (road + walk / 2) if p.ego_on == "sidewalk" else -road / 2
+    # On the road the ego keeps a lane beside the parked cars (at +-(road - 1.1)), clear of them.
+    ego_y = (road + walk / 2) if p.ego_on == "sidewalk" else min(-road + 4.0, 0.5) if p.clear_ego_track else -road / 2
     world = World("street", g, Path(np.array([[-half + 5, ego_y], [half - 5, ego_y]]), p.ego_speed))
     for sign in (1, -1):
         x = -half - MARGIN
@@ -131,14 +135,25 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
                 sign * rng.uniform(road + 0.4, edge - 0.4),
                 rng.uniform(-math.pi, math.pi) if factory is not ob.barrier else 0.0,
             )
-    for _ in range(p.parked_cars):
-        sign = rng.choice([1, -1])
+
+    # With clear_ego_track nothing drives or walks along the ego's own track (it would pass through
+    # the ego); without, the v1 draws are kept as they were.
+    def clear_of_ego(y: float, gap: float) -> bool:
+        return not p.clear_ego_track or abs(y - ego_y) >= gap
+
+    parked_sides = [sign for sign in (1, -1) if clear_of_ego(sign * (road - 1.1), 2.6)]
+    for _ in range(p.parked_cars if parked_sides else 0):
+        sign = rng.choice(parked_sides)
         world.add(ob.car, rng, rng.uniform(-half + 5, half - 5), sign * (road - 1.1), 0.0 if sign < 0 else math.pi)
-    for _ in range(p.moving_cars):
-        y = float(rng.choice([-1, 1]) * road / 2.2)
+    lanes = [-road / 2.2, road / 2.2]
+    if p.clear_ego_track:
+        lanes = [y for y in (*lanes, ego_y + 3.5, ego_y - 3.5) if abs(y) <= road - 1.2 and clear_of_ego(y, 3.0)]
+    for _ in range(p.moving_cars if lanes else 0):
+        y = float(rng.choice(lanes))
         _walker(world, rng, (-half, y), (half, y), ob.car, speed=(4.0, 9.0))
-    for _ in range(p.cyclists):
-        y = float(rng.choice([-1, 1]) * road / 1.6)
+    bike_lanes = [y for y in (-road / 1.6, road / 1.6) if clear_of_ego(y, 1.8)]
+    for _ in range(p.cyclists if bike_lanes else 0):
+        y = float(rng.choice(bike_lanes))
         _walker(world, rng, (-half, y), (half, y), ob.cyclist, speed=(2.5, 5.5))
     for k in range(p.pedestrians):
         if k % 3 == 2:  # crossing the road, and the ego's path on its way
@@ -146,7 +161,8 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
             _walker(world, rng, (x, -edge + 0.5), (x, edge - 0.5))
         else:
             y = float(rng.choice([-1, 1]) * rng.uniform(road + 0.6, edge - 0.6))
-            _walker(world, rng, (-half + 3, y), (half - 3, y))
+            if clear_of_ego(y, 1.0):
+                _walker(world, rng, (-half + 3, y), (half - 3, y))
     return world
 
 

@@ -38,10 +38,10 @@ cad::PointView view_of_frame(const py::array& points, std::size_t k) {
   return cad::PointView{static_cast<const float*>(points.data()), static_cast<std::size_t>(points.shape(0)), 4, 3};
 }
 
-Eigen::Matrix4d pose_of_frame(const py::array& pose, std::size_t k) {
+Eigen::Matrix4d as_matrix4(const py::array& pose, const std::string& which) {
   const auto as_double = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(pose);
   if (!as_double || as_double.ndim() != 2 || as_double.shape(0) != 4 || as_double.shape(1) != 4)
-    throw py::value_error("frame " + std::to_string(k) + ": pose must be a 4x4 float array");
+    throw py::value_error(which + " must be a 4x4 float array");
   Eigen::Matrix4d out;
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) out(r, c) = as_double.at(r, c);
@@ -50,18 +50,19 @@ Eigen::Matrix4d pose_of_frame(const py::array& pose, std::size_t k) {
 
 py::tuple pillarize(const std::vector<py::array>& points, const std::vector<py::array>& poses,
                     double radius, int num_radial, int num_directions, double z_min, double z_max,
-                    double min_radius) {
+                    double min_radius, const py::array& model_frame) {
   if (points.size() != poses.size())
     throw py::value_error("pillarize: got " + std::to_string(points.size()) + " frames but " +
                           std::to_string(poses.size()) + " poses");
   std::vector<cad::Frame> frames;
   for (std::size_t k = 0; k < points.size(); ++k)
-    frames.push_back(cad::Frame{view_of_frame(points[k], k), pose_of_frame(poses[k], k)});
+    frames.push_back(cad::Frame{view_of_frame(points[k], k), as_matrix4(poses[k], "frame " + std::to_string(k) + ": pose")});
   const cad::GridSpec grid{radius, num_radial, num_directions, z_min, z_max, min_radius};
+  const Eigen::Matrix4d model_frame_matrix = as_matrix4(model_frame, "model_frame");
   cad::PillarBatch batch;
   {
     py::gil_scoped_release release;
-    batch = cad::pillarize(frames, grid);
+    batch = cad::pillarize(frames, grid, model_frame_matrix);
   }
   const auto m = static_cast<py::ssize_t>(batch.pillar_index.size());
   const auto f = static_cast<py::ssize_t>(batch.frame_counts.size());
@@ -164,7 +165,7 @@ PYBIND11_MODULE(_native, m) {
   m.attr("MAX_DIRECTIONS") = cad::GridSpec::kMaxDirections;
   m.def("_pillarize", &pillarize, py::arg("points"), py::arg("poses"), py::arg("radius"),
         py::arg("num_radial"), py::arg("num_directions"), py::arg("z_min"), py::arg("z_max"),
-        py::arg("min_radius"));
+        py::arg("min_radius"), py::arg("model_frame"));
   m.def("_validate_grid", &validate_grid, py::arg("radius"), py::arg("num_radial"),
         py::arg("num_directions"), py::arg("z_min"), py::arg("z_max"), py::arg("min_radius"));
   py::class_<cad::HeightField, std::shared_ptr<cad::HeightField>>(m, "_HeightField")

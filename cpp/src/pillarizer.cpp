@@ -171,19 +171,30 @@ void emit_kept(Block& b, int n, std::int64_t frame_offset, int num_directions, c
   index = out_index + m;
 }
 
+Transform to_float(const Eigen::Matrix4d& m) {
+  Transform t{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) t.m[r][c] = static_cast<float>(m(r, c));
+  return t;
+}
+
+void validate_rigid(const Eigen::Matrix4d& pose, const std::string& which) {
+  if (!pose.allFinite()) throw std::invalid_argument("pillarize: " + which + " is not finite");
+  const Eigen::RowVector4d bottom = pose.row(3);
+  if ((bottom - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
+    throw std::invalid_argument("pillarize: " + which + " is not homogeneous (last row must be 0 0 0 1)");
+  const Eigen::Matrix3d rotation = pose.topLeftCorner<3, 3>();
+  if ((rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 ||
+      rotation.determinant() < 0.0)
+    throw std::invalid_argument("pillarize: " + which + " is not rigid (rotation block must be orthonormal)");
+}
+
 void validate_frames(const std::vector<Frame>& frames) {
   if (frames.empty()) throw std::invalid_argument("pillarize: need at least one frame (the current one)");
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const Frame& frame = frames[k];
     const std::string which = "frame " + std::to_string(k);
-    if (!frame.pose.allFinite()) throw std::invalid_argument("pillarize: pose of " + which + " is not finite");
-    const Eigen::RowVector4d bottom = frame.pose.row(3);
-    if ((bottom - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
-      throw std::invalid_argument("pillarize: pose of " + which + " is not homogeneous (last row must be 0 0 0 1)");
-    const Eigen::Matrix3d rotation = frame.pose.topLeftCorner<3, 3>();
-    if ((rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 ||
-        rotation.determinant() < 0.0)
-      throw std::invalid_argument("pillarize: pose of " + which + " is not rigid (rotation block must be orthonormal)");
+    validate_rigid(frame.pose, "pose of " + which);
     const PointView& v = frame.points;
     if (v.count > 0 && v.data == nullptr) throw std::invalid_argument("pillarize: " + which + " has points but no data");
     if (!((v.stride == 4 && v.intensity_offset == 3) || (v.stride == 8 && v.intensity_offset == 4)))
@@ -193,9 +204,19 @@ void validate_frames(const std::vector<Frame>& frames) {
 
 }  // namespace
 
-PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid) {
+PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame) {
   grid.validate();
   validate_frames(frames);
+  validate_rigid(model_frame, "model frame");
+  const bool sensor_frame = model_frame.isIdentity(0.0);
+  // Poses of the model frame in odom: history frame k lands at inv(pose_0 * inv(M)) * pose_k = M T_k.
+  Eigen::Matrix4d reference = frames[0].pose;
+  if (!sensor_frame) {
+    Eigen::Matrix4d inverse = Eigen::Matrix4d::Identity();
+    inverse.topLeftCorner<3, 3>() = model_frame.topLeftCorner<3, 3>().transpose();
+    inverse.topRightCorner<3, 1>() = -inverse.topLeftCorner<3, 3>() * model_frame.topRightCorner<3, 1>();
+    reference = frames[0].pose * inverse;
+  }
   std::size_t total = 0;
   for (const Frame& frame : frames) total += frame.points.count;
 
@@ -217,7 +238,10 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid) {
   const std::int64_t pillars_per_frame = static_cast<std::int64_t>(grid.num_radial) * grid.num_directions;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     // The current frame is the reference by definition: no round trip through its pose.
-    c.t = k == 0 ? kIdentity : rigid_transform(frames[0].pose, frames[k].pose);
+    if (k == 0)
+      c.t = sensor_frame ? kIdentity : to_float(model_frame);
+    else
+      c.t = rigid_transform(reference, frames[k].pose);
     const PointView& points = frames[k].points;
     const auto kernel = points.stride == 4 ? kernel_xyzi : kernel_pcl_xyzi;
     const std::int64_t* before = index;

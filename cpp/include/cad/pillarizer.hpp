@@ -29,6 +29,9 @@ struct PillarBatch {
 // in float32 arithmetic as the features are float32, and points that are non-finite or outside the cylinder
 // (min_radius <= r < radius, z_min <= z < z_max) are dropped, and each remaining point gets its
 // features and sector pillar. Throws std::invalid_argument on bad input.
-PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid);
+// `model_frame` (rigid, current sensor -> the model's frame) moves every point on into the frame the
+// model works in: the ground below the LiDAR, levelled (design.md); identity keeps the sensor frame.
+PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid,
+                      const Eigen::Matrix4d& model_frame = Eigen::Matrix4d::Identity());
 
 }  // namespace cad
