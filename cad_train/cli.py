@@ -143,7 +143,7 @@ def label_semantickitti(
     """CAD labels from SemanticKITTI semantic labels and poses (class mapping: docs/training.md)."""
     from cad_layer import GridSpec
     from cad_layer.profiles import vehicle_profile
-    from cad_train.data.kitti import find_sequences
+    from cad_train.data.kitti import SENSOR_FILE, find_sequences
     from cad_train.semantickitti import label_sequence
 
     try:
@@ -151,6 +151,10 @@ def label_semantickitti(
         profile = vehicle_profile(vehicle)
         for seq in find_sequences(dataset):
             typer.echo(f"{seq.path}: {label_sequence(seq.path, grid, profile, window)} frames labelled")
+            mount = seq.path / SENSOR_FILE
+            if not mount.exists():  # the models need the LiDAR's height; KITTI's is the car profile's
+                mount.write_text(f"sensor_height: {profile.sensor_height}  # the {profile.name} profile's mount\n")
+                typer.echo(f"{mount}: wrote sensor_height {profile.sensor_height} m")
     except (ValueError, FileNotFoundError) as error:
         fail(error)
 

@@ -64,3 +64,7 @@ sequences:
   - {sequence: test_stair_hall_vlp16, scenario: stair_hall, seed: 4011, frames: 25, split: test, group: B, randomise: true, sensor: vlp16}
   - {sequence: test_stair_hall_pandarxt32, scenario: stair_hall, seed: 4012, frames: 25, split: test, group: B, randomise: true, sensor: pandar-xt32}
   - {sequence: test_street_os264, scenario: street, seed: 4013, frames: 25, split: test, group: A, randomise: true, sensor: os2-64}
+  - {sequence: test_trail_os164, scenario: trail, seed: 4100, frames: 25, split: test, group: B, randomise: true, sensor: os1-64}
+  - {sequence: test_trail_paved_vlp16, scenario: trail, seed: 4101, frames: 25, split: test, group: B, randomise: true, sensor: vlp16, params: {'paved': True}}
+  - {sequence: test_parking_lot_hdl64, scenario: parking_lot, seed: 4102, frames: 25, split: test, group: A, randomise: true, sensor: hdl64}
+  - {sequence: test_parking_lot_os064, scenario: parking_lot, seed: 4103, frames: 25, split: test, group: A, randomise: true, sensor: os0-64}

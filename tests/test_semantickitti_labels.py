@@ -78,3 +78,22 @@ def test_label_sequence_accumulates_static_points_from_neighbour_frames(tmp_path
     behind = 0  # ray 0 points backwards (-pi + half a step)
     assert abs(depths[behind] - 4.0) < 0.01
     assert (read_depths(seq / "cad" / "000002.data", 384) <= GRID.radius).all()
+
+
+def test_cli_labels_a_sequence_and_records_the_cars_mount(tmp_path):
+    from typer.testing import CliRunner
+
+    from cad_train.cli import app
+    from cad_train.data.kitti import Sequence
+
+    seq = tmp_path / "sequences" / "00"
+    (seq / "velodyne").mkdir(parents=True)
+    (seq / "labels").mkdir()
+    points, classes = cloud(*[ring(r, -1.73, ROAD, n=400) for r in np.arange(3, 15, 0.5)])
+    np.column_stack([points, np.zeros(len(points))]).astype(np.float32).tofile(seq / "velodyne" / "000000.bin")
+    classes.astype(np.uint32).tofile(seq / "labels" / "000000.label")
+    np.savetxt(seq / "poses.txt", np.eye(4)[:3].reshape(1, 12))
+    result = CliRunner().invoke(app, ["label", "semantickitti", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert (seq / "cad" / "000000.data").exists() and "wrote sensor_height 1.73" in result.output
+    assert Sequence(seq).mount["sensor_height"] == 1.73

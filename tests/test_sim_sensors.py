@@ -145,3 +145,35 @@ def test_a_tilted_mount_is_levelled_by_the_recorded_transform():
     p = np.c_[scan.points[:, :3], np.ones(len(scan.points))] @ ground_transform(**config.mount()).T
     near = ground & (np.hypot(p[:, 0], p[:, 1]) < 8)
     assert near.sum() > 100 and np.abs(np.median(p[near, 2])) < 0.03
+
+
+def test_grass_returns_rise_into_the_blades_and_the_ground_truth_stays_free():
+    from cad_layer import GridSpec
+    from cad_layer.profiles import UGV
+    from cad_train.sim.ground import VEGETATION, Ground
+    from cad_train.sim.ground_truth import accessible_depth
+
+    ground = Ground.flat(-40, -40, 40, 40, material="grass")
+    world = empty_world(ground)
+    scan, pose = flat_scan(exact("os1-64"), 0.8, world=world)
+    z = scan.points[:, 2] + 0.8  # height above the grass's ground
+    assert z.min() >= -1e-3 and z.max() <= VEGETATION["grass"] + 1e-3
+    assert (z > 0.05).mean() > 0.5  # most rays end in the blades
+    grid = GridSpec()
+    depths, _ = accessible_depth(ground, world.primitives_at(0.0), pose, grid.direction_angles(), UGV, grid.radius)
+    assert (depths == grid.radius).all()
+
+
+def test_puddles_return_little_light_and_stay_drivable():
+    from cad_train.sim.ground import Ground
+
+    dry, _ = flat_scan(exact("os1-64"), 0.8, world=empty_world(Ground.flat(-40, -40, 40, 40)))
+    wet, _ = flat_scan(exact("os1-64"), 0.8, world=empty_world(Ground.flat(-40, -40, 40, 40, material="puddle")))
+    assert len(wet.points) < 0.3 * len(dry.points)
+
+
+@pytest.mark.parametrize("scenario, params", [("trail", {}), ("trail", {"paved": True}), ("parking_lot", {})])
+def test_the_off_road_campus_and_parking_worlds_generate_with_their_borders(scenario, params):
+    config = SequenceConfig(scenario=scenario, seed=5, frames=1, sensor="os1-64", params=params)
+    _, _, _, scan, depths, categories = next(frame_stream(config))
+    assert len(scan.points) > 10000 and (depths < 15.0).any() and (depths == 15.0).any()

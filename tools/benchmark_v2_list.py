@@ -24,11 +24,15 @@ TEST = [("street", "hdl64", "A"), ("street", "vls128", "A"), ("street", "os1-128
         ("canal", "vlp32c", "A"), ("park", "hdl32e", "B"),
         ("park", "os0-64", "B"), ("indoor_corridor", "os0-128", "B"), ("indoor_corridor", "livox-mid360", "B"),
         ("stair_hall", "vlp16", "B"), ("stair_hall", "pandar-xt32", "B"), ("street", "os2-64", "A")]  # fmt: skip
+# Scenes no training sequence has: off-road, campus, parking (how the model meets the unseen).
+UNSEEN = [("trail", "os1-64", "B", {}), ("trail", "vlp16", "B", {"paved": True}), ("parking_lot", "hdl64", "A", {}),
+          ("parking_lot", "os0-64", "A", {})]  # fmt: skip
 
 
-def entry(name, scenario, seed, frames, split, group, sensor=None):
+def entry(name, scenario, seed, frames, split, group, sensor=None, params=None):
     text = f"  - {{sequence: {name}, scenario: {scenario}, seed: {seed}, frames: {frames}, split: {split}, "
-    return text + f"group: {group}, randomise: true" + (f", sensor: {sensor}" if sensor else "") + "}"
+    text += f"group: {group}, randomise: true" + (f", sensor: {sensor}" if sensor else "")
+    return text + (f", params: {params}" if params else "") + "}"
 
 
 def main() -> None:
@@ -44,6 +48,9 @@ def main() -> None:
     for i, (scenario, sensor, group) in enumerate(TEST):
         name = f"test_{scenario}_{sensor.replace('-', '')}"
         lines.append(entry(name, scenario, 4000 + i, 25, "test", group, sensor))
+    for i, (scenario, sensor, group, params) in enumerate(UNSEEN):
+        name = f"test_{scenario}{'_paved' if params else ''}_{sensor.replace('-', '')}"
+        lines.append(entry(name, scenario, 4100 + i, 25, "test", group, sensor, params))
     with open("config/benchmark_v2.yaml", "w") as out:
         out.write("\n".join(lines) + "\n")
 

@@ -20,8 +20,14 @@ MATERIALS = {
     "other-ground": (49, (0.2, 0.35)),
     "terrain": (72, (0.28, 0.42)),
     "floor": (49, (0.3, 0.5)),
+    "grass": (72, (0.35, 0.6)),  # low vegetation a robot drives through: see VEGETATION
+    "puddle": (49, (0.0, 0.03)),  # shallow water on drivable ground: most rays glance off it
 }
 MATERIAL_IDS = {name: i for i, name in enumerate(MATERIALS)}
+# Soft cover over the ground, in metres: returns come from blades up to this height above the
+# surface, while the ground truth (the surface) stays drivable.
+VEGETATION = {"grass": 0.25}
+ABSORBED = {"puddle": 0.85}  # share of the returns a material loses (specular water)
 
 
 @dataclass

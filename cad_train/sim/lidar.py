@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from cad_layer import _native
-from cad_train.sim.ground import MATERIALS
+from cad_train.sim.ground import ABSORBED, MATERIAL_IDS, MATERIALS, VEGETATION
 from cad_train.sim.sensors import SensorModel
 from cad_train.sim.world import Primitives, World
 
@@ -94,6 +94,26 @@ def simulate_scan(
     is_object = kind == OBJECT_HIT
     row = np.where(is_object, primitive_id.astype(np.int64) - 1, 0)
     material = world.ground.material_at(world_xyz[:, 0], world_xyz[:, 1])
+    on_ground = kind == GROUND_HIT
+    # Soft materials draw random numbers only where they are hit: worlds without them (the v1 and v2
+    # benchmark sets) keep their random streams, and so their bytes.
+    for name, top in VEGETATION.items():  # rays that end in the blades above the surface
+        cover = on_ground & (material == MATERIAL_IDS[name])
+        if cover.any():
+            rise = rng.uniform(0.0, top, len(ranges)) * (cover & (rng.random(len(ranges)) < 0.8))
+            back = np.minimum(rise / np.maximum(-world_dirs[:, 2], 0.05), 1.5)
+            ranges = ranges - back
+            world_xyz = world_xyz - world_dirs * back[:, None]
+    lost = np.zeros(len(ranges), bool)
+    for name, share in ABSORBED.items():
+        wet = on_ground & (material == MATERIAL_IDS[name])
+        if wet.any():
+            lost |= wet & (rng.random(len(ranges)) < share)
+    if lost.any():
+        keep = ~lost
+        ranges, cos_incidence, primitive_id, kind = ranges[keep], cos_incidence[keep], primitive_id[keep], kind[keep]
+        directions, world_dirs, world_xyz = directions[keep], world_dirs[keep], world_xyz[keep]
+        is_object, row, material = is_object[keep], row[keep], material[keep]
     low, high = _MATERIAL_REMISSION[material, 0], _MATERIAL_REMISSION[material, 1]
     ground_remission = low + (high - low) * rng.random(len(ranges), dtype=np.float32)
     remission = np.where(is_object, primitives.remission[row] if len(primitives.remission) else 0, ground_remission)

@@ -228,6 +228,18 @@ def bush(rng):
     )
 
 
+def rock(rng):
+    """A boulder or a stump off the trail: low, but above any step height."""
+    size, height = rng.uniform(0.25, 0.6), rng.uniform(0.15, 0.6)
+    return (
+        "rock",
+        [_box(0, 0, size, size * rng.uniform(0.6, 1.0), 0, height, OTHER_OBJECT)],
+        rng.uniform(0.15, 0.35),
+        False,
+        0.0,
+    )
+
+
 def bench(rng):
     return (
         "bench",

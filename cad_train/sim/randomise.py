@@ -67,8 +67,10 @@ def _scene(scenario: str, platform: str, rng: np.random.Generator) -> dict:
         "pedestrians": int(rng.integers(2, 14)),
         "clear_ego_track": True,
     }
-    if platform == "car":
-        params |= {"ego_on": "road", "ego_speed": float(rng.uniform(3.0, 10.0)), "moving_cars": int(rng.integers(1, 6))}
+    if platform == "car":  # some drive beside the curb (no parked cars there), some beside parked cars
+        offset = float(rng.uniform(1.3, 2.5) if rng.random() < 0.5 else rng.uniform(3.7, 5.0))
+        params |= {"ego_on": "road", "ego_speed": float(rng.uniform(3.0, 10.0)), "moving_cars": int(rng.integers(1, 6)),
+                   "ego_lane_offset": round(offset, 2)}  # fmt: skip
     elif rng.random() < 0.5:
         params |= {"ego_on": "road", "ego_speed": float(rng.uniform(1.0, 2.5))}
     return params

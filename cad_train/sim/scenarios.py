@@ -37,6 +37,13 @@ class StreetParams(FamilyParams):
     parked_cars: int = Field(6, ge=0, le=40)
     moving_cars: int = Field(2, ge=0, le=20)
     cyclists: int = Field(2, ge=0, le=20)
+    ego_lane_offset: float | None = Field(
+        None,
+        ge=1.0,
+        le=8.0,
+        description="m from the road's edge to the ego's track when on the road; "
+        "None: the road's middle lane (clear_ego_track) or half way (v1)",
+    )
     clear_ego_track: bool = Field(
         False, description="keep traffic and walkers off the ego's track (off: the v1 sets, where some pass through it)"
     )
@@ -54,6 +61,26 @@ class ParkParams(FamilyParams):
     hill_amplitude: float = Field(0.3, ge=0.0, le=0.8)
     trees: int = Field(25, ge=0, le=200)
     cyclists: int = Field(2, ge=0, le=20)
+
+
+class TrailParams(FamilyParams):
+    ego_speed: float = Field(1.0, gt=0.0, le=5.0)
+    size: float = Field(70.0, ge=40.0, le=150.0)
+    paved: bool = Field(False, description="a campus path through mown lawns instead of a dirt trail in a field")
+    hill_amplitude: float = Field(0.6, ge=0.0, le=1.5, description="m; slopes stay drivable")
+    bushes: int = Field(30, ge=0, le=200)
+    trees: int = Field(15, ge=0, le=200)
+    rocks: int = Field(15, ge=0, le=200)
+    puddles: int = Field(4, ge=0, le=30)
+    ditch_depth: float = Field(0.5, ge=0.1, le=2.0)
+
+
+class ParkingLotParams(FamilyParams):
+    size: float = Field(70.0, ge=50.0, le=150.0)
+    rows: int = Field(4, ge=1, le=8, description="double rows of stalls")
+    occupancy: float = Field(0.7, ge=0.0, le=1.0)
+    moving_cars: int = Field(2, ge=0, le=10)
+    curb_height: tuple[float, float] = (0.12, 0.18)
 
 
 class CorridorParams(FamilyParams):
@@ -102,7 +129,12 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
     g.surface[rows, cols] = 0.06 * (1 - (ys / road) ** 2)  # the road's crown
     g.roughen(rng)
     # On the road the ego keeps a lane beside the parked cars (at +-(road - 1.1)), clear of them.
-    ego_y = (road + walk / 2) if p.ego_on == "sidewalk" else min(-road + 4.0, 0.5) if p.clear_ego_track else -road / 2
+    if p.ego_on == "sidewalk":
+        ego_y = road + walk / 2
+    elif p.ego_lane_offset is not None:
+        ego_y = min(-road + p.ego_lane_offset, road - 1.0)
+    else:
+        ego_y = min(-road + 4.0, 0.5) if p.clear_ego_track else -road / 2
     world = World("street", g, Path(np.array([[-half + 5, ego_y], [half - 5, ego_y]]), p.ego_speed))
     for sign in (1, -1):
         x = -half - MARGIN
@@ -236,6 +268,93 @@ def park(p: ParkParams, rng: np.random.Generator) -> World:
     return world
 
 
+def trail(p: TrailParams, rng: np.random.Generator) -> World:
+    """Off-road (or campus): a winding trail through grass a robot may drive on, over hills, past
+    bushes, trees and rocks that block, a ditch beside it and puddles on it."""
+    half = p.size / 2
+    g = Ground.flat(-half - MARGIN, -half - MARGIN, half + MARGIN, half + MARGIN, material="grass")
+    rows, cols = g._cells(-half - MARGIN, -half - MARGIN, half + MARGIN, half + MARGIN)
+    xs, ys = g.cell_centres(rows, cols)
+    phase = rng.uniform(0, 2 * np.pi, 3)
+    amplitude = p.hill_amplitude * (0.3 if p.paved else 1.0)
+    g.surface[:] = amplitude * np.sin(xs / 13.0 + phase[0]) * np.cos(ys / 17.0 + phase[1])  # slopes <= ~6%
+    bend, period = float(rng.uniform(2, 6)), float(rng.uniform(25, 45))
+    centre = bend * np.sin(xs / period * 2 * np.pi + phase[2])  # the trail's y at every x
+    width = 1.5 if p.paved else float(rng.uniform(1.0, 1.8))
+    on_trail = np.abs(ys - centre) < width
+    g.material[on_trail] = MATERIAL_IDS["sidewalk" if p.paved else "other-ground"]
+    ditch_side = float(rng.choice([-1, 1]))
+    ditch = np.abs(ys - centre - ditch_side * rng.uniform(4, 7)) < 0.6
+    g.surface[ditch] -= p.ditch_depth
+    g.roughen(rng, 0.01 if p.paved else 0.03)
+    xs_path = np.linspace(-half + 5, half - 5, 40)
+    ys_path = bend * np.sin(xs_path / period * 2 * np.pi + phase[2])
+    world = World("trail", g, Path(np.column_stack([xs_path, ys_path]), p.ego_speed))
+
+    def trail_y(x: float) -> float:
+        return float(bend * np.sin(x / period * 2 * np.pi + phase[2]))
+
+    for _ in range(p.puddles):  # shallow water on the trail: drivable, but it returns little light
+        x = float(rng.uniform(-half + 5, half - 5))
+        px, py = g._cells(x - 0.8, trail_y(x) - 0.6, x + 0.8, trail_y(x) + 0.6)
+        g.material[px, py] = MATERIAL_IDS["puddle"]
+    for factory, count, gap in ((ob.bush, p.bushes, 2.2), (ob.tree, p.trees, 3.0), (ob.rock, p.rocks, 1.6)):
+        for _ in range(count):
+            x, y = rng.uniform(-half + 2, half - 2), rng.uniform(-half + 2, half - 2)
+            if abs(y - trail_y(x)) > width + gap:
+                world.add(factory, rng, x, y, float(rng.uniform(-math.pi, math.pi)))
+    if p.paved:
+        for x in rng.uniform(-half + 5, half - 5, 6):
+            side = float(rng.choice([-1, 1]))
+            world.add(
+                rng.choice([ob.bench, ob.lamp_post, ob.bollard, ob.sign]), rng, x, trail_y(x) + side * (width + 0.7)
+            )
+    for k in range(p.pedestrians):
+        x0 = float(rng.uniform(-half + 3, half - 3))
+        if k % 2:  # walking along the trail, towards and away from the robot
+            _walker(world, rng, (x0, trail_y(x0) + 0.5), (-x0, trail_y(-x0) + 0.5))
+        else:  # crossing the field
+            _walker(world, rng, (x0, -half + 5), (x0 + rng.uniform(-5, 5), half - 5))
+    return world
+
+
+def parking_lot(p: ParkingLotParams, rng: np.random.Generator) -> World:
+    """Rows of stalls on asphalt with curbed planting islands at the row ends, light poles, people
+    walking between the cars, cars looking for a stall; the robot drives along the middle aisle."""
+    half, stall_w, stall_d, aisle = p.size / 2, 2.6, 5.0, 7.0
+    curb = float(rng.uniform(*p.curb_height))
+    g = Ground.flat(-half - MARGIN, -half - MARGIN, half + MARGIN, half + MARGIN, material="parking")
+    pitch = 2 * stall_d + aisle  # a double row and the aisle beside it
+    row_ys = (np.arange(p.rows) - (p.rows - 1) / 2) * pitch
+    middle = int(np.argmin(np.abs(row_ys)))
+    ego_y = float(row_ys[middle] + stall_d + aisle / 2)
+    length = half - 8
+    world = World("parking_lot", g, Path(np.array([[-length + 3, ego_y], [length - 3, ego_y]]), p.ego_speed))
+    for y in row_ys:
+        for end in (-length, length):  # islands: curbed, with a tree, at both ends of each double row
+            g.fill(end - 2.0, y - stall_d, end + 2.0, y + stall_d, curb, "terrain")
+            world.add(ob.tree, rng, end, y)
+        for x in np.arange(-length + 2.0 + stall_w / 2, length - 2.0, stall_w):
+            for side in (-1, 1):
+                if rng.random() < p.occupancy:
+                    world.add(ob.car, rng, float(x), float(y + side * stall_d / 2), math.pi / 2 * side)
+        for x in np.arange(-length + 10, length - 5, 20):
+            world.add(ob.lamp_post, rng, float(x), float(y), 0.0)
+    g.roughen(rng, 0.008)
+    lanes = [float(y + stall_d + aisle / 2) for y in row_ys if abs(y + stall_d + aisle / 2 - ego_y) > 3]
+    for _ in range(p.moving_cars if lanes else 0):
+        y = float(rng.choice(lanes))
+        _walker(world, rng, (-length, y), (length, y), ob.car, speed=(1.5, 4.0))
+    for k in range(p.pedestrians):
+        x = float(rng.uniform(-length + 5, length - 5))
+        if k % 2:  # across the aisles, between the parked cars
+            _walker(world, rng, (x, -half + 5), (x + rng.uniform(-3, 3), half - 5))
+        else:  # along the robot's aisle, beside its track
+            y = ego_y + float(rng.choice([-1, 1])) * rng.uniform(1.5, 3.0)
+            _walker(world, rng, (-length + 3, y), (length - 3, y))
+    return world
+
+
 def indoor_corridor(p: CorridorParams, rng: np.random.Generator) -> World:
     half, w = p.length / 2, p.half_width
     g = Ground.flat(-half - MARGIN, -w - MARGIN, half + MARGIN, w + MARGIN, material="floor")
@@ -314,6 +433,8 @@ FAMILIES: dict[str, tuple[type[FamilyParams], Callable[..., World]]] = {
     "park": (ParkParams, park),
     "indoor_corridor": (CorridorParams, indoor_corridor),
     "stair_hall": (StairHallParams, stair_hall),
+    "trail": (TrailParams, trail),
+    "parking_lot": (ParkingLotParams, parking_lot),
 }
 
 

@@ -51,6 +51,25 @@ void pcl_cloud_bins_like_numpy_rows() {
   check(std::fabs(batch.features[cad::kDr]) < 1e-5f, "pcl: radial offset from the centre is zero");
 }
 
+void model_frame_lifts_the_ground_to_zero() {
+  // A PCL cloud's road 1.73 m below the sensor lands at z = 0 in the ground frame below it.
+  pcl::PointCloud<pcl::PointXYZI> cloud;
+  pcl::PointXYZI p;
+  p.x = 6.0f, p.y = -2.0f, p.z = -1.73f, p.intensity = 1.0f;
+  cloud.push_back(p);
+  Eigen::Matrix4d ground = Eigen::Matrix4d::Identity();
+  ground(2, 3) = 1.73;
+  const cad::PillarBatch batch =
+      cad::pillarize({cad::Frame{cad::view_of(cloud), Eigen::Matrix4d::Identity()}}, kGrid, ground);
+  check(batch.pillar_index.size() == 1 && std::fabs(batch.features[cad::kZ]) < 1e-6f, "model frame: road at z = 0");
+  check(std::fabs(batch.features[cad::kRange] - std::hypot(6.0f, 2.0f)) < 1e-5f, "model frame: range kept");
+  Eigen::Matrix4d scaled = Eigen::Matrix4d::Identity();
+  scaled(0, 0) = 2.0;
+  check(throws_invalid_argument([&] {
+          cad::pillarize({cad::Frame{cad::view_of(cloud), Eigen::Matrix4d::Identity()}}, kGrid, scaled);
+        }), "model frame: a non-rigid transform is refused");
+}
+
 void bad_inputs_throw() {
   const float row[4] = {1, 0, 0, 0};
   const cad::PointView one{row, 1, 4, 3};
@@ -78,6 +97,7 @@ void bad_inputs_throw() {
 
 int main() {
   pcl_cloud_bins_like_numpy_rows();
+  model_frame_lifts_the_ground_to_zero();
   bad_inputs_throw();
   std::printf("%d failed\n", failures);
   return failures == 0 ? 0 : 1;

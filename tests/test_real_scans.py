@@ -1,0 +1,65 @@
+"""cad-eval real on the committed real scans (Ouster OS1-128 / OS1-32, Velodyne VLS-128) and, where
+../shared has it, the labelled SemanticKITTI scan."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from cad_train.evaluation.cli import app
+
+REAL = Path(__file__).parent / "data" / "real"
+STREETS = ["ouster_os1_128_street", "ouster_os1_32", "velodyne_vls128"]
+KITTI = Path(__file__).parents[1] / ".." / "shared" / "data" / "semantickitti_sample" / "000000.bin"
+
+
+def cad_eval(*args):
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    return result.exit_code, result.output
+
+
+def band_blocked(points: np.ndarray, height: float, n: int = 192) -> float:
+    """Share of n directions with a point 0.3-1.7 m above the flat ground nearer than 2 m (the
+    height band's parameters: min_height 0.3, the car's vehicle height 1.7)."""
+    r = np.hypot(points[:, 0], points[:, 1])
+    z = points[:, 2] + height
+    k = (z >= 0.3) & (z <= 1.7) & (r < 2.0)
+    j = np.floor((np.arctan2(points[k, 1], points[k, 0]) + np.pi) / (2 * np.pi) * n).astype(int) % n
+    return len(np.unique(j)) / n
+
+
+def test_real_reports_the_blocked_share_with_top_views(tmp_path):
+    code, out = cad_eval("real", *(REAL / s for s in STREETS), "--method", "height-band",
+                         "--plots", tmp_path, "--json", tmp_path / "real.json")  # fmt: skip
+    assert code == 0, out
+    rows = json.loads((tmp_path / "real.json").read_text())
+    names = ["ouster_os1_128_street_000002", "ouster_os1_32_000000", "velodyne_vls128_000000"]
+    assert [r["scan"] for r in rows] == names
+    for row, street in zip(rows, STREETS, strict=True):
+        scan = sorted((REAL / street).glob("*.bin"))[-1]
+        points = np.fromfile(scan, "<f4").reshape(-1, 4)
+        assert row["blocked_2m"] == pytest.approx(band_blocked(points, row["sensor_height"]), abs=1e-9)
+    # the VLS-128 sees its own car within 2 m: a height band blocks a third of the circle there
+    assert rows[2]["blocked_2m"] > 0.2 and rows[0]["blocked_2m"] < 0.05
+    assert (tmp_path / "real_velodyne_vls128_000000.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_real_needs_a_sensor_height(tmp_path):
+    scan = tmp_path / "scan" / "000000.bin"
+    scan.parent.mkdir()
+    np.zeros((10, 4), "<f4").tofile(scan)
+    code, out = cad_eval("real", scan, "--method", "height-band")
+    assert code != 0 and "no sensor height" in out
+    code, out = cad_eval("real", scan, "--method", "height-band", "--sensor-height", "1.2")
+    assert code == 0, out
+
+
+@pytest.mark.skipif(not KITTI.exists(), reason="../shared/data/semantickitti_sample is not here")
+def test_a_labelled_real_scan_is_scored(tmp_path):
+    code, out = cad_eval("real", KITTI, "--sensor-height", "1.73", "--method", "height-band",
+                         "--json", tmp_path / "k.json")  # fmt: skip
+    assert code == 0, out
+    (row,) = json.loads((tmp_path / "k.json").read_text())
+    assert 0.05 < row["accuracy"] < 0.5  # the height band on the road-border labels: about 15%
