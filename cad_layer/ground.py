@@ -63,3 +63,19 @@ def mount_of(base_to_sensor: np.ndarray) -> dict[str, float]:
 def ground_from_mount(base_to_sensor: np.ndarray) -> np.ndarray:
     """Sensor -> ground frame from tf base_footprint <- sensor (see mount_of)."""
     return ground_transform(**mount_of(base_to_sensor))
+
+
+def crop_ego_body(points: np.ndarray, box: tuple[float, float, float, float] | None) -> np.ndarray:
+    """The points outside the robot's own body: `box` = (front, back, left, right) in metres around
+    the LiDAR's axis in its own frame (x forward, y left), every height below the sensor. Drivers
+    that do not crop the vehicle send these returns; in one frame nothing tells them from an obstacle
+    that close, so the runtime crops them when the robot's size is given."""
+    if box is None:
+        return points
+    values = np.asarray(box, np.float64)
+    if values.shape != (4,) or not np.isfinite(values).all() or (values < 0).any():
+        raise ValueError(f"ego box (front, back, left, right) must be 4 finite metres >= 0, got {box}")
+    front, back, left, right = values
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    inside = (x <= front) & (x >= -back) & (y <= left) & (y >= -right) & (z < 0)
+    return points[~inside]

@@ -16,7 +16,7 @@ import torch
 
 from cad_layer import FEATURE_NAMES, GridSpec, __version__, pillarize
 from cad_layer.decode import decode_output
-from cad_layer.ground import INPUT_FRAME, ground_transform
+from cad_layer.ground import INPUT_FRAME, crop_ego_body, ground_transform
 from cad_layer.pillarize import PillarizedFrames
 
 MODEL_FORMAT = "cad-model/1"
@@ -29,7 +29,7 @@ METADATA_FILE = "cad_model.json"
 SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
 
 
-def _jit_load(path: Path, extra: dict, device: torch.device):
+def jit_load(path: Path, extra: dict, device: torch.device):
     with warnings.catch_warnings():  # torch 2.13 marks torch.jit deprecated; TorchScript is the artefact
         warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"torch\.jit")
         warnings.filterwarnings("ignore", message=r".*torch\.jit.*", category=DeprecationWarning)
@@ -54,7 +54,7 @@ class CADModel:
             raise ValueError("device cuda requested but no CUDA device is available")
         extra = {METADATA_FILE: ""}
         try:
-            module = _jit_load(path, extra, torch.device(device))
+            module = jit_load(path, extra, torch.device(device))
         except RuntimeError as error:
             raise ValueError(f"{path} is not a TorchScript CAD model: {str(error).splitlines()[0]}") from error
         if not extra[METADATA_FILE]:
@@ -80,11 +80,13 @@ class CADModel:
         poses: Sequence[np.ndarray],
         sensor_height: float | None = None,
         model_frame: np.ndarray | None = None,
+        ego_box: tuple[float, float, float, float] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """frames[0] is the current scan; with fewer than num_frames the oldest one repeats (as in
         training at the start of a sequence), with more the oldest are dropped. The points are moved
         into the ground frame by `model_frame` (sensor -> ground, with tilt) or, for a level mount, by
-        `sensor_height` alone; one of them is required."""
+        `sensor_height` alone; one of them is required. `ego_box` (front, back, left, right, m around
+        the LiDAR's axis) crops the robot's own returns from every frame (cad_layer.ground)."""
         if model_frame is None:
             if sensor_height is None:
                 raise ValueError(f"no sensor height: {FRAME_HELP}")
@@ -92,6 +94,8 @@ class CADModel:
         if len(frames) == 0 or len(frames) != len(poses):
             raise ValueError(f"need as many poses as frames, at least one; got {len(frames)} and {len(poses)}")
         frames, poses = list(frames[: self.num_frames]), list(poses[: self.num_frames])
+        if ego_box is not None:
+            frames = [crop_ego_body(np.asarray(f), ego_box) for f in frames]
         while len(frames) < self.num_frames:
             frames.append(frames[-1])
             poses.append(poses[-1])

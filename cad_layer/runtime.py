@@ -51,7 +51,13 @@ class CADRuntime:
     started again). `model_frame` (sensor -> ground, cad_layer.ground) places the clouds for the
     model: the default given here, or one per cloud in `push` (tf knows the mount)."""
 
-    def __init__(self, model: CADModel, num_history: int | None = None, model_frame: np.ndarray | None = None):
+    def __init__(
+        self,
+        model: CADModel,
+        num_history: int | None = None,
+        model_frame: np.ndarray | None = None,
+        ego_box: tuple[float, float, float, float] | None = None,
+    ):
         available = model.num_frames - 1
         if num_history is not None and not 0 <= num_history <= available:
             raise ValueError(f"num_history must be within 0..{available} (the model's f), got {num_history}")
@@ -60,6 +66,7 @@ class CADRuntime:
         self.frames: deque[_Frame] = deque(maxlen=self.num_history + 1)  # newest first
         self.time_jumps = 0
         self.model_frame = model_frame
+        self.ego_box = ego_box  # the robot's own body, cropped from every cloud (cad_layer.ground)
 
     def clear(self) -> None:
         self.frames.clear()
@@ -87,7 +94,7 @@ class CADRuntime:
     def predict(self, inputs: Inputs | None = None) -> RayResult:
         frames, poses, _, model_frame = inputs or self.inputs()
         start = time.perf_counter()
-        depths, confidence = self.model.infer(frames, poses, model_frame=model_frame)
+        depths, confidence = self.model.infer(frames, poses, model_frame=model_frame, ego_box=self.ego_box)
         return RayResult(depths, confidence, len(frames), 1e3 * (time.perf_counter() - start))
 
     def step(

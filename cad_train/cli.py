@@ -49,7 +49,9 @@ def fit(
     unlabeled: Annotated[list[Path], typer.Option(help="Unlabelled dataset folder or ROS 1 bag; repeatable.")] = [],  # noqa: B006
     device: Annotated[str, typer.Option(help="cpu or cuda.")] = "cpu",
     resume: Annotated[bool, typer.Option(help="Continue from out/checkpoints/last.pt.")] = False,
-    init: Annotated[Path | None, typer.Option(help="Start from this checkpoint's weights (fine-tune).")] = None,
+    init: Annotated[
+        Path | None, typer.Option(help="Start from the weights of this checkpoint or exported model (fine-tune).")
+    ] = None,
     labeled_fraction: Annotated[float | None, typer.Option(help="Keep labels of this share of frames.")] = None,
     labeled_frames: Annotated[Path | None, typer.Option(help="File of sequence/frame keys that keep labels.")] = None,
     epochs: Annotated[int | None, typer.Option(help="Override the config's epochs.")] = None,

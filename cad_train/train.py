@@ -7,6 +7,7 @@ import json
 import logging
 import os
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from torch.utils.data import DataLoader, DistributedSampler
 
 from cad_layer import __version__
 from cad_layer.decode import decode_output
+from cad_layer.model import jit_load
 from cad_train.config import CADConfig
 from cad_train.data.samples import CADDataset, Collate, SampleRef
 from cad_train.losses import semi_supervised_loss
@@ -132,6 +134,19 @@ def make_loader(dataset: CADDataset, cfg: CADConfig, shuffle: bool, sampler=None
     )
 
 
+def initial_weights(path: Path, model: torch.nn.Module) -> dict:
+    """The weights of a cad-train checkpoint, or of an exported model (TorchScript, `cad-train export`):
+    its parameters and persistent buffers under the names this model has."""
+    if not path.is_file():
+        raise FileNotFoundError(f"no checkpoint or model at {path}")
+    with zipfile.ZipFile(path) as archive:
+        scripted = any(name.endswith("constants.pkl") for name in archive.namelist())
+    if not scripted:
+        return torch.load(path, map_location="cpu", weights_only=False)["model"]
+    exported = jit_load(path, {}, torch.device("cpu")).state_dict()
+    return {name: exported[name] for name in model.state_dict()}
+
+
 def _init_distributed(device_name: str) -> tuple[int, int, torch.device]:
     world = int(os.environ.get("WORLD_SIZE", "1"))
     if world == 1:
@@ -193,9 +208,8 @@ def fit(
 
     model = CADNet(cfg.grid, cfg.model)
     if init is not None:
-        state = torch.load(init, map_location="cpu", weights_only=False)
         try:
-            model.load_state_dict(state["model"])
+            model.load_state_dict(initial_weights(Path(init), model))
         except (KeyError, RuntimeError) as error:
             raise ValueError(f"{init}: not a checkpoint of this model configuration ({error})") from None
         log.info("weights from %s", init)

@@ -35,6 +35,10 @@
     <!-- Fallback when that transform is missing: the LiDAR's height above the ground (m, level mount).
          0 with no transform: clouds are dropped with an error naming both. -->
     <param name="sensor_height" value="$(arg sensor_height)"/>
+    <!-- The robot's own body around the LiDAR: front, back, left, right in metres (x forward, y left);
+         returns below the sensor inside it are cropped before the model (drivers that do not crop
+         the vehicle send them, and in one frame they look like an obstacle). Empty: nothing cropped. -->
+    <rosparam param="ego_box">[]</rosparam>
     <!-- Accept clouds only in this frame (empty: any named frame). -->
     <param name="sensor_frame" value=""/>
     <!-- Seconds to wait for tf at a cloud's stamp before falling back. -->

@@ -48,3 +48,30 @@ def test_impossible_tilt_is_refused():
     mount[2, 3] = -0.5  # a footprint above the sensor: the frames are swapped
     with pytest.raises(ValueError, match="tf z"):
         ground_from_mount(mount)
+
+
+def test_the_ego_box_crops_the_robots_own_returns_below_the_sensor_only():
+    from cad_layer.ground import crop_ego_body
+
+    points = np.array([
+        [2.0, 0.5, -1.0, 0],   # on the hood: cropped
+        [-2.5, -1.9, -0.8, 0],  # the right side of an off-centre mount: cropped
+        [2.0, 0.5, 0.3, 0],    # above the sensor (a sign overhead): kept
+        [3.5, 0.0, -1.0, 0],   # beyond the front: kept
+        [0.0, 1.3, -1.0, 0],   # beyond the left side: kept
+    ], np.float32)  # fmt: skip
+    kept = crop_ego_body(points, (3.0, 3.0, 1.2, 2.0))
+    np.testing.assert_array_equal(kept, points[2:])
+    assert crop_ego_body(points, None) is points
+    with pytest.raises(ValueError, match="ego box"):
+        crop_ego_body(points, (1.0, 1.0, -1.0, 1.0))
+
+
+def test_the_node_parameters_refuse_a_malformed_ego_box():
+    from pydantic import ValidationError
+
+    from cad_layer.ros.params import NodeParams
+
+    assert NodeParams(ego_box=[3.0, 3.0, 1.2, 2.0]).ego_box == [3.0, 3.0, 1.2, 2.0]
+    with pytest.raises(ValidationError, match="ego_box needs 4"):
+        NodeParams(ego_box=[1.0, 2.0])

@@ -54,6 +54,8 @@ def test_real_needs_a_sensor_height(tmp_path):
     assert code != 0 and "no sensor height" in out
     code, out = cad_eval("real", scan, "--method", "height-band", "--sensor-height", "1.2")
     assert code == 0, out
+    code, out = cad_eval("real", REAL / "SOURCE.txt", "--method", "height-band")
+    assert code != 0 and "not a .bin scan" in out
 
 
 @pytest.mark.skipif(not KITTI.exists(), reason="../shared/data/semantickitti_sample is not here")
@@ -63,3 +65,25 @@ def test_a_labelled_real_scan_is_scored(tmp_path):
     assert code == 0, out
     (row,) = json.loads((tmp_path / "k.json").read_text())
     assert 0.05 < row["accuracy"] < 0.5  # the height band on the road-border labels: about 15%
+
+
+def test_the_real_sensor_section_is_replaced_in_place_and_kept_by_the_report(tmp_path):
+    from cad_train.evaluation.real_report import BEGIN, END, kept_section, replace_section
+
+    text = f"{BEGIN}\nnew\n{END}"
+    assert replace_section("# Results\nbody\n", text) == f"# Results\n\n{text}\nbody\n"
+    document = f"# Results\n\n{BEGIN}\nold\n{END}\nbody\n"
+    assert replace_section(document, text) == f"# Results\n\n{text}\nbody\n"
+    (tmp_path / "results.md").write_text(document)
+    assert kept_section(tmp_path / "results.md") == f"{BEGIN}\nold\n{END}"
+    assert kept_section(tmp_path / "missing.md") is None
+
+
+def test_the_real_sensor_rows_score_every_committed_scan(tmp_path):
+    from cad_layer.model import SHIPPED_MODEL
+    from cad_train.evaluation.real_report import real_rows
+
+    lines, pictures = real_rows(SHIPPED_MODEL, tmp_path)
+    assert len(lines) == 2 + len(pictures) and len(pictures) >= 3
+    assert all(p.read_bytes()[:4] == b"\x89PNG" for p in pictures)
+    assert "velodyne_vls128_000000 | 2.00 |" in "\n".join(lines)

@@ -53,13 +53,14 @@ def flat_scan(sensor, height, effects=None, sweep=None, world=None, seed=0):
 
 
 def test_ego_body_returns_end_on_the_box_below_the_sensor():
-    effects = SensorEffects(ego_body=(2.0, 2.0, 0.9, 0.5))
+    effects = SensorEffects(ego_body=(2.0, 2.5, 0.6, 1.9, 0.5))  # the LiDAR 0.65 m left of the centreline
     scan, _ = flat_scan(exact("vls128"), 2.0, effects)
     body = scan.label == 0
     p = scan.points[body]
     assert body.sum() > 100
     # on the box: inside its footprint, on its top face 0.5 m below the sensor or on its sides
-    assert (np.abs(p[:, 0]) <= 2.0 + 1e-3).all() and (np.abs(p[:, 1]) <= 0.9 + 1e-3).all()
+    assert (p[:, 0] <= 2.0 + 1e-3).all() and (p[:, 0] >= -2.5 - 1e-3).all()
+    assert (p[:, 1] <= 0.6 + 1e-3).all() and (p[:, 1] >= -1.9 - 1e-3).all() and p[:, 1].min() < -1.5
     assert (p[:, 2] <= -0.5 + 1e-3).all()
     plain, _ = flat_scan(exact("vls128"), 2.0)
     assert (plain.label == 0).sum() == 0 and EGO_HIT == 4
@@ -177,3 +178,16 @@ def test_the_off_road_campus_and_parking_worlds_generate_with_their_borders(scen
     config = SequenceConfig(scenario=scenario, seed=5, frames=1, sensor="os1-64", params=params)
     _, _, _, scan, depths, categories = next(frame_stream(config))
     assert len(scan.points) > 10000 and (depths < 15.0).any() and (depths == 15.0).any()
+
+
+def test_benchmark_v2_covers_every_sensor_in_training_and_tests_unseen_scenes():
+    from cad_train.sim.benchmark_set import load_benchmark_set
+
+    spec = load_benchmark_set("config/benchmark_v2.yaml")
+    train = [s for s in spec.sequences if s.split == "train"]
+    test = [s for s in spec.sequences if s.split == "test"]
+    assert {s.sensor for s in train} == set(SENSORS)
+    heights = [s.sensor_height for s in train]
+    assert min(heights) < 0.5 and max(heights) > 2.0
+    assert {s.scenario for s in test} - {s.scenario for s in train} == {"trail", "parking_lot"}
+    assert all(s.params.get("clear_ego_track") for s in spec.sequences if s.scenario == "street")

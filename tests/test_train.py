@@ -299,3 +299,19 @@ def test_fit_can_start_from_another_checkpoints_weights(tmp_path):
     other = tiny_config(model={"unet_channels": 8})
     with pytest.raises(ValueError, match="not a checkpoint of this model configuration"):
         fit(other, *select([data.parent.parent], []), tmp_path / "c", init=first)
+
+
+def test_an_exported_model_gives_the_same_initial_weights_as_its_checkpoint(tmp_path):
+    from cad_train.model import CADNet
+    from cad_train.train import initial_weights
+
+    data = tiny_dataset(tmp_path / "data", frames=4)
+    cfg = tiny_config(train={"epochs": 1})
+    checkpoint = fit(cfg, *select([data.parent.parent], []), tmp_path / "a")
+    exported = export(checkpoint, tmp_path / "model.pt")
+    net = CADNet(cfg.grid, cfg.model)
+    from_checkpoint, from_model = initial_weights(checkpoint, net), initial_weights(exported, net)
+    assert from_checkpoint.keys() == from_model.keys() == net.state_dict().keys()
+    assert all(torch.equal(from_checkpoint[k], from_model[k]) for k in from_model)
+    with pytest.raises(FileNotFoundError):
+        initial_weights(tmp_path / "missing.pt", net)

@@ -4,7 +4,7 @@
 
 Variants: the scan as given; the mount height moved to the UGV's 0.8 m (z shifted, the height
 passed along); intensities constant, x255 or zero; a quarter of the points; every other ring
-(elevation bands of the scan itself); no points within 2.5 m. Printed per scan: the share of
+(the scan's own rings); no points within 2.5 m. Printed per scan: the share of
 directions blocked within 2 m, the median depth and, for the labelled SemanticKITTI scan, the
 accuracy. Works with models that take `sensor_height` (ground frame) and with older ones that
 do not (sensor frame), so the same script measured the model before the ground frame.
@@ -31,12 +31,20 @@ SCANS = {
 }
 
 
-def every_other_ring(points: np.ndarray) -> np.ndarray:
+def rings(points: np.ndarray) -> np.ndarray:
+    """Each point's ring: drivers that store a ring after the other (KITTI, Ouster here) wrap in
+    azimuth once per ring; otherwise (column order, VLS-128 here) rings are the elevation bands."""
+    azimuth = np.arctan2(points[:, 1], points[:, 0])
+    for wraps in (np.diff(azimuth) < -np.pi, np.diff(azimuth) > np.pi):
+        if 16 <= wraps.sum() <= 200:
+            return np.concatenate([[0], np.cumsum(wraps)])
     elevation = np.degrees(np.arctan2(points[:, 2], np.hypot(points[:, 0], points[:, 1])))
     order = np.sort(elevation)
-    edges = order[np.flatnonzero(np.diff(order) > 0.05)]  # gaps between the scan's rings
-    ring = np.searchsorted(edges, elevation)
-    return points[ring % 2 == 0]
+    return np.searchsorted(order[np.flatnonzero(np.diff(order) > 0.05)], elevation)
+
+
+def every_other_ring(points: np.ndarray) -> np.ndarray:
+    return points[rings(points) % 2 == 0]
 
 
 def variants(points: np.ndarray, height: float):
@@ -51,6 +59,23 @@ def variants(points: np.ndarray, height: float):
     yield "a quarter of the points", points[np.random.default_rng(0).random(len(points)) < 0.25], height
     yield "every other ring", every_other_ring(points), height
     yield "no points within 2.5 m", points[np.hypot(points[:, 0], points[:, 1]) > 2.5], height
+
+
+def border_steps(points: np.ndarray, classes: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Height rise (m) at each labelled road -> sidewalk/terrain border: median z of the sidewalk or
+    terrain points within 1 m beyond it minus that of the road points within 1 m before it."""
+    n = len(labels)
+    r = np.hypot(points[:, 0], points[:, 1])
+    j = np.floor((np.arctan2(points[:, 1], points[:, 0]) + np.pi) / (2 * np.pi) * n).astype(int) % n
+    road, border = np.isin(classes, (40, 44, 49, 60)), np.isin(classes, (48, 72))
+    rises = []
+    for k in np.flatnonzero(labels < 15.0):
+        ray = j == k
+        before = ray & road & (r > labels[k] - 1.0) & (r < labels[k] - 0.1)
+        after = ray & border & (r > labels[k]) & (r < labels[k] + 1.0)
+        if before.sum() > 2 and after.sum() > 2:
+            rises.append(np.median(points[after, 2]) - np.median(points[before, 2]))
+    return np.asarray(rises)
 
 
 def main() -> None:
@@ -75,6 +100,13 @@ def main() -> None:
             depths, _ = model.infer([changed], [np.eye(4)], **({"sensor_height": h} if takes_height else {}))
             accuracy = f"{100 * (np.abs(depths - labels) <= 0.5).mean():.1f}%" if labels is not None else "-"
             print(f"| {name} | {variant} | {100 * (depths < 2).mean():.1f}% | {np.median(depths):.2f} | {accuracy} |")
+        if labels is not None:
+            rises = border_steps(points, classes, labels)
+            shares = ", ".join(
+                f"{100 * (np.abs(rises) < t).mean():.0f}% below {100 * t:.0f} cm" for t in (0.03, 0.05, 0.08)
+            )
+            print(f"\n{name}: {len(rises)} labelled road -> sidewalk/terrain borders with points on both sides; "
+                  f"height rise median {100 * np.median(rises):.1f} cm; {shares}")  # fmt: skip
 
 
 if __name__ == "__main__":

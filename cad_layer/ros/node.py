@@ -38,7 +38,8 @@ class CADCostmapNode:
     def __init__(self, params: NodeParams):
         self.p = params
         model = CADModel.load(resolve_model_path(params.model_path), params.device)  # raises with the reason
-        self.runtime = CADRuntime(model, None if params.num_history < 0 else params.num_history)
+        ego_box = tuple(params.ego_box) if params.ego_box else None
+        self.runtime = CADRuntime(model, None if params.num_history < 0 else params.num_history, ego_box=ego_box)
         self.grid = model.grid
         self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf)

@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 
 class NodeParams(BaseModel):
@@ -25,6 +25,11 @@ class NodeParams(BaseModel):
     sensor_height: float = Field(
         0.0, ge=0, le=5.0, description="m of the LiDAR above the ground, used when that tf is missing; 0: none"
     )
+    ego_box: list[float] = Field(
+        default_factory=list,
+        description="front, back, left, right (m around the LiDAR's axis): the robot's "
+        "own returns below the sensor inside it are cropped; empty: none",
+    )
     sensor_frame: str = Field("", description="accept clouds only in this frame; empty: any frame")
     transform_tolerance: float = Field(0.1, ge=0, description="s to wait for tf at a cloud's stamp")
     use_inf: bool = Field(True, description="free-to-R directions as +inf (REP 117), else range_max")
@@ -35,6 +40,13 @@ class NodeParams(BaseModel):
     publish_border: bool = True
     input_timeout: float = Field(1.0, gt=0, description="s without a cloud before the node says outputs stopped")
     diagnostics_period: float = Field(1.0, gt=0, description="s between /diagnostics summaries")
+
+    @field_validator("ego_box")
+    @classmethod
+    def _box(cls, box: list[float]) -> list[float]:
+        if box and (len(box) != 4 or min(box) < 0):
+            raise ValueError(f"ego_box needs 4 metres >= 0 (front, back, left, right) or nothing, got {box}")
+        return box
 
     @classmethod
     def read(cls, get_param: Callable[[str, object], object]) -> NodeParams:

@@ -46,6 +46,34 @@ def read_poses(sequence: Path) -> np.ndarray:
     return np.linalg.inv(tr) @ poses @ tr
 
 
+def read_mount_file(folder: Path) -> dict | None:
+    """The folder's sensor.yaml (sensor_height, optional roll_deg and pitch_deg), None when absent."""
+    path = folder / SENSOR_FILE
+    if not path.exists():
+        return None
+    data = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(data, dict) or "sensor_height" not in data:
+        raise ValueError(f"{path}: needs `sensor_height: <m of the LiDAR above the ground>`")
+    return data
+
+
+def resolve_mount(sources: dict[str, dict], override: float | None, where: Path) -> dict[str, float]:
+    """One mount from the sources that give one (name -> mount), or the override's height."""
+    heights = {name: float(m["sensor_height"]) for name, m in sources.items()}
+    if len(heights) == 2 and abs(np.subtract(*heights.values())) > HEIGHT_TOLERANCE:
+        raise ValueError(f"{where}: contradicting sensor heights {heights}; fix one or pass --sensor-height")
+    mount = next(iter(sources.values()), {})
+    if override is not None:
+        mount = {**mount, "sensor_height": override}
+    if "sensor_height" not in mount:
+        raise ValueError(
+            f"{where}: no sensor height known: write {SENSOR_FILE} beside the scans (sensor_height: <m>) "
+            "or pass --sensor-height"
+        )
+    check_sensor_height(mount["sensor_height"], f"{where}: sensor_height")
+    return {k: float(mount.get(k, 0.0)) for k in ("sensor_height", "roll_deg", "pitch_deg")}
+
+
 @dataclass(frozen=True)
 class Sequence:
     """One sequence folder: sequences/<name>/ with velodyne/, poses.txt and optionally cad/.
@@ -83,30 +111,15 @@ class Sequence:
         """sensor_height, roll_deg, pitch_deg of the LiDAR over the ground, from sensor.yaml or cad-sim's
         meta.json (both may be present if they agree), or the override; ValueError when none is known."""
         sources = {}
-        path = self.path / SENSOR_FILE
-        if path.exists():
-            data = yaml.safe_load(path.read_text()) or {}
-            if not isinstance(data, dict) or "sensor_height" not in data:
-                raise ValueError(f"{path}: needs `sensor_height: <m of the LiDAR above the ground>`")
-            sources[str(path)] = data
+        from_file = read_mount_file(self.path)
+        if from_file is not None:
+            sources[str(self.path / SENSOR_FILE)] = from_file
         meta_mount = self.meta.get("mount")
         if meta_mount is None and self.meta.get("format") == "cad-sim/1" and "vehicle" in self.meta:
             meta_mount = {"sensor_height": self.meta["vehicle"]["sensor_height"]}  # v1 sets: level mounts
         if meta_mount:
             sources[str(self.path / "cad" / "meta.json")] = meta_mount
-        heights = {name: float(m["sensor_height"]) for name, m in sources.items()}
-        if len(heights) == 2 and abs(np.subtract(*heights.values())) > HEIGHT_TOLERANCE:
-            raise ValueError(f"{self.path}: contradicting sensor heights {heights}; fix one or pass --sensor-height")
-        mount = next(iter(sources.values()), {})
-        if self.sensor_height is not None:
-            mount = {**mount, "sensor_height": self.sensor_height}
-        if "sensor_height" not in mount:
-            raise ValueError(
-                f"{self.path}: no sensor height known: write {SENSOR_FILE} beside poses.txt "
-                f"(sensor_height: <m>) or pass --sensor-height"
-            )
-        check_sensor_height(mount["sensor_height"], f"{self.path}: sensor_height")
-        return {k: float(mount.get(k, 0.0)) for k in ("sensor_height", "roll_deg", "pitch_deg")}
+        return resolve_mount(sources, self.sensor_height, self.path)
 
     @cached_property
     def model_frame(self) -> np.ndarray:

@@ -107,6 +107,9 @@ def real(
     ],
     method: MethodOption,
     sensor_height: HeightOption = None,
+    ego_box: Annotated[
+        str | None, typer.Option(help="front,back,left,right (m around the LiDAR): crop the vehicle's own returns.")
+    ] = None,
     plots: PlotsOption = None,
     json_out: JsonOption = None,
     baseline_params: ParamsOption = None,
@@ -117,7 +120,27 @@ def real(
     from cad_train.evaluation.session import run_real
 
     try:
-        run_real(scans, method, sensor_height, plots, json_out, baseline_params)
+        box = tuple(float(v) for v in ego_box.split(",")) if ego_box else None
+        run_real(scans, method, sensor_height, plots, json_out, baseline_params, box)
+    except (ValidationError, ValueError, FileNotFoundError) as error:
+        fail(error)
+
+
+@app.command("report-real")
+def report_real(
+    v2: Annotated[Path, typer.Option(help="Benchmark v2 (cad-sim benchmark --config config/benchmark_v2.yaml).")],
+    v1: Annotated[Path | None, typer.Option(help="Benchmark v1, to score the model there too.")] = None,
+    out: Annotated[Path, typer.Option(help="The results file whose real-sensor section is rewritten.")] = Path(
+        "docs/results.md"
+    ),
+    model: Annotated[Path | None, typer.Option(help="The model; default: the shipped one.")] = None,
+) -> None:
+    """Rewrite the real-sensor section of docs/results.md: real scans with top views, benchmark v2 by
+    sensor and scene, and v1."""
+    from cad_train.evaluation.real_report import write_real_section
+
+    try:
+        typer.echo(f"wrote {write_real_section(model, v2, v1, out)}")
     except (ValidationError, ValueError, FileNotFoundError) as error:
         fail(error)
 

@@ -10,16 +10,15 @@ free to move) and, with labels, the accuracy; a top view with every method's bor
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from cad_layer import GridSpec
-from cad_layer.ground import ground_transform
+from cad_layer.ground import crop_ego_body, ground_transform
 from cad_layer.profiles import CAR
-from cad_train.data.kitti import SENSOR_FILE, read_poses, resample_directions
+from cad_train.data.kitti import SENSOR_FILE, read_mount_file, read_poses, resample_directions, resolve_mount
 from cad_train.semantickitti import frame_labels
 
 BLOCKED_WITHIN = 2.0  # m
@@ -36,18 +35,6 @@ class RealScan:
     @property
     def model_frame(self) -> np.ndarray:
         return ground_transform(**self.mount)
-
-
-def _mount(folder: Path, sensor_height: float | None) -> dict:
-    path = folder / SENSOR_FILE
-    mount = yaml.safe_load(path.read_text()) if path.exists() else {}
-    if sensor_height is not None:
-        mount = {**mount, "sensor_height": sensor_height}
-    if "sensor_height" not in mount:
-        raise ValueError(
-            f"{folder}: no sensor height: write {SENSOR_FILE} (sensor_height: <m>) or pass --sensor-height"
-        )
-    return {k: float(mount.get(k, 0.0)) for k in ("sensor_height", "roll_deg", "pitch_deg")}
 
 
 def read_scan(path: Path, num_history: int = 4, sensor_height: float | None = None) -> RealScan:
@@ -75,7 +62,16 @@ def read_scan(path: Path, num_history: int = 4, sensor_height: float | None = No
             raise ValueError(f"{label_path}: {len(classes)} labels for {len(frames[0])} points")
         labels, _ = frame_labels(frames[0][:, :3].astype(np.float64), classes, classes >= 252, GridSpec(), CAR)
     name = f"{path.parent.name}_{path.stem}"
-    return RealScan(name, frames, poses, _mount(path.parent, sensor_height), labels)
+    from_file = read_mount_file(path.parent)
+    mount = resolve_mount({SENSOR_FILE: from_file} if from_file else {}, sensor_height, path.parent)
+    return RealScan(name, frames, poses, mount, labels)
+
+
+def crop_scan(scan: RealScan, ego_box: tuple[float, float, float, float] | None) -> RealScan:
+    """The scan without its vehicle's own returns (cad_layer.ground.crop_ego_body), for every method."""
+    if ego_box is None:
+        return scan
+    return replace(scan, frames=[crop_ego_body(f, ego_box) for f in scan.frames])
 
 
 def score_scan(method, scan: RealScan) -> dict:

@@ -170,20 +170,24 @@ def run_real(
     plots: Path | None,
     json_out: Path | None,
     baseline_params: Path | None,
+    ego_box: tuple[float, float, float, float] | None = None,
 ) -> list[dict]:
-    from cad_train.evaluation.real import read_scan, score_scan, top_view
+    from cad_train.evaluation.real import crop_scan, read_scan, score_scan, top_view
 
     # A folder stands for its newest scan, so that the ones before it are its history.
     files = [p for s in scans for p in (sorted(s.glob("*.bin"))[-1:] if s.is_dir() else [s])]
     if not files:
-        raise ValueError("no scans given")
+        raise ValueError("no scans given (.bin files, or folders of them)")
+    for path in files:
+        if path.suffix != ".bin":
+            raise ValueError(f"{path}: not a .bin scan (float32 x y z intensity) nor a folder of them")
     params = load_baseline_params(baseline_params)
     methods = [make_method(spec, 192, 15.0, params) for spec in specs]
     directions = next((m.num_directions for m in methods if isinstance(m, CADMethod)), 192)
     methods = [m if isinstance(m, CADMethod) else make_method(m.name, directions, 15.0, params) for m in methods]
     table = []
     for path in files:
-        scan = read_scan(path, max(m.num_frames for m in methods) - 1, sensor_height)
+        scan = crop_scan(read_scan(path, max(m.num_frames for m in methods) - 1, sensor_height), ego_box)
         rows = {m.name: score_scan(m, scan) for m in methods}
         for name, row in rows.items():
             entry = {"scan": scan.name, "method": name, "sensor_height": scan.mount["sensor_height"]}

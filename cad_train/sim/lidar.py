@@ -34,8 +34,10 @@ class SensorEffects(BaseModel):
     dark_dropout: float = Field(0.0, ge=0.0, le=1.0, description="extra loss on dark surfaces (remission < 0.15)")
     mixed_pixels: float = Field(0.0, ge=0.0, le=1.0, description="share of depth edges with a return in between")
     sweep_motion: bool = Field(False, description="rays fired over the sweep from the moving ego (no deskew)")
-    ego_body: tuple[float, float, float, float] | None = Field(
-        None, description="the robot's body as a box: front, back, half width (m) and its top below the sensor"
+    ego_body: tuple[float, float, float, float, float] | None = Field(
+        None,
+        description="the robot's body as a box around the sensor's axis: front, back, left, right (m; LiDARs "
+        "often sit off the centreline) and its top below the sensor",
     )
 
 
@@ -149,9 +151,9 @@ def _ray_poses(pose: np.ndarray, sweep: np.ndarray | None, steps: int, rays: int
 
 def _ego_body_returns(directions: np.ndarray, ranges: np.ndarray, kind: np.ndarray, body) -> None:
     """Rays that meet the robot's own body (a box below the sensor) end there (in place)."""
-    front, back, half_width, top = body
-    low = np.array([-back, -half_width, -50.0])
-    high = np.array([front, half_width, -top])
+    front, back, left, right, top = body
+    low = np.array([-back, -right, -50.0])
+    high = np.array([front, left, -top])
     with np.errstate(divide="ignore", invalid="ignore"):
         t1, t2 = low / directions, high / directions
     enter = np.nanmax(np.minimum(t1, t2), axis=1)

@@ -41,10 +41,14 @@ def _effects(platform: str, sensor: str, rng: np.random.Generator) -> SensorEffe
     intensity = "reflectivity" if sensor.startswith("os") else str(rng.choice(["unit", "unit", "byte", "none"]))
     body = None
     if rng.random() < 0.7:  # many drivers do not crop the robot's own returns
-        if platform == "car":  # hood and trunk seen from a roof rack
-            body = (rng.uniform(1.8, 2.8), rng.uniform(1.8, 2.8), rng.uniform(0.8, 1.0), rng.uniform(0.35, 0.9))
+        # Centred on the LiDAR (left = right); wider, off-centre bodies were tried: docs/real_sensors.md.
+        if platform == "car":  # hood, trunk and sides seen from a roof rack
+            front, back, half_width, top = (rng.uniform(1.8, 2.8), rng.uniform(1.8, 2.8), rng.uniform(0.8, 1.0),
+                                            rng.uniform(0.35, 0.9))  # fmt: skip
         else:  # a robot's deck or frame below its LiDAR
-            body = (rng.uniform(0.2, 0.5), rng.uniform(0.2, 0.6), rng.uniform(0.2, 0.4), rng.uniform(0.05, 0.3))
+            front, back, half_width, top = (rng.uniform(0.2, 0.5), rng.uniform(0.2, 0.6), rng.uniform(0.2, 0.4),
+                                            rng.uniform(0.05, 0.3))  # fmt: skip
+        body = (front, back, half_width, half_width, top)
     return SensorEffects(
         intensity=intensity,
         range_noise_scale=float(rng.uniform(0.5, 2.0)),
