@@ -101,10 +101,14 @@ def test_the_grid_agrees_with_the_scan(played):
         return data[int((y - corner) // res), int((x - corner) // res)]
 
     checked = 0
-    for j, r in enumerate(scan.ranges):
+    ranges = np.asarray(scan.ranges)
+    for j, r in enumerate(ranges):
         angle = scan.angle_min + j * scan.angle_increment
         direction = np.array([np.cos(angle), np.sin(angle)])
-        if np.isfinite(r) and 1.0 < r < scan.range_max - 1.0:
+        # a 0.1 m cell near the sensor is wider than a ray's sector: check where the neighbours agree
+        neighbours = ranges[[j - 1, (j + 1) % len(ranges)]]
+        steady = np.isfinite(neighbours).all() and np.isfinite(r) and (np.abs(neighbours - r) < 0.3).all()
+        if steady and 1.0 < r < scan.range_max - 1.0:
             assert cell(*(direction * (r - 0.4))) == FREE
             assert cell(*(direction * (r + 0.4))) == OCCUPIED
             checked += 1

@@ -158,6 +158,8 @@ def read_messages(bag: str | Path, topic: str) -> list:
     store = typestore()
     with Reader(Path(bag)) as reader:
         connections = [c for c in reader.connections if c.topic == topic]
+        if not connections:  # rosbags reads every topic when given none
+            return []
         return [store.deserialize_ros1(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
 
 

@@ -47,7 +47,7 @@ def frame_stats(points: np.ndarray, labels: np.ndarray | None, height: float, ra
         "intensity p10 / p50 / p90": "/".join(f"{q:.2f}" for q in np.quantile(points[:, 3], [0.1, 0.5, 0.9])),
         "ground returns within 5 m": int((ground & (r < 5)).sum()),
         "ground returns within 10 m": int((ground & (r < 10)).sum()),
-        "returns 0.2-2 m above the ground within 3 m (ego body)": int(
+        "returns 0.2-2 m above the ground within 3 m (own body or beside it)": int(
             ((points[:, 2] + height > 0.2) & (points[:, 2] + height < 2.0) & (r < 3)).sum()
         ),
     }
