@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from cad_layer.ground import crop_ego_body
 from cad_layer.model import CADModel
 
 log = logging.getLogger(__name__)
@@ -66,7 +67,7 @@ class CADRuntime:
         self.frames: deque[_Frame] = deque(maxlen=self.num_history + 1)  # newest first
         self.time_jumps = 0
         self.model_frame = model_frame
-        self.ego_box = ego_box  # the robot's own body, cropped from every cloud (cad_layer.ground)
+        self.ego_box = ego_box  # the robot's own body, cropped from each cloud once, on arrival
 
     def clear(self) -> None:
         self.frames.clear()
@@ -78,7 +79,7 @@ class CADRuntime:
             log.warning("time jumped back %.3f s (bag loop?): history cleared", self.frames[0].stamp - stamp)
             self.frames.clear()
             self.time_jumps += 1
-        self.frames.appendleft(_Frame(stamp, points, pose, model_frame))
+        self.frames.appendleft(_Frame(stamp, crop_ego_body(points, self.ego_box), pose, model_frame))
 
     def inputs(self) -> Inputs:
         """The newest cloud with its history frames that are placed, and its model frame."""
@@ -94,7 +95,7 @@ class CADRuntime:
     def predict(self, inputs: Inputs | None = None) -> RayResult:
         frames, poses, _, model_frame = inputs or self.inputs()
         start = time.perf_counter()
-        depths, confidence = self.model.infer(frames, poses, model_frame=model_frame, ego_box=self.ego_box)
+        depths, confidence = self.model.infer(frames, poses, model_frame=model_frame)
         return RayResult(depths, confidence, len(frames), 1e3 * (time.perf_counter() - start))
 
     def step(

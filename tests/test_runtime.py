@@ -141,3 +141,16 @@ def test_the_mailbox_keeps_only_the_newest_and_counts_drops():
     item, received = slot.take(timeout=0.01)
     assert item == 2 and slot.dropped == 2 and slot.received == 3 and received > 0
     assert slot.take(timeout=0.01) is None
+
+
+def test_the_runtime_crops_the_robots_own_returns_once_on_arrival(model, clouds):
+    box = (1.0, 1.0, 1.0, 1.0)
+    runtime = CADRuntime(model, model_frame=MOUNT, ego_box=box)
+    body = np.array([[0.5, 0.2, -0.3, 0.1], [-0.8, -0.9, -0.6, 0.1]], np.float32)  # on the robot's deck
+    runtime.push(0.0, np.vstack([clouds[0][0], body]), clouds[0][1])
+    stored = runtime.inputs().frames[0]
+    assert len(stored) == len(clouds[0][0]) - int(
+        ((np.abs(clouds[0][0][:, 0]) <= 1.0) & (np.abs(clouds[0][0][:, 1]) <= 1.0) & (clouds[0][0][:, 2] < 0)).sum()
+    )
+    expected, _ = model.infer([clouds[0][0]], [clouds[0][1]], sensor_height=0.8, ego_box=box)
+    np.testing.assert_array_equal(runtime.predict().depths, expected)
