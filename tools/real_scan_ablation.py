@@ -21,6 +21,7 @@ import numpy as np
 from cad_layer import GridSpec
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.profiles import CAR
+from cad_train.evaluation.baselines import polar
 from cad_train.semantickitti import frame_labels
 
 REAL = Path(__file__).resolve().parents[1] / "tests" / "data" / "real"
@@ -64,9 +65,7 @@ def variants(points: np.ndarray, height: float):
 def border_steps(points: np.ndarray, classes: np.ndarray, labels: np.ndarray) -> np.ndarray:
     """Height rise (m) at each labelled road -> sidewalk/terrain border: median z of the sidewalk or
     terrain points within 1 m beyond it minus that of the road points within 1 m before it."""
-    n = len(labels)
-    r = np.hypot(points[:, 0], points[:, 1])
-    j = np.floor((np.arctan2(points[:, 1], points[:, 0]) + np.pi) / (2 * np.pi) * n).astype(int) % n
+    j, r = polar(points, len(labels))
     road, border = np.isin(classes, (40, 44, 49, 60)), np.isin(classes, (48, 72))
     rises = []
     for k in np.flatnonzero(labels < 15.0):

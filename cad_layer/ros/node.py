@@ -18,7 +18,7 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
 from cad_layer import outputs
-from cad_layer.ground import ground_from_mount, ground_transform, mount_of
+from cad_layer.ground import ground_transform, mount_of
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.pointcloud2 import pointcloud2_to_array
 from cad_layer.ros import messages
@@ -180,8 +180,9 @@ class CADCostmapNode:
         mount = self.lookup(self.p.ground_frame, frame, rospy.Time(0), wait=False) if self.p.ground_frame else None
         try:
             if mount is not None:
-                self.model_frames[frame] = ground_from_mount(mount)
-                rospy.loginfo("%s: LiDAR mount from tf %s <- %s: %s", NAME, self.p.ground_frame, frame, mount_of(mount))
+                values = mount_of(mount)
+                self.model_frames[frame] = ground_transform(**values)
+                rospy.loginfo("%s: LiDAR mount from tf %s <- %s: %s", NAME, self.p.ground_frame, frame, values)
                 return self.model_frames[frame]
         except ValueError as error:
             rospy.logerr_throttle(5.0, "%s: tf %s <- %s is no mount: %s", NAME, self.p.ground_frame, frame, error)

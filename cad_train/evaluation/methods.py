@@ -72,4 +72,29 @@ def make_method(
     raise ValueError(f"unknown method {spec!r}: give an exported model (.pt) or one of {sorted(params)}")
 
 
-__all__ = ["BaselineMethod", "CADMethod", "HeightBand", "PolarGroundFit", "make_method", "load_baseline_params"]
+def methods_on_one_grid(
+    specs: list[str],
+    params: dict[str, dict],
+    fallback_grid: tuple[int, float],
+    baseline_directions: int | None = None,
+    device: str = "cpu",
+) -> list:
+    """Methods for specs, in their order: the models first, then the baselines at the first model's
+    directions and R (so CAD and the baselines answer the same question), or at `fallback_grid`
+    (directions, R) without a model; `baseline_directions` overrides the baselines' directions."""
+    models = {s: make_method(s, 0, 0.0, params, device) for s in specs if s not in params}
+    first = next(iter(models.values()), None)
+    directions, radius = (first.num_directions, first.radius) if first else fallback_grid
+    directions = baseline_directions or directions
+    return [models[s] if s in models else make_method(s, directions, radius, params) for s in specs]
+
+
+__all__ = [
+    "BaselineMethod",
+    "CADMethod",
+    "HeightBand",
+    "PolarGroundFit",
+    "make_method",
+    "methods_on_one_grid",
+    "load_baseline_params",
+]

@@ -17,6 +17,7 @@ import numpy as np
 
 from cad_layer import GridSpec
 from cad_layer.ground import crop_ego_body, ground_transform
+from cad_layer.outputs import ray_angles
 from cad_layer.profiles import CAR
 from cad_train.data.kitti import SENSOR_FILE, read_mount_file, read_poses, resample_directions, resolve_mount
 from cad_train.semantickitti import frame_labels
@@ -111,7 +112,6 @@ def top_view(scan: RealScan, rows: dict[str, dict], out: Path, radius: float = 1
 
 
 def _border(ax, depths: np.ndarray, colour: str, label: str, width: float) -> None:
-    n = len(depths)
-    angles = -np.pi + (np.arange(n + 1) % n + 0.5) * 2 * np.pi / n
-    d = np.append(depths, depths[0])
-    ax.plot(d * np.cos(angles), d * np.sin(angles), color=colour, lw=width, label=label)
+    closed = np.r_[: len(depths), 0]  # back to the first ray
+    angles = ray_angles(len(depths))[closed]
+    ax.plot(depths[closed] * np.cos(angles), depths[closed] * np.sin(angles), color=colour, lw=width, label=label)

@@ -12,7 +12,7 @@ import re
 from pathlib import Path
 
 from cad_layer.model import SHIPPED_MODEL
-from cad_train.evaluation.methods import load_baseline_params, make_method
+from cad_train.evaluation.methods import load_baseline_params, methods_on_one_grid
 from cad_train.evaluation.real import read_scan, score_scan, top_view
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
@@ -28,10 +28,13 @@ V1_MODEL_ON_V1 = "89.83% total (thin 91.59, dynamic 81.94, negative 86.11, other
 V1_MODEL_BLOCKED = {"ouster_os1_128_street": 0.630, "ouster_os1_32": 0.786, "velodyne_vls128": 0.651, "kitti": 0.760}
 
 
+def model_and_baselines(model: Path) -> list:
+    return methods_on_one_grid([str(model), *BASELINES], load_baseline_params(None), (192, 15.0))
+
+
 def real_rows(model: Path, figures: Path) -> tuple[list[str], list[Path]]:
-    params = load_baseline_params(None)
-    cad = make_method(str(model), 0, 0.0, params)
-    methods = [cad, *(make_method(b, cad.num_directions, cad.radius, params) for b in BASELINES)]
+    methods = model_and_baselines(model)
+    cad = methods[0]
     scans = [(sorted((REAL / name).glob("*.bin"))[-1], None, name) for name in V1_MODEL_BLOCKED if name != "kitti"]
     if KITTI.exists():
         scans.append((KITTI, 1.73, "kitti"))
@@ -51,11 +54,8 @@ def real_rows(model: Path, figures: Path) -> tuple[list[str], list[Path]]:
 
 
 def dataset_tables(model: Path, data: Path) -> tuple[str, str, int]:
-    params = load_baseline_params(None)
     selection = dataset_selection(data, "test", None, 1)
-    cad = make_method(str(model), 0, 0.0, params)
-    methods = [cad, *(make_method(b, cad.num_directions, cad.radius, params) for b in BASELINES)]
-    results = [evaluate(m, selection) for m in methods]
+    results = [evaluate(m, selection) for m in model_and_baselines(model)]
     frames = sum(len(f) for _, f in selection)
     return comparison_table([r.as_dict() for r in results]), breakdown_table(results), frames
 

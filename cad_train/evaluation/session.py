@@ -13,7 +13,7 @@ from cad_layer.profiles import UGV, VehicleProfile
 from cad_train.data.bags import bag_to_sequence
 from cad_train.data.kitti import Sequence, find_sequences
 from cad_train.evaluation import plots as plotting
-from cad_train.evaluation.methods import CADMethod, load_baseline_params, make_method
+from cad_train.evaluation.methods import load_baseline_params, methods_on_one_grid
 from cad_train.evaluation.runner import EvalResult, evaluate
 from cad_train.evaluation.tables import breakdown_table, comparison_table
 
@@ -94,9 +94,8 @@ def bag_selection(
     return [(seq, list(range(len(seq))))]
 
 
-def _default_grid(selection: Selection, models: list[CADMethod]) -> tuple[int, float]:
-    if models:
-        return models[0].num_directions, models[0].radius
+def _default_grid(selection: Selection) -> tuple[int, float]:
+    """The labels' directions and R, for baselines scored without a model."""
     for seq, frames in selection:
         for i in frames:
             if seq.has_label(i):
@@ -114,12 +113,9 @@ def score_methods(
     keep_records: bool = False,
 ) -> list[EvalResult]:
     params = load_baseline_params(baseline_params)
-    models = [make_method(s, 0, 0.0, params, device) for s in specs if s not in params]
-    num_directions, radius = _default_grid(selection, models)
-    methods = iter(models)
+    methods = methods_on_one_grid(specs, params, _default_grid(selection), directions, device)
     results = []
-    for spec in specs:
-        method = make_method(spec, directions or num_directions, radius, params) if spec in params else next(methods)
+    for method in methods:
         save = save_predictions / method.name if save_predictions else None
         results.append(evaluate(method, selection, save, keep_records))
     return results
@@ -181,10 +177,7 @@ def run_real(
     for path in files:
         if path.suffix != ".bin":
             raise ValueError(f"{path}: not a .bin scan (float32 x y z intensity) nor a folder of them")
-    params = load_baseline_params(baseline_params)
-    methods = [make_method(spec, 192, 15.0, params) for spec in specs]
-    directions = next((m.num_directions for m in methods if isinstance(m, CADMethod)), 192)
-    methods = [m if isinstance(m, CADMethod) else make_method(m.name, directions, 15.0, params) for m in methods]
+    methods = methods_on_one_grid(specs, load_baseline_params(baseline_params), (192, 15.0))
     table = []
     for path in files:
         scan = crop_scan(read_scan(path, max(m.num_frames for m in methods) - 1, sensor_height), ego_box)
