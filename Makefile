@@ -26,8 +26,10 @@ test-native:  ## the C++ tests (PCL adapter, core error paths) through ctest
 bench: setup  ## benchmarks; figures go to docs/benchmarks.md by hand
 	$(PY) -m benchmarks.bench_pillarize
 	$(PY) -m benchmarks.bench_raycast
+	$(PY) -m benchmarks.bench_inference
 	$(PY) -m benchmarks.bench_train
 	$(PY) -m benchmarks.bench_node_latency
+	$(PY) -m benchmarks.bench_node_realtime
 
 sanitize: setup  ## the native tests and the Python tests of the native code under ASan + UBSan
 	bash tools/sanitize.sh

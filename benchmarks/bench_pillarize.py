@@ -1,4 +1,5 @@
-"""Pillarizer speed and memory: native core against the numpy reference, in the same process.
+"""Pillarizer speed and memory: native core against the numpy reference, in the same process; and
+the per-pillar statistics (cad_layer.pillar_stats) against theirs.
 
     python -m benchmarks.bench_pillarize [--repeats 50] [--cloud scan.bin]
 
@@ -18,8 +19,8 @@ import os
 import numpy as np
 
 from benchmarks.timing import median_ms
-from cad_layer import GridSpec, pillarize
-from tests.numpy_reference import random_rigid_pose, reference_pillarize
+from cad_layer import GridSpec, pillar_stats, pillarize
+from tests.numpy_reference import random_rigid_pose, reference_pillar_stats, reference_pillarize
 
 SENSORS = {  # name: (beams, azimuth steps, lowest and highest elevation in degrees, mount height m)
     "HDL-64E": (64, 1875, -24.9, 2.0, 1.73),
@@ -106,6 +107,18 @@ def main() -> None:
             f"| {reference / native:.0f}x | {peak_growth_mib(sensor, args.cloud, False):.1f} "
             f"| {peak_growth_mib(sensor, args.cloud, True):.1f} |"
         )
+    print("\nPer-pillar statistics (the CPU-first model's input), same inputs, same grid:")
+    print("| input | native pillar_stats median (ms) | numpy median (ms) | speed-up | pillarize median (ms) |")
+    print("|---|---|---|---|---|")
+    for sensor in ["file"] if args.cloud else SENSORS:
+        frames, poses = make_inputs(sensor, args.cloud)
+        native = median_ms(lambda frames=frames, poses=poses: pillar_stats(frames, poses, grid), args.repeats)
+        reference = median_ms(
+            lambda frames=frames, poses=poses: reference_pillar_stats(frames, poses, grid), args.reference_repeats
+        )
+        points = median_ms(lambda frames=frames, poses=poses: pillarize(frames, poses, grid), args.repeats)
+        label = f"5 x {sum(len(f) for f in frames) // 5 // 1000}k ({sensor})"
+        print(f"| {label} | {native:.2f} | {reference:.1f} | {reference / native:.0f}x | {points:.2f} |")
 
 
 if __name__ == "__main__":

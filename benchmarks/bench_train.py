@@ -1,11 +1,13 @@
-"""Training throughput: optimiser steps of CADNet on real cad-sim samples, per preset and fusion.
+"""Training throughput per preset: the shipped CPU-first preset against the paper's architecture
+and the previous shipped preset, in the same process, on the same cad-sim samples.
 
-    python -m benchmarks.bench_train [--steps 10]
+    python -m benchmarks.bench_train [--steps 12] [--presets cpu_rt paper cpu_v2]
 
-Samples are VLP-16 street frames with 4 history frames (5 x ~25k points), pillarized by the
-native pillarizer. Reported: the median time of one step (forward, CADLoss, backward, AdamW) and
-samples/s; the data side (reading and pillarizing one sample); and SAM's cost against single-frame
-fusion on the same batches (same process). torch uses the threads it is given (2 on this machine).
+Samples are VLP-16 street frames with 4 history frames (5 x ~25k points). Reported per preset:
+the data side (reading one sample and making the network's input: pillar statistics or per-point
+features), the median optimiser step (forward, CADLoss, backward, AdamW) on ready batches, and the
+end-to-end rate through `cad-train fit`'s own DataLoader (its workers and batch size, data and steps
+sharing the machine's cores), which is the figure the 15 samples/s target is about.
 """
 
 from __future__ import annotations
@@ -22,66 +24,84 @@ from cad_train.config import CADConfig
 from cad_train.data.samples import CADDataset, Collate
 from cad_train.data.selection import select
 from cad_train.losses import semi_supervised_loss
-from cad_train.model import CADNet
+from cad_train.model import build_model, input_kind, run_model
 from cad_train.sim.generate import SequenceConfig, generate_sequence
+from cad_train.train import make_loader
+
+
+def prepared(cfg: CADConfig) -> tuple[torch.nn.Module, torch.optim.Optimizer]:
+    torch.manual_seed(0)
+    net = build_model(cfg.grid, cfg.model)
+    if input_kind(cfg.model) == "pillar_stats":
+        net = net.to(memory_format=torch.channels_last)  # as cad_train.train.fit does
+    return net, torch.optim.AdamW(net.parameters(), lr=1e-3)
+
+
+def train_step(cfg: CADConfig, net, opt, batch: dict) -> None:
+    out = run_model(net, batch)
+    loss = semi_supervised_loss(out, batch["labels"], batch["labeled"], 10.0, cfg.loss, cfg.model.head)
+    opt.zero_grad()
+    loss.backward()
+    opt.step()
 
 
 def step_ms(cfg: CADConfig, batches: list[dict], steps: int) -> float:
-    torch.manual_seed(0)
-    net = CADNet(cfg.grid, cfg.model)
-    opt = torch.optim.AdamW(net.parameters(), lr=1e-3)
+    net, opt = prepared(cfg)
     times = []
     for k in range(steps + 1):
-        batch = batches[k % len(batches)]
         start = time.perf_counter()
-        out = net(batch["features"], batch["pillar_index"], batch["batch_size"])
-        loss = semi_supervised_loss(out, batch["labels"], batch["labeled"], 10.0, cfg.loss, cfg.model.head)
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
+        train_step(cfg, net, opt, batches[k % len(batches)])
         if k:  # the first step warms up
             times.append(time.perf_counter() - start)
     return 1000 * statistics.median(times)
 
 
-def batches_for(cfg: CADConfig, root: Path, count: int) -> tuple[list[dict], float]:
-    refs, _ = select([root], [])
-    data = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history)
-    collate = Collate(data.grid, data.num_history)
-    start = time.perf_counter()
-    samples = [data[i % len(data)] for i in range(count * cfg.train.batch_size)]
-    per_sample = 1000 * (time.perf_counter() - start) / len(samples)
-    bs = cfg.train.batch_size
-    return [collate(samples[i * bs : (i + 1) * bs]) for i in range(count)], per_sample
+def end_to_end_samples_per_s(cfg: CADConfig, data: CADDataset, steps: int) -> float:
+    """Batches from fit's DataLoader, timed from the second batch (the workers' start-up excluded)."""
+    net, opt = prepared(cfg)
+    loader = make_loader(data, cfg, shuffle=True)
+    seen, start = 0, None
+    for k, batch in enumerate(loader):
+        if k == 1:
+            start, seen = time.perf_counter(), 0
+        train_step(cfg, net, opt, batch)
+        seen += batch["batch_size"]
+        if k == steps:
+            break
+    return seen / (time.perf_counter() - start)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, default=10)
+    parser.add_argument("--steps", type=int, default=12)
+    parser.add_argument("--presets", nargs="+", default=["cpu_rt", "paper", "cpu_v2"])
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        generate_sequence(SequenceConfig(scenario="street", frames=12, seed=5), tmp)
+        generate_sequence(SequenceConfig(scenario="street", frames=40, seed=5), tmp)
+        refs, _ = select([Path(tmp)], [])
         print(f"torch {torch.__version__}, {torch.get_num_threads()} threads")
-        print("| preset | fusion | batch | data ms/sample | step ms (median) | samples/s |")
-        print("|---|---|---|---|---|---|")
-        results = {}
-        for preset, batch in (("cpu", 4), ("paper", 2)):
-            base = CADConfig.load(f"config/{preset}.yaml")
-            for fusion in ("sam", "single"):
-                cfg = CADConfig(
-                    **{
-                        **base.model_dump(),
-                        "model": {**base.model.model_dump(), "fusion": fusion},
-                        "train": {**base.train.model_dump(), "batch_size": batch},
-                    }
-                )
-                batches, data_ms = batches_for(cfg, Path(tmp), 3)
-                ms = step_ms(cfg, batches, args.steps)
-                results[(preset, fusion)] = ms
-                print(f"| {preset} | {fusion} | {batch} | {data_ms:.1f} | {ms:.0f} | {1000 * batch / ms:.1f} |")
-        for preset in ("cpu", "paper"):
-            ratio = results[(preset, "sam")] / results[(preset, "single")]
-            print(f"\n{preset}: a SAM step costs {ratio:.2f}x a single-frame step")
+        columns = ["preset", "grid", "input", "batch", "workers", "data ms/sample", "step ms (median)"]
+        columns += ["step samples/s", "end-to-end samples/s"]
+        print("| " + " | ".join(columns) + " |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for preset in args.presets:
+            cfg = CADConfig.load(f"config/{preset}.yaml")
+            kind = input_kind(cfg.model)
+            data = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, kind, cfg.train.augment)
+            bs = cfg.train.batch_size
+            start = time.perf_counter()
+            samples = [data[i % len(data)] for i in range(2 * bs)]
+            data_ms = 1000 * (time.perf_counter() - start) / len(samples)
+            collate = Collate(data.grid, data.num_history)
+            batches = [collate(samples[:bs]), collate(samples[bs:])]
+            slow = preset == "paper"  # about 0.4 samples/s: fewer steps say as much
+            ms = step_ms(cfg, batches, 2 if slow else args.steps)
+            e2e = end_to_end_samples_per_s(cfg, data, 2 if slow else args.steps)
+            g = cfg.grid
+            print(
+                f"| {preset} | {g.num_radial} x {g.num_directions} | {kind} | {bs} | {cfg.train.workers} | "
+                f"{data_ms:.1f} | {ms:.0f} | {1000 * bs / ms:.1f} | {e2e:.1f} |"
+            )
 
 
 if __name__ == "__main__":

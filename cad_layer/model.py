@@ -1,7 +1,8 @@
-"""Loading and running an exported CAD model (TorchScript) with the metadata it carries.
+"""Loading and running an exported CAD model with the metadata it carries.
 
-The file says what it needs (grid, number of frames, feature layout, intensity scale, head), so a
-model cannot be run with the wrong settings: a mismatch refuses to load, with the reason.
+The file (TorchScript, plus ONNX of the same network for models on per-pillar statistics) says what
+it needs (grid, number of frames, input kind and layout, intensity scale, head), so a model cannot be
+run with the wrong settings: a mismatch refuses to load, with the reason.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cad_layer import FEATURE_NAMES, GridSpec, __version__, pillarize
+from cad_layer import FEATURE_NAMES, STAT_NAMES, GridSpec, __version__, pillar_stats, pillarize
+from cad_layer.backends import BACKENDS, Backend, default_threads, make_backends, pick_fastest
 from cad_layer.decode import decode_output
 from cad_layer.ground import INPUT_FRAME, crop_ego_body, ground_transform
 from cad_layer.pillarize import PillarizedFrames
@@ -25,6 +27,7 @@ FRAME_HELP = (
     "cad_layer.ground): the model works in the ground frame"
 )
 METADATA_FILE = "cad_model.json"
+ONNX_FILE = "cad_model.onnx"  # the same network as ONNX, in models on per-pillar statistics
 # The pretrained default, shipped in the package's models/ folder (docs/training.md says how it was made).
 SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
 
@@ -37,22 +40,60 @@ def jit_load(path: Path, extra: dict, device: torch.device):
 
 
 class CADModel:
-    """An exported CADNet ready to run: `infer(frames, poses)` -> (depths m, confidence) per direction."""
+    """An exported CAD model ready to run: `infer(frames, poses)` -> (depths m, confidence) per direction.
 
-    def __init__(self, module: torch.jit.ScriptModule, meta: dict, device: torch.device):
+    `backend` (models on per-pillar statistics): "auto" times the installed backends at load and
+    keeps the fastest; or one of cad_layer.backends.BACKENDS. `backend_name` says which runs."""
+
+    def __init__(
+        self,
+        module: torch.jit.ScriptModule,
+        meta: dict,
+        device: torch.device,
+        onnx: bytes | None = None,
+        backend: str = "auto",
+        threads: int | None = None,
+    ):
         self.module, self.meta, self.device = module, meta, device
         self.grid = GridSpec(**meta["grid"])
         self.num_frames = int(meta["num_history"]) + 1
         self.regression = meta["head"] == "regression"
+        self.input_kind = meta.get("input", "points")
+        self.backend_timings: dict[str, float] = {}
+        self.backend: Backend | None = None
+        if self.input_kind == "pillar_stats":
+            self.backend = self._choose_backend(backend, onnx, threads or default_threads())
+        elif backend not in ("auto", "torchscript"):
+            raise ValueError(f"backend {backend!r}: this model reads points and runs on TorchScript only")
+
+    @property
+    def backend_name(self) -> str:
+        return "torchscript" if self.backend is None else self.backend.name
+
+    def _choose_backend(self, name: str, onnx: bytes | None, threads: int) -> Backend:
+        if name != "auto" and name not in BACKENDS:
+            raise ValueError(f"backend must be auto or one of {', '.join(BACKENDS)}, got {name!r}")
+        backends, skipped = make_backends(
+            BACKENDS if name == "auto" else (name,), self.module, onnx, self.device, threads
+        )
+        if not backends:
+            raise ValueError(f"backend {name!r} cannot run here: {skipped[name]}")
+        if len(backends) == 1:
+            return backends[0]
+        example = np.zeros(
+            (1, self.num_frames, self.grid.num_radial, self.grid.num_directions, len(STAT_NAMES)), np.float32
+        )
+        best, self.backend_timings = pick_fastest(backends, example)
+        return best
 
     @classmethod
-    def load(cls, path: str | Path, device: str = "cpu") -> CADModel:
+    def load(cls, path: str | Path, device: str = "cpu", backend: str = "auto", threads: int | None = None) -> CADModel:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"no model file at {path}")
         if device == "cuda" and not torch.cuda.is_available():
             raise ValueError("device cuda requested but no CUDA device is available")
-        extra = {METADATA_FILE: ""}
+        extra = {METADATA_FILE: "", ONNX_FILE: ""}
         try:
             module = jit_load(path, extra, torch.device(device))
         except RuntimeError as error:
@@ -62,17 +103,25 @@ class CADModel:
         meta = json.loads(extra[METADATA_FILE])
         check_metadata(meta, path)
         module.eval()
-        return cls(module, meta, torch.device(device))
+        onnx = extra[ONNX_FILE] or None
+        return cls(module, meta, torch.device(device), onnx if isinstance(onnx, bytes) else None, backend, threads)
+
+    def _result(self, output: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        depth, confidence = decode_output(output, self.grid, self.regression)
+        if confidence is None:
+            confidence = torch.ones_like(depth)
+        return depth[0].cpu().numpy().astype(np.float64), confidence[0].cpu().numpy().astype(np.float64)
 
     @torch.no_grad()
     def infer_pillarized(self, batch: PillarizedFrames) -> tuple[np.ndarray, np.ndarray]:
         features = torch.from_numpy(batch.features).to(self.device)
         index = torch.from_numpy(batch.pillar_index).to(self.device)
-        output = self.module(features, index, 1)
-        depth, confidence = decode_output(output, self.grid, self.regression)
-        if confidence is None:
-            confidence = torch.ones_like(depth)
-        return depth[0].cpu().numpy().astype(np.float64), confidence[0].cpu().numpy().astype(np.float64)
+        return self._result(self.module(features, index, 1))
+
+    @torch.no_grad()
+    def infer_stats(self, stats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`stats`: cad_layer.pillar_stats of num_frames frames, (f+1, N_r, N_phi, S)."""
+        return self._result(torch.from_numpy(self.backend.run(stats[None])))
 
     def infer(
         self,
@@ -99,13 +148,23 @@ class CADModel:
         while len(frames) < self.num_frames:
             frames.append(frames[-1])
             poses.append(poses[-1])
+        if self.input_kind == "pillar_stats":
+            return self.infer_stats(pillar_stats(frames, poses, self.grid, model_frame))
         return self.infer_pillarized(pillarize(frames, poses, self.grid, model_frame))
 
 
 def check_metadata(meta: dict, path: Path | str = "model") -> None:
     if meta.get("format") != MODEL_FORMAT:
         raise ValueError(f"{path}: model format {meta.get('format')!r}, this runtime reads {MODEL_FORMAT!r}")
-    if tuple(meta.get("feature_names", ())) != FEATURE_NAMES:
+    kind = meta.get("input", "points")  # files before pillar statistics read points
+    if kind not in ("points", "pillar_stats"):
+        raise ValueError(f"{path}: input {kind!r} is not one this runtime ({__version__}) can feed")
+    if kind == "pillar_stats" and tuple(meta.get("stat_names", ())) != STAT_NAMES:
+        raise ValueError(
+            f"{path}: trained on pillar statistics {meta.get('stat_names')}, the pillarizer gives "
+            f"{list(STAT_NAMES)} (cad_layer {__version__})"
+        )
+    if kind == "points" and tuple(meta.get("feature_names", ())) != FEATURE_NAMES:
         raise ValueError(
             f"{path}: trained on features {meta.get('feature_names')}, the pillarizer gives "
             f"{list(FEATURE_NAMES)} (cad_layer {__version__})"

@@ -30,17 +30,25 @@ def scan_ranges(depths: np.ndarray, known: np.ndarray, radius: float, use_inf: b
     return ranges
 
 
-def occupancy(
-    depths: np.ndarray,
-    known: np.ndarray,
-    radius: float,
-    cells_xy: np.ndarray,
-) -> np.ndarray:
-    """int8 occupancy of cell centres given in the sensor frame ((..., 2) x, y): free before the
-    border, occupied from the border out to R, unknown beyond R and along untrusted rays."""
-    n = len(depths)
-    r = np.hypot(cells_xy[..., 0], cells_xy[..., 1])
-    j = np.floor((np.arctan2(cells_xy[..., 1], cells_xy[..., 0]) + np.pi) * (n / (2 * np.pi))).astype(np.int64) % n
+class CellRays:
+    """Each grid cell's range and ray index for cell centres given in the sensor frame ((..., 2)
+    x, y): computed once per placement of the window and reused while the mount is static."""
+
+    def __init__(self, cells_xy: np.ndarray, num_directions: int):
+        self.cells_xy = cells_xy
+        self.num_directions = num_directions
+        self.r = np.hypot(cells_xy[..., 0], cells_xy[..., 1])
+        angle = np.arctan2(cells_xy[..., 1], cells_xy[..., 0])
+        self.j = np.floor((angle + np.pi) * (num_directions / (2 * np.pi))).astype(np.int64) % num_directions
+
+
+def occupancy(depths: np.ndarray, known: np.ndarray, radius: float, cells: np.ndarray | CellRays) -> np.ndarray:
+    """int8 occupancy of the cells (centres in the sensor frame, or their CellRays): free before
+    the border, occupied from the border out to R, unknown beyond R and along untrusted rays."""
+    rays = cells if isinstance(cells, CellRays) else CellRays(cells, len(depths))
+    if rays.num_directions != len(depths):
+        raise ValueError(f"cells were indexed for {rays.num_directions} rays, got {len(depths)} depths")
+    r, j = rays.r, rays.j
     out = np.full(r.shape, UNKNOWN, np.int8)
     inside = (r <= radius) & known[j]
     border = np.minimum(depths, radius)[j]

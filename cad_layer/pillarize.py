@@ -11,6 +11,18 @@ dx dy  offset from the pillar centre (r_c cos phi_c, r_c sin phi_c)
 dr     r - r_c, with r_c = (i + 0.5) * dr the pillar's centre radius
 ====== ===========================================================
 
+``pillar_stats`` reduces the same kept points to per-pillar statistics (``STAT_NAMES``, the input of
+the CPU-first model): a dense (f+1, N_r, N_phi, len(STAT_NAMES)) float32 array (channels last,
+the layout the network's convolutions run fastest in), empty pillars 0.
+
+====== ===========================================================
+log_count       log(1 + points in the pillar)
+z_max z_min     highest and lowest z (m, model frame)
+z_mean z_std    mean and population standard deviation of z
+dr_mean         mean of (r - r_c) in radial steps, in [-0.5, 0.5)
+intensity_mean  mean intensity as given
+====== ===========================================================
+
 ``pillar_index`` is ``(frame * num_radial + i) * num_directions + j`` and points come frame-major
 (current frame first), so ``scatter_reduce(..., reduce="amax")`` into a tensor of
 ``(f + 1) * num_radial * num_directions`` rows gives F_p of shape (f+1, C_p, N_r, N_phi).
@@ -27,6 +39,7 @@ from cad_layer import _native
 from cad_layer.grid import GridSpec
 
 FEATURE_NAMES: tuple[str, ...] = tuple(_native.FEATURE_NAMES)
+STAT_NAMES: tuple[str, ...] = tuple(_native.STAT_NAMES)
 
 
 @dataclass(frozen=True)
@@ -61,6 +74,25 @@ def pillarize(
     model's frame, see cad_layer.ground) moves the points on; None keeps the current sensor frame.
     Non-finite points and points outside the cylinder are dropped. Raises ValueError on bad input.
     """
+    points, pose_list, target = _native_args(frames, poses, model_frame)
+    features, index, counts = _native._pillarize(points, pose_list, **grid.as_native_kwargs(), model_frame=target)
+    return PillarizedFrames(features, index, counts, grid)
+
+
+def pillar_stats(
+    frames: Sequence[np.ndarray],
+    poses: Sequence[np.ndarray] | np.ndarray,
+    grid: GridSpec,
+    model_frame: np.ndarray | None = None,
+) -> np.ndarray:
+    """The points `pillarize` keeps, as per-pillar statistics: (f+1, N_r, N_phi, len(STAT_NAMES))
+    float32, frame-major (current frame first). Same arguments and errors as `pillarize`."""
+    points, pose_list, target = _native_args(frames, poses, model_frame)
+    values, _ = _native._pillar_stats(points, pose_list, **grid.as_native_kwargs(), model_frame=target)
+    return values
+
+
+def _native_args(frames, poses, model_frame) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
     if isinstance(frames, np.ndarray):
         raise ValueError("pillarize: frames must be a sequence of (N, 4) arrays, one per frame")
     points = [_as_points(frame, k) for k, frame in enumerate(frames)]
@@ -71,8 +103,7 @@ def pillarize(
     target = np.eye(4) if model_frame is None else np.asarray(model_frame)
     if target.dtype.kind not in "fiu":
         raise ValueError(f"model_frame must be a numeric 4x4 array, got dtype {target.dtype}")
-    features, index, counts = _native._pillarize(points, pose_list, **grid.as_native_kwargs(), model_frame=target)
-    return PillarizedFrames(features, index, counts, grid)
+    return points, pose_list, target
 
 
 def _as_points(frame: object, k: int) -> np.ndarray:

@@ -35,6 +35,9 @@ class GridConfig(Strict):
 
 
 class ModelConfig(Strict):
+    arch: Literal["paper", "cpu"] = Field(
+        "paper", description="paper: PointNet pillars + UNet; cpu: per-pillar statistics + CPU-first net"
+    )
     num_history: int = Field(4, ge=0, le=16, description="f: history frames beside the current one")
     fusion: Literal["single", "merge", "concat", "sam"] = "sam"
     head: Literal["cadloss", "classification", "regression"] = "cadloss"
@@ -73,6 +76,9 @@ class TrainConfig(Strict):
     labeled_fraction: float = Field(1.0, gt=0, le=1)
     max_samples_per_epoch: int | None = Field(None, ge=1, description="caps an epoch (quick runs)")
     frame_stride: int = Field(1, ge=1, description="use every n-th frame as a sample")
+    augment: bool = Field(
+        False, description="mirror (left <-> right) and turn each training sample by whole direction bins, at random"
+    )
 
 
 class CADConfig(Strict):

@@ -1,21 +1,27 @@
-"""`cad-train export`: a checkpoint -> a TorchScript model that carries its metadata."""
+"""`cad-train export`: a checkpoint -> one model file that carries its metadata.
+
+The file is TorchScript (any torch runs it); a model on per-pillar statistics also carries the same
+network as ONNX (`ONNX_FILE` inside the archive), which ONNX Runtime or OpenVINO run faster on a
+CPU. cad_layer.model picks the fastest backend present at load time (docs/cpu_realtime.md).
+"""
 
 from __future__ import annotations
 
+import io
 import json
 import warnings
 from pathlib import Path
 
 import torch
 
-from cad_layer import FEATURE_NAMES, __version__
+from cad_layer import FEATURE_NAMES, STAT_NAMES, __version__
 from cad_layer.ground import INPUT_FRAME
-from cad_layer.model import METADATA_FILE, MODEL_FORMAT, check_metadata
+from cad_layer.model import METADATA_FILE, MODEL_FORMAT, ONNX_FILE, check_metadata
 from cad_train.config import CADConfig
-from cad_train.model import CADNet
+from cad_train.model import build_model, input_kind
 
 
-def load_checkpoint(path: str | Path) -> tuple[CADNet, CADConfig, dict]:
+def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, CADConfig, dict]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no checkpoint at {path}")
@@ -23,7 +29,7 @@ def load_checkpoint(path: str | Path) -> tuple[CADNet, CADConfig, dict]:
     if not isinstance(state, dict) or "model" not in state or "config" not in state:
         raise ValueError(f"{path} is not a cad-train checkpoint")
     cfg = CADConfig(**state["config"])
-    net = CADNet(cfg.grid, cfg.model)
+    net = build_model(cfg.grid, cfg.model)
     net.load_state_dict(state["model"])
     return net.eval(), cfg, state
 
@@ -35,7 +41,9 @@ def metadata(cfg: CADConfig, state: dict) -> dict:
         "preset": cfg.name,
         "grid": cfg.grid.model_dump(),
         "num_history": cfg.model.num_history,
+        "input": input_kind(cfg.model),
         "feature_names": list(FEATURE_NAMES),
+        "stat_names": list(STAT_NAMES),
         "fusion": cfg.model.fusion,
         "head": cfg.model.head,
         "intensity_scale": cfg.model.intensity_scale,
@@ -50,18 +58,44 @@ def metadata(cfg: CADConfig, state: dict) -> dict:
     return meta
 
 
-def script(net: CADNet) -> torch.jit.ScriptModule:
+def script(net: torch.nn.Module) -> torch.jit.ScriptModule:
     with warnings.catch_warnings():  # torch 2.13 marks torch.jit deprecated; TorchScript is the artefact
         warnings.filterwarnings("ignore", category=DeprecationWarning)
         return torch.jit.script(net)
 
 
+def stats_example(cfg: CADConfig) -> torch.Tensor:
+    """The shape the runtime feeds: one sample of (f+1, N_r, N_phi, stats)."""
+    g = cfg.grid
+    return torch.zeros(1, cfg.model.num_history + 1, g.num_radial, g.num_directions, len(STAT_NAMES))
+
+
+def to_onnx(net: torch.nn.Module, cfg: CADConfig) -> bytes:
+    """The network as ONNX with static shapes (batch 1: what the runtime runs), weights inside."""
+    buffer = io.BytesIO()
+    with warnings.catch_warnings():  # the TorchScript-based exporter warns of its own deprecation
+        warnings.simplefilter("ignore")
+        torch.onnx.export(
+            net,
+            (stats_example(cfg),),
+            buffer,
+            input_names=["stats"],
+            output_names=["logits"],
+            dynamo=False,
+            opset_version=17,
+        )
+    return buffer.getvalue()
+
+
 def export(checkpoint: str | Path, out: str | Path) -> Path:
     net, cfg, state = load_checkpoint(checkpoint)
     scripted = script(net)
+    extra = {METADATA_FILE: json.dumps(metadata(cfg, state), indent=1)}
+    if input_kind(cfg.model) == "pillar_stats":
+        extra[ONNX_FILE] = to_onnx(net, cfg)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", category=DeprecationWarning)
-        torch.jit.save(scripted, str(out), _extra_files={METADATA_FILE: json.dumps(metadata(cfg, state), indent=1)})
+        torch.jit.save(scripted, str(out), _extra_files=extra)
     return out

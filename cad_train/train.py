@@ -23,7 +23,7 @@ from cad_train.config import CADConfig
 from cad_train.data.samples import CADDataset, Collate, SampleRef
 from cad_train.losses import semi_supervised_loss
 from cad_train.metrics import MetricAccumulator
-from cad_train.model import CADNet
+from cad_train.model import build_model, input_kind, run_model
 from cad_train.progress import progress
 
 log = logging.getLogger(__name__)
@@ -55,7 +55,7 @@ class Run:
     world: int = 1
 
     @property
-    def net(self) -> CADNet:
+    def net(self) -> torch.nn.Module:
         return self.model.module if isinstance(self.model, torch.nn.parallel.DistributedDataParallel) else self.model
 
 
@@ -67,8 +67,8 @@ def resolve_device(name: str) -> torch.device:
     return torch.device(name)
 
 
-def predict_depths(net: CADNet, batch: dict, grid) -> tuple[torch.Tensor, torch.Tensor | None]:
-    output = net(batch["features"], batch["pillar_index"], batch["batch_size"])
+def predict_depths(net: torch.nn.Module, batch: dict, grid) -> tuple[torch.Tensor, torch.Tensor | None]:
+    output = run_model(net, batch)
     return decode_output(output, grid, net.regression)
 
 
@@ -81,7 +81,7 @@ def train_epoch(run: Run, loader: DataLoader, epoch: int) -> dict:
     total, seen, labeled, start = 0.0, 0, 0, time.perf_counter()
     for batch in progress(loader, f"epoch {epoch}", total=len(loader)):
         batch = to_device(batch, run.device)
-        output = run.model(batch["features"], batch["pillar_index"], batch["batch_size"])
+        output = run_model(run.model, batch)
         loss = semi_supervised_loss(
             output, batch["labels"], batch["labeled"], float(epoch), run.config.loss, run.config.model.head
         )
@@ -103,7 +103,7 @@ def train_epoch(run: Run, loader: DataLoader, epoch: int) -> dict:
 
 
 @torch.no_grad()
-def evaluate(net: CADNet, loader: DataLoader, grid, device: torch.device) -> dict:
+def evaluate(net: torch.nn.Module, loader: DataLoader, grid, device: torch.device) -> dict:
     net.eval()
     metrics = MetricAccumulator()
     for batch in loader:
@@ -199,21 +199,23 @@ def fit(
         train_refs = [
             train_refs[i] for i in sorted(rng.permutation(len(train_refs))[: cfg.train.max_samples_per_epoch])
         ]
-    train_set = CADDataset(train_refs, grid, cfg.model.num_history)
+    kind = input_kind(cfg.model)
+    train_set = CADDataset(train_refs, grid, cfg.model.num_history, kind, cfg.train.augment)
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=cfg.train.seed) if world > 1 else None
     train_loader = make_loader(train_set, cfg, shuffle=True, sampler=sampler)
     val_loader = (
-        make_loader(CADDataset(val_refs, grid, cfg.model.num_history), cfg, shuffle=False) if val_refs else None
+        make_loader(CADDataset(val_refs, grid, cfg.model.num_history, kind), cfg, shuffle=False) if val_refs else None
     )
 
-    model = CADNet(cfg.grid, cfg.model)
+    model = build_model(cfg.grid, cfg.model)
     if init is not None:
         try:
             model.load_state_dict(initial_weights(Path(init), model))
         except (KeyError, RuntimeError) as error:
             raise ValueError(f"{init}: not a checkpoint of this model configuration ({error})") from None
         log.info("weights from %s", init)
-    model = model.to(device)
+    # Channels last: the CPU network's convolutions (oneDNN) train about 2x faster in it (docs).
+    model = model.to(device, memory_format=torch.channels_last) if kind == "pillar_stats" else model.to(device)
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(
             model, device_ids=[device.index] if device.type == "cuda" else None

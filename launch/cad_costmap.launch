@@ -15,11 +15,16 @@
   <node pkg="cad_layer" type="cad_costmap_node" name="cad_costmap_node" output="screen">
     <remap from="points" to="$(arg cloud_in)"/>
 
-    <!-- Exported TorchScript model (cad-train export); it carries its grid and history length, and a
+    <!-- Exported model (cad-train export); it carries its grid and history length, and a
          file that does not match this runtime refuses to load with the reason. -->
     <param name="model_path" value="$(arg model_path)"/>
     <!-- cpu or cuda. -->
     <param name="device" value="$(arg device)"/>
+    <!-- Inference backend of models on pillar statistics: auto times TorchScript, ONNX Runtime and
+         OpenVINO (those installed) at start and keeps the fastest; or name one. -->
+    <param name="backend" value="auto"/>
+    <!-- Inference threads; 0: the cores this process may use, at most 4. -->
+    <param name="threads" value="0"/>
     <!-- History clouds fused with the current one; -1: as many as the model was trained with (f).
          Fewer is allowed (less latency, less memory of occluded things); more is refused. -->
     <param name="num_history" value="-1"/>

@@ -119,3 +119,33 @@ def brute_force_cast(boxes, cylinders, origin, dirs, ground_z, extent, max_range
             cap = seen_from & (t_cap >= 0) & (qx * qx + qy * qy <= r * r)
             best = np.where(cap & (t_cap < best), t_cap, best)
     return np.where(best <= max_range, best, np.inf)
+
+
+def reference_pillar_stats(frames, poses, grid, model_frame=None) -> np.ndarray:
+    """Per-pillar statistics (cad_layer.STAT_NAMES) of reference_pillarize's points, in float64:
+    (f+1, N_r, N_phi, 7), empty pillars 0."""
+    features, index, _ = reference_pillarize(frames, poses, grid, model_frame)
+    per_frame = grid.num_radial * grid.num_directions
+    pillars = len(frames) * per_frame
+    z = features[:, 2].astype(np.float64)
+    dr = features[:, 7].astype(np.float64) / (grid.radius / grid.num_radial)
+    count = np.bincount(index, minlength=pillars).astype(np.float64)
+    occupied = count > 0
+    n = np.maximum(count, 1)
+    mean = np.bincount(index, z, pillars) / n
+    z_max = np.full(pillars, -np.inf)
+    z_min = np.full(pillars, np.inf)
+    np.maximum.at(z_max, index, z)
+    np.minimum.at(z_min, index, z)
+    spread = np.sqrt(np.maximum(np.bincount(index, (z - mean[index]) ** 2, pillars) / n, 0.0))
+    stats = [
+        np.log1p(count),
+        z_max,
+        z_min,
+        mean,
+        spread,
+        np.bincount(index, dr, pillars) / n,
+        np.bincount(index, features[:, 3].astype(np.float64), pillars) / n,
+    ]
+    out = np.stack([np.where(occupied, s, 0.0) for s in stats])  # (7, pillars)
+    return out.reshape(7, len(frames), grid.num_radial, grid.num_directions).transpose(1, 2, 3, 0)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from cad_layer import FEATURE_NAMES, GridSpec, pillarize
-from tests.numpy_reference import lidar_like_cloud, random_rigid_pose, reference_pillarize
+from cad_layer import FEATURE_NAMES, STAT_NAMES, GridSpec, pillar_stats, pillarize
+from tests.numpy_reference import lidar_like_cloud, random_rigid_pose, reference_pillar_stats, reference_pillarize
 
 PAPER_GRID = GridSpec()  # R 15 m, 128 x 384
 SMALL_GRID = GridSpec(radius=8.0, num_radial=32, num_directions=90, z_min=-2.0, z_max=1.5, min_radius=0.5)
@@ -230,3 +230,45 @@ def test_model_frame_must_be_rigid():
         pillarize([cloud], [np.eye(4)], SMALL_GRID, np.diag([2.0, 1.0, 1.0, 1.0]))
     with pytest.raises(ValueError, match="model_frame must be a 4x4"):
         pillarize([cloud], [np.eye(4)], SMALL_GRID, np.eye(3))
+
+
+# Per-pillar statistics (pillar_stats): the same points, reduced per pillar.
+STATS_GRID = GridSpec(radius=15.0, num_radial=32, num_directions=96, z_min=-3.0, z_max=3.0, min_radius=0.0)
+
+
+def test_pillar_stats_match_the_numpy_reference_over_frames_and_a_tilted_mount():
+    rng = np.random.default_rng(3)
+    frames = [lidar_like_cloud(rng, 5000) for _ in range(3)]
+    frames[1][::50, 2] = np.nan  # dropped, as by pillarize
+    poses = [np.eye(4)] + [random_rigid_pose(rng, 1.0) for _ in range(2)]
+    from cad_layer.ground import ground_transform
+
+    model_frame = ground_transform(1.2, roll_deg=2.0, pitch_deg=-3.0)
+    stats = pillar_stats(frames, poses, STATS_GRID, model_frame)
+    assert stats.shape == (3, 32, 96, len(STAT_NAMES)) and stats.dtype == np.float32
+    expected = reference_pillar_stats(frames, poses, STATS_GRID, model_frame)
+    np.testing.assert_allclose(stats, expected, atol=2e-5)
+    occupied = stats[..., STAT_NAMES.index("log_count")] > 0
+    assert occupied.mean() > 0.2 and not stats[~occupied].any()  # empty pillars are all zero
+
+
+def test_pillar_stats_of_known_points():
+    # Three points in one pillar at z 0.1, 0.2, 0.6 and intensity 3, 6, 9: the statistics by hand.
+    r, phi = 10.5 * 15.0 / 32, -np.pi + 10.5 * 2 * np.pi / 96  # the centre of pillar (10, 10)
+    cloud = np.array([[r * np.cos(phi), r * np.sin(phi), z, i] for z, i in [(0.1, 3), (0.2, 6), (0.6, 9)]], np.float32)
+    stats = pillar_stats([cloud], [np.eye(4)], STATS_GRID)[0, 10, 10]
+    z = np.array([0.1, 0.2, 0.6])
+    expected = [np.log(4.0), 0.6, 0.1, z.mean(), z.std(), 0.0, 6.0]
+    np.testing.assert_allclose(stats, expected, atol=2e-5)
+    assert np.count_nonzero(pillar_stats([cloud], [np.eye(4)], STATS_GRID)[..., 0]) == 1
+
+
+def test_pillar_stats_reject_bad_input_like_pillarize():
+    with pytest.raises(ValueError, match="float32"):
+        pillar_stats([np.zeros((3, 4))], [np.eye(4)], STATS_GRID)
+    with pytest.raises(ValueError, match="frames but"):
+        pillar_stats([np.zeros((3, 4), np.float32)], [], STATS_GRID)
+    with pytest.raises(ValueError, match="not rigid"):
+        pillar_stats([np.zeros((3, 4), np.float32)], [np.diag([2.0, 1, 1, 1])], STATS_GRID)
+    empty = pillar_stats([np.zeros((0, 4), np.float32)] * 2, [np.eye(4)] * 2, STATS_GRID)
+    assert empty.shape == (2, 32, 96, len(STAT_NAMES)) and not empty.any()

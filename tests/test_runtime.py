@@ -5,7 +5,17 @@ import pytest
 
 from cad_layer.ground import ground_transform
 from cad_layer.model import SHIPPED_MODEL, CADModel
-from cad_layer.outputs import FREE, OCCUPIED, UNKNOWN, border_points, grid_cells, occupancy, ray_angles, scan_ranges
+from cad_layer.outputs import (
+    FREE,
+    OCCUPIED,
+    UNKNOWN,
+    CellRays,
+    border_points,
+    grid_cells,
+    occupancy,
+    ray_angles,
+    scan_ranges,
+)
 from cad_layer.ros.params import NodeParams
 from cad_layer.ros.slot import LatestSlot
 from cad_layer.runtime import CADRuntime
@@ -102,6 +112,10 @@ def test_occupancy_is_free_before_the_border_occupied_after_and_unknown_beyond_r
     }
     out = occupancy(depths, known, 10.0, np.array(list(cells)))
     assert out.tolist() == list(cells.values())
+    rays = CellRays(np.array(list(cells)), 4)  # precomputed once: the same raster
+    assert occupancy(depths, known, 10.0, rays).tolist() == list(cells.values())
+    with pytest.raises(ValueError, match="indexed for 4 rays"):
+        occupancy(np.full(8, 10.0), np.ones(8, bool), 10.0, rays)
 
 
 def test_grid_cells_are_centred_on_the_origin():

@@ -28,6 +28,7 @@ from cad_layer.runtime import CADRuntime
 from cad_layer.transforms import transform_to_matrix
 
 NAME = "cad_costmap_node"
+LATENCY_WINDOW = 1000  # clouds the latency figures of /diagnostics cover (100 s at 10 Hz)
 
 
 def resolve_model_path(path: str) -> Path:
@@ -37,7 +38,9 @@ def resolve_model_path(path: str) -> Path:
 class CADCostmapNode:
     def __init__(self, params: NodeParams):
         self.p = params
-        model = CADModel.load(resolve_model_path(params.model_path), params.device)  # raises with the reason
+        model = CADModel.load(  # raises with the reason
+            resolve_model_path(params.model_path), params.device, params.backend, params.threads or None
+        )
         ego_box = tuple(params.ego_box) if params.ego_box else None
         self.runtime = CADRuntime(model, None if params.num_history < 0 else params.num_history, ego_box=ego_box)
         self.grid = model.grid
@@ -52,8 +55,10 @@ class CADCostmapNode:
         )
         self.diag_pub = rospy.Publisher("/diagnostics", messages.DiagnosticArray, queue_size=5)
         self.cells, self.corner = outputs.grid_cells(params.grid_size, params.grid_resolution)
+        # (grid frame, base -> sensor) -> the cells' rays: recomputed only when the mount moves.
+        self.cell_rays: tuple[str, np.ndarray | None, outputs.CellRays] | None = None
         self.slot = LatestSlot()
-        self.latency_ms: collections.deque[float] = collections.deque(maxlen=200)
+        self.latency_ms: collections.deque[float] = collections.deque(maxlen=LATENCY_WINDOW)
         self.counts = collections.Counter()
         self.last_stamp: float | None = None
         self.model_frames: dict[str, np.ndarray] = {}  # cloud frame -> sensor -> ground, while tf is static
@@ -65,11 +70,11 @@ class CADCostmapNode:
     def log_start(self, model: CADModel) -> None:
         rospy.loginfo("%s: parameters %s", NAME, self.p.model_dump())
         rospy.loginfo(
-            "%s: model %s (%s, f=%d used of %d, %d x %d bins, R %.1f m); directions below confidence %.2f "
-            "are published unknown (NaN / -1)",
+            "%s: model %s (%s, f=%d used of %d, %d x %d bins, R %.1f m, backend %s); directions below "
+            "confidence %.2f are published unknown (NaN / -1)",
             NAME, resolve_model_path(self.p.model_path), model.meta["fusion"], self.runtime.num_history,
             model.num_frames - 1, self.grid.num_radial, self.grid.num_directions, self.grid.radius,
-            self.p.min_confidence,
+            model.backend_name, self.p.min_confidence,
         )  # fmt: skip
         rospy.loginfo(
             "%s: waiting for sensor_msgs/PointCloud2 on %s, tf %s <- <cloud frame> (history) and tf %s <- "
@@ -214,18 +219,33 @@ class CADCostmapNode:
 
     def grid_message(self, header: Header, frame: str, depths: np.ndarray, known: np.ndarray):
         """The window centred on base_frame (or the sensor when it cannot be placed)."""
-        grid_frame, cells = frame, self.cells
+        grid_frame, base_to_sensor = frame, None
         if self.p.base_frame and self.p.base_frame != frame:
             base_to_sensor = self.lookup(frame, self.p.base_frame, header.stamp)
             if base_to_sensor is None:
                 rospy.logwarn_throttle(5.0, "%s: no tf %s <- %s: cad/grid in %s", NAME, frame, self.p.base_frame, frame)
             else:
                 grid_frame = self.p.base_frame
-                flat = np.concatenate([cells.reshape(-1, 2), np.zeros((cells[..., 0].size, 1))], axis=1)
-                cells = (flat @ base_to_sensor[:3, :3].T + base_to_sensor[:3, 3])[:, :2].reshape(cells.shape)
-        data = outputs.occupancy(depths, known, self.grid.radius, cells)
+        data = outputs.occupancy(depths, known, self.grid.radius, self.rays_of_cells(grid_frame, base_to_sensor))
         grid_header = Header(stamp=header.stamp, frame_id=grid_frame)
         return messages.occupancy_grid(grid_header, data, self.p.grid_resolution, self.corner, header.stamp)
+
+    def rays_of_cells(self, grid_frame: str, base_to_sensor: np.ndarray | None) -> outputs.CellRays:
+        cached = self.cell_rays
+        if cached is not None and cached[0] == grid_frame:
+            if (cached[1] is None and base_to_sensor is None) or (
+                cached[1] is not None
+                and base_to_sensor is not None
+                and np.allclose(cached[1], base_to_sensor, atol=1e-6)
+            ):
+                return cached[2]
+        cells = self.cells
+        if base_to_sensor is not None:
+            flat = np.concatenate([cells.reshape(-1, 2), np.zeros((cells[..., 0].size, 1))], axis=1)
+            cells = (flat @ base_to_sensor[:3, :3].T + base_to_sensor[:3, 3])[:, :2].reshape(cells.shape)
+        rays = outputs.CellRays(cells, self.grid.num_directions)
+        self.cell_rays = (grid_frame, base_to_sensor, rays)
+        return rays
 
     def publish_diagnostics(self) -> None:
         lat = np.asarray(self.latency_ms)

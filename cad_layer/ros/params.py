@@ -14,6 +14,10 @@ class NodeParams(BaseModel):
 
     model_path: str = Field("", description="exported model (.pt); empty: the shipped models/cad_cpu_sim.pt")
     device: Literal["cpu", "cuda"] = "cpu"
+    backend: Literal["auto", "torchscript", "onnxruntime", "openvino"] = Field(
+        "auto", description="inference backend; auto: the fastest installed one, timed at start"
+    )
+    threads: int = Field(0, ge=0, le=64, description="inference threads; 0: the cores available, at most 4")
     num_history: int = Field(-1, ge=-1, description="history clouds fused; -1: the model's f")
     odom_frame: str = Field("odom", min_length=1, description="fixed frame that places history clouds")
     base_frame: str = Field("base_link", description="frame of cad/grid; empty: the cloud's frame")

@@ -1,5 +1,29 @@
-"""CADNet (paper, Methods): PointNet pillars -> multi-frame fusion (SAM) -> circular UNet -> logits."""
+"""The networks: CADNet (paper, Methods: PointNet pillars -> SAM -> circular UNet) and CADNetCPU
+(per-pillar statistics -> SAM at half resolution -> CPU-first UNet, docs/cpu_realtime.md)."""
 
+from __future__ import annotations
+
+import torch
+
+from cad_train.config import GridConfig, ModelConfig
 from cad_train.model.cadnet import CADNet
+from cad_train.model.cpu_net import CADNetCPU
 
-__all__ = ["CADNet"]
+__all__ = ["CADNet", "CADNetCPU", "build_model", "input_kind", "run_model"]
+
+
+def build_model(grid: GridConfig, model: ModelConfig) -> CADNet | CADNetCPU:
+    return CADNetCPU(grid, model) if model.arch == "cpu" else CADNet(grid, model)
+
+
+def input_kind(model: ModelConfig) -> str:
+    """What the network reads: "points" (the pillarizer's per-point features and pillar indices) or
+    "pillar_stats" (cad_layer.pillar_stats)."""
+    return CADNetCPU.input_kind if model.arch == "cpu" else "points"
+
+
+def run_model(net: torch.nn.Module, batch: dict) -> torch.Tensor:
+    """The network's output for a collated batch of either input kind."""
+    if "stats" in batch:
+        return net(batch["stats"])
+    return net(batch["features"], batch["pillar_index"], batch["batch_size"])

@@ -15,12 +15,16 @@ INTENSITY = FEATURE_NAMES.index("intensity")
 
 
 class CADNet(nn.Module):
-    """forward(features, pillar_index, batch_size) -> logits (B, N_phi, N_r), or depth bins (B, N_phi)
+    """The paper's architecture.
+
+    forward(features, pillar_index, batch_size) -> logits (B, N_phi, N_r), or depth bins (B, N_phi)
     for the regression head.
 
     `features` and `pillar_index` are the pillarizer's output for B samples concatenated, each
     sample's indices offset by b * (f+1) * N_r * N_phi (see cad_train.data.collate).
     """
+
+    input_kind: str = "points"
 
     def __init__(self, grid: GridConfig, model: ModelConfig):
         super().__init__()

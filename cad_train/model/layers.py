@@ -8,18 +8,31 @@ import torch.nn.functional as F
 from torch import nn
 
 
+def wrap_directions(x: torch.Tensor) -> torch.Tensor:
+    """One cell of circular padding along directions for a 3x3 kernel; the kernel pads the radius
+    with zeros itself (padding=(1, 0)), which saves a pass over the map."""
+    return torch.cat([x[..., -1:], x, x[..., :1]], dim=-1)  # one copy; F.pad's circular mode makes several
+
+
+class PointwiseConv(nn.Sequential):
+    """1x1 conv + BatchNorm + ReLU."""
+
+    def __init__(self, in_channels: int, out_channels: int):
+        super().__init__(
+            nn.Conv2d(in_channels, out_channels, 1, bias=False), nn.BatchNorm2d(out_channels), nn.ReLU(inplace=True)
+        )
+
+
 class PolarConv(nn.Module):
     """3x3 conv + BatchNorm + ReLU with circular padding along the direction axis."""
 
     def __init__(self, in_channels: int, out_channels: int, stride: int = 1):
         super().__init__()
-        self.conv = nn.Conv2d(in_channels, out_channels, 3, stride=stride, padding=0, bias=False)
+        self.conv = nn.Conv2d(in_channels, out_channels, 3, stride=stride, padding=(1, 0), bias=False)
         self.norm = nn.BatchNorm2d(out_channels)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = F.pad(x, (1, 1, 0, 0), mode="circular")
-        x = F.pad(x, (0, 0, 1, 1), mode="constant", value=0.0)
-        return F.relu(self.norm(self.conv(x)))
+        return F.relu(self.norm(self.conv(wrap_directions(x))))
 
 
 class DoubleConv(nn.Module):

@@ -48,27 +48,54 @@ Eigen::Matrix4d as_matrix4(const py::array& pose, const std::string& which) {
   return out;
 }
 
-py::tuple pillarize(const std::vector<py::array>& points, const std::vector<py::array>& poses,
-                    double radius, int num_radial, int num_directions, double z_min, double z_max,
-                    double min_radius, const py::array& model_frame) {
+struct NativeInput {
+  std::vector<cad::Frame> frames;
+  cad::GridSpec grid;
+  Eigen::Matrix4d model_frame;
+};
+
+NativeInput native_input(const std::vector<py::array>& points, const std::vector<py::array>& poses, double radius,
+                         int num_radial, int num_directions, double z_min, double z_max, double min_radius,
+                         const py::array& model_frame) {
   if (points.size() != poses.size())
     throw py::value_error("pillarize: got " + std::to_string(points.size()) + " frames but " +
                           std::to_string(poses.size()) + " poses");
-  std::vector<cad::Frame> frames;
+  NativeInput in{{}, {radius, num_radial, num_directions, z_min, z_max, min_radius}, as_matrix4(model_frame, "model_frame")};
   for (std::size_t k = 0; k < points.size(); ++k)
-    frames.push_back(cad::Frame{view_of_frame(points[k], k), as_matrix4(poses[k], "frame " + std::to_string(k) + ": pose")});
-  const cad::GridSpec grid{radius, num_radial, num_directions, z_min, z_max, min_radius};
-  const Eigen::Matrix4d model_frame_matrix = as_matrix4(model_frame, "model_frame");
+    in.frames.push_back(cad::Frame{view_of_frame(points[k], k), as_matrix4(poses[k], "frame " + std::to_string(k) + ": pose")});
+  return in;
+}
+
+py::tuple pillarize(const std::vector<py::array>& points, const std::vector<py::array>& poses,
+                    double radius, int num_radial, int num_directions, double z_min, double z_max,
+                    double min_radius, const py::array& model_frame) {
+  const NativeInput in =
+      native_input(points, poses, radius, num_radial, num_directions, z_min, z_max, min_radius, model_frame);
   cad::PillarBatch batch;
   {
     py::gil_scoped_release release;
-    batch = cad::pillarize(frames, grid, model_frame_matrix);
+    batch = cad::pillarize(in.frames, in.grid, in.model_frame);
   }
   const auto m = static_cast<py::ssize_t>(batch.pillar_index.size());
   const auto f = static_cast<py::ssize_t>(batch.frame_counts.size());
   return py::make_tuple(to_numpy(std::move(batch.features), {m, cad::kNumFeatures}),
                         to_numpy(std::move(batch.pillar_index), {m}),
                         to_numpy(std::move(batch.frame_counts), {f}));
+}
+
+py::tuple pillar_stats(const std::vector<py::array>& points, const std::vector<py::array>& poses, double radius,
+                       int num_radial, int num_directions, double z_min, double z_max, double min_radius,
+                       const py::array& model_frame) {
+  const NativeInput in =
+      native_input(points, poses, radius, num_radial, num_directions, z_min, z_max, min_radius, model_frame);
+  cad::PillarStats stats;
+  {
+    py::gil_scoped_release release;
+    stats = cad::pillar_stats(in.frames, in.grid, in.model_frame);
+  }
+  const auto f = static_cast<py::ssize_t>(stats.frame_counts.size());
+  return py::make_tuple(to_numpy(std::move(stats.values), {f, py::ssize_t{num_radial}, py::ssize_t{num_directions}, py::ssize_t{cad::kNumStats}}),
+                        to_numpy(std::move(stats.frame_counts), {f}));
 }
 
 void validate_grid(double radius, int num_radial, int num_directions, double z_min, double z_max,
@@ -162,8 +189,14 @@ PYBIND11_MODULE(_native, m) {
   py::list names;
   for (std::string_view name : cad::kFeatureNames) names.append(std::string(name));
   m.attr("FEATURE_NAMES") = py::tuple(names);
+  py::list stat_names;
+  for (std::string_view name : cad::kStatNames) stat_names.append(std::string(name));
+  m.attr("STAT_NAMES") = py::tuple(stat_names);
   m.attr("MAX_DIRECTIONS") = cad::GridSpec::kMaxDirections;
   m.def("_pillarize", &pillarize, py::arg("points"), py::arg("poses"), py::arg("radius"),
+        py::arg("num_radial"), py::arg("num_directions"), py::arg("z_min"), py::arg("z_max"),
+        py::arg("min_radius"), py::arg("model_frame"));
+  m.def("_pillar_stats", &pillar_stats, py::arg("points"), py::arg("poses"), py::arg("radius"),
         py::arg("num_radial"), py::arg("num_directions"), py::arg("z_min"), py::arg("z_max"),
         py::arg("min_radius"), py::arg("model_frame"));
   m.def("_validate_grid", &validate_grid, py::arg("radius"), py::arg("num_radial"),

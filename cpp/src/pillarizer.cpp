@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
@@ -137,39 +138,77 @@ void kernel_xyzi(const float* rows, int n, const KernelConstants& c, Block& b) {
 CAD_VECTOR_CLONES
 void kernel_pcl_xyzi(const float* rows, int n, const KernelConstants& c, Block& b) { point_kernel<8, 4>(rows, n, c, b); }
 
-// Appends the kept points of a block: exact direction bin, pillar-centre offsets, features, index.
-void emit_kept(Block& b, int n, std::int64_t frame_offset, int num_directions, const PolarTables& tables,
-               float*& features, std::int64_t*& index) {
+// Calls sink(b, p, i, j) for every kept point p of a block, with its exact pillar (i, j).
+template <typename Sink>
+[[gnu::always_inline]] inline void for_each_kept(Block& b, int n, int num_directions, const PolarTables& tables,
+                                                 Sink& sink) {
   int m = 0;
   for (int p = 0; p < n; ++p) {  // compaction without branches: the keep pattern is unpredictable
     b.kept_at[m] = p;
     m += b.keep[p];
   }
-  const double* centre_cos = tables.centre_cos.data();
-  const double* centre_sin = tables.centre_sin.data();
-  const double* centre_radius = tables.centre_radius.data();
-  float* out = features;
-  std::int64_t* out_index = index;
-  for (int q = 0; q < m; ++q, out += kNumFeatures) {
+  for (int q = 0; q < m; ++q) {
     const int p = b.kept_at[q];
-    const double x = b.x[p], y = b.y[p];
     int j = b.direction[p];
-    if (b.near_edge[p]) j = tables.exact_bin(j, x, y, num_directions);  // rare, so well predicted
-    const int i = b.radial[p];
-    const double rc = centre_radius[i];
+    if (b.near_edge[p]) j = tables.exact_bin(j, b.x[p], b.y[p], num_directions);  // rare, so well predicted
+    sink(b, p, b.radial[p], j);
+  }
+}
+
+// Writes each kept point's features and pillar index (pillarize).
+struct FeatureSink {
+  const PolarTables& tables;
+  int num_directions;
+  float* features;
+  std::int64_t* index;
+  std::int64_t frame_offset = 0;
+
+  void operator()(const Block& b, int p, int i, int j) {
+    const double x = b.x[p], y = b.y[p];
+    const double rc = tables.centre_radius[i];
+    float* out = features;
     out[kX] = b.x[p];
     out[kY] = b.y[p];
     out[kZ] = b.z[p];
     out[kIntensity] = b.intensity[p];
     out[kRange] = b.range[p];
-    out[kDx] = static_cast<float>(x - rc * centre_cos[j]);
-    out[kDy] = static_cast<float>(y - rc * centre_sin[j]);
+    out[kDx] = static_cast<float>(x - rc * tables.centre_cos[j]);
+    out[kDy] = static_cast<float>(y - rc * tables.centre_sin[j]);
     out[kDr] = static_cast<float>(static_cast<double>(b.range[p]) - rc);
-    out_index[q] = frame_offset + static_cast<std::int64_t>(i) * num_directions + j;
+    *index++ = frame_offset + static_cast<std::int64_t>(i) * num_directions + j;
+    features += kNumFeatures;
   }
-  features = out;
-  index = out_index + m;
-}
+};
+
+// Sums per pillar of one frame (pillar_stats), 32 bytes so two share a cache line. z is summed as
+// the offset from the pillar's first point, so float sums keep a flat pillar's spread at 0.
+struct alignas(32) PillarSums {
+  float count = 0, z0 = 0, dz = 0, dzz = 0;
+  float z_min = std::numeric_limits<float>::infinity(), z_max = -std::numeric_limits<float>::infinity();
+  float dr = 0, intensity = 0;
+};
+
+struct StatsSink {
+  const PolarTables& tables;
+  int num_directions;
+  float inv_radial_step;
+  std::vector<PillarSums>& sums;
+  const float* centre_radius;  // float copy of tables.centre_radius
+
+  void operator()(const Block& b, int p, int i, int j) {
+    PillarSums& s = sums[static_cast<std::size_t>(i) * num_directions + j];
+    const float z = b.z[p];
+    s.z0 = s.count == 0.0f ? z : s.z0;
+    const float d = z - s.z0;
+    s.count += 1.0f;
+    s.dz += d;
+    s.dzz += d * d;
+    s.z_min = std::min(s.z_min, z);
+    s.z_max = std::max(s.z_max, z);
+    s.dr += (b.range[p] - centre_radius[i]) * inv_radial_step;
+    s.intensity += b.intensity[p];
+  }
+};
 
 Transform to_float(const Eigen::Matrix4d& m) {
   Transform t{};
@@ -202,9 +241,12 @@ void validate_frames(const std::vector<Frame>& frames) {
   }
 }
 
-}  // namespace
-
-PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame) {
+// The one pass over all frames shared by pillarize and pillar_stats: validation, the move of each
+// frame into the model frame, the vector kernel, and for each frame sink_for(k) called once, whose
+// result receives the kept points of frame k.
+template <typename SinkFor>
+void visit_points(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame,
+                  const PolarTables& tables, SinkFor&& sink_for) {
   grid.validate();
   validate_frames(frames);
   validate_rigid(model_frame, "model frame");
@@ -217,17 +259,6 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid, co
     inverse.topRightCorner<3, 1>() = -inverse.topLeftCorner<3, 3>() * model_frame.topRightCorner<3, 1>();
     reference = frames[0].pose * inverse;
   }
-  std::size_t total = 0;
-  for (const Frame& frame : frames) total += frame.points.count;
-
-  PillarBatch out;
-  // Sized for the worst case without initialisation, trimmed at the end without reallocating.
-  out.features.resize(total * kNumFeatures);
-  out.pillar_index.resize(total);
-  float* features = out.features.data();
-  std::int64_t* index = out.pillar_index.data();
-
-  const PolarTables tables(grid);
   KernelConstants c{kIdentity, static_cast<float>(grid.radius), static_cast<float>(grid.min_radius),
                     static_cast<float>(grid.z_min), static_cast<float>(grid.z_max),
                     static_cast<float>(grid.radial_step()), static_cast<float>(1.0 / grid.direction_step()),
@@ -235,7 +266,6 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid, co
                     static_cast<float>(kAtanError / grid.direction_step() + grid.num_directions * 0x1p-21),
                     grid.num_radial, grid.num_directions};
   auto block = std::make_unique<Block>();
-  const std::int64_t pillars_per_frame = static_cast<std::int64_t>(grid.num_radial) * grid.num_directions;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     // The current frame is the reference by definition: no round trip through its pose.
     if (k == 0)
@@ -244,17 +274,80 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid, co
       c.t = rigid_transform(reference, frames[k].pose);
     const PointView& points = frames[k].points;
     const auto kernel = points.stride == 4 ? kernel_xyzi : kernel_pcl_xyzi;
-    const std::int64_t* before = index;
+    auto&& sink = sink_for(k);
     for (std::size_t start = 0; start < points.count; start += kBlock) {
       const int n = static_cast<int>(std::min<std::size_t>(kBlock, points.count - start));
       kernel(points.data + start * points.stride, n, c, *block);
-      emit_kept(*block, n, static_cast<std::int64_t>(k) * pillars_per_frame, grid.num_directions, tables, features,
-                index);
+      for_each_kept(*block, n, grid.num_directions, tables, sink);
     }
-    out.frame_counts.push_back(index - before);
   }
-  out.pillar_index.resize(static_cast<std::size_t>(index - out.pillar_index.data()));
+}
+
+// Turns one frame's sums into its N_r x N_phi x kNumStats values; empty pillars are all 0.
+void write_stats(const std::vector<PillarSums>& sums, float* values) {
+  for (const PillarSums& s : sums) {
+    const bool empty = s.count == 0.0f;
+    const float inv = empty ? 0.0f : 1.0f / s.count;
+    const float mean_offset = s.dz * inv;
+    values[kLogCount] = empty ? 0.0f : std::log1p(s.count);
+    values[kZMax] = empty ? 0.0f : s.z_max;
+    values[kZMin] = empty ? 0.0f : s.z_min;
+    values[kZMean] = empty ? 0.0f : s.z0 + mean_offset;
+    values[kZStd] = std::sqrt(std::max(s.dzz * inv - mean_offset * mean_offset, 0.0f));
+    values[kDrMean] = s.dr * inv;
+    values[kIntensityMean] = s.intensity * inv;
+    values += kNumStats;
+  }
+}
+
+}  // namespace
+
+PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame) {
+  grid.validate();  // before anything is sized by it
+  std::size_t total = 0;
+  for (const Frame& frame : frames) total += frame.points.count;
+  PillarBatch out;
+  // Sized for the worst case without initialisation, trimmed at the end without reallocating.
+  out.features.resize(total * kNumFeatures);
+  out.pillar_index.resize(total);
+  const PolarTables tables(grid);
+  const std::int64_t pillars_per_frame = static_cast<std::int64_t>(grid.num_radial) * grid.num_directions;
+  FeatureSink sink{tables, grid.num_directions, out.features.data(), out.pillar_index.data()};
+  const std::int64_t* frame_start = sink.index;
+  visit_points(frames, grid, model_frame, tables, [&](std::size_t k) -> FeatureSink& {
+    if (k > 0) out.frame_counts.push_back(sink.index - frame_start);
+    frame_start = sink.index;
+    sink.frame_offset = static_cast<std::int64_t>(k) * pillars_per_frame;
+    return sink;
+  });
+  out.frame_counts.push_back(sink.index - frame_start);
+  out.pillar_index.resize(static_cast<std::size_t>(sink.index - out.pillar_index.data()));
   out.features.resize(out.pillar_index.size() * kNumFeatures);
+  return out;
+}
+
+PillarStats pillar_stats(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame) {
+  grid.validate();
+  const PolarTables tables(grid);
+  const std::size_t pillars = static_cast<std::size_t>(grid.num_radial) * grid.num_directions;
+  PillarStats out;
+  out.values.resize(frames.size() * kNumStats * pillars);
+  std::vector<PillarSums> sums(pillars);
+  const std::vector<float> centre_radius(tables.centre_radius.begin(), tables.centre_radius.end());
+  StatsSink sink{tables, grid.num_directions, static_cast<float>(1.0 / grid.radial_step()), sums,
+                 centre_radius.data()};
+  auto finish = [&](std::size_t k) {  // frame k's sums -> its planes
+    write_stats(sums, out.values.data() + k * kNumStats * pillars);
+    std::int64_t kept = 0;
+    for (const PillarSums& s : sums) kept += static_cast<std::int64_t>(s.count);
+    out.frame_counts.push_back(kept);
+  };
+  visit_points(frames, grid, model_frame, tables, [&](std::size_t k) -> StatsSink& {
+    if (k > 0) finish(k - 1);
+    std::fill(sums.begin(), sums.end(), PillarSums{});
+    return sink;
+  });
+  finish(frames.size() - 1);
   return out;
 }
 

@@ -1,4 +1,5 @@
-// C++-side checks of what Python cannot reach: the PCL adapter and the core's own error paths.
+// C++-side checks of what Python cannot reach: the PCL adapter (pillarize and pillar_stats) and the
+// core's own error paths.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -70,6 +71,30 @@ void model_frame_lifts_the_ground_to_zero() {
         }), "model frame: a non-rigid transform is refused");
 }
 
+// Two PCL points in one pillar, through the statistics path: count, z range, mean, spread.
+void pillar_stats_of_a_pcl_pillar() {
+  const int i = 40, j = 100;
+  const double r = (i + 0.5) * kGrid.radial_step();
+  const double phi = -std::numbers::pi + (j + 0.5) * kGrid.direction_step();
+  pcl::PointCloud<pcl::PointXYZI> cloud;
+  for (float z : {0.2f, 0.6f}) {
+    pcl::PointXYZI p;
+    p.x = static_cast<float>(r * std::cos(phi)), p.y = static_cast<float>(r * std::sin(phi)), p.z = z;
+    p.intensity = 4.0f;
+    cloud.push_back(p);
+  }
+  const cad::PillarStats stats =
+      cad::pillar_stats({cad::Frame{cad::view_of(cloud), Eigen::Matrix4d::Identity()}}, kGrid);
+  const float* v = stats.values.data() + (static_cast<std::size_t>(i) * 384 + j) * cad::kNumStats;
+  check(stats.values.size() == 128u * 384u * cad::kNumStats && stats.frame_counts[0] == 2, "stats: shape and count");
+  check(std::fabs(v[cad::kLogCount] - std::log(3.0f)) < 1e-6f, "stats: log(1 + n)");
+  check(v[cad::kZMin] == 0.2f && v[cad::kZMax] == 0.6f, "stats: z range");
+  check(std::fabs(v[cad::kZMean] - 0.4f) < 1e-6f && std::fabs(v[cad::kZStd] - 0.2f) < 1e-6f, "stats: mean, spread");
+  check(v[cad::kIntensityMean] == 4.0f && std::fabs(v[cad::kDrMean]) < 1e-4f, "stats: intensity, radial offset");
+  check(v[cad::kNumStats] == 0.0f, "stats: the next pillar is empty and all zero");
+  check(throws_invalid_argument([&] { cad::pillar_stats({}, kGrid); }), "stats: no frames");
+}
+
 void bad_inputs_throw() {
   const float row[4] = {1, 0, 0, 0};
   const cad::PointView one{row, 1, 4, 3};
@@ -98,6 +123,7 @@ void bad_inputs_throw() {
 int main() {
   pcl_cloud_bins_like_numpy_rows();
   model_frame_lifts_the_ground_to_zero();
+  pillar_stats_of_a_pcl_pillar();
   bad_inputs_throw();
   std::printf("%d failed\n", failures);
   return failures == 0 ? 0 : 1;

@@ -24,6 +24,19 @@ struct PillarBatch {
   Buffer<std::int64_t> frame_counts;  // points kept per frame; sums to M
 };
 
+// Per-pillar statistics of the kept points: the input of the CPU-first model, which needs no
+// per-point layer (docs/cpu_realtime.md). Channels of PillarStats::values; empty pillars are all 0.
+enum Stat : int { kLogCount, kZMax, kZMin, kZMean, kZStd, kDrMean, kIntensityMean, kNumStats };
+inline constexpr std::array<std::string_view, kNumStats> kStatNames = {
+    "log_count", "z_max", "z_min", "z_mean", "z_std", "dr_mean", "intensity_mean"};
+
+// log_count = log(1 + n); z in metres in the model frame; z_std the population deviation; dr_mean the
+// mean of (r - r_c) in radial steps, in [-0.5, 0.5); intensity_mean as given.
+struct PillarStats {
+  Buffer<float> values;  // frames x num_radial x num_directions x kNumStats (channels last)
+  std::vector<std::int64_t> frame_counts;  // points kept per frame
+};
+
 // frames[0] is the current frame; the others are history. Every frame is moved into the current
 // sensor frame with T_k = inv(pose_0) * pose_k (poses must be rigid; the inverse is the rigid one),
 // in float32 arithmetic as the features are float32, and points that are non-finite or outside the cylinder
@@ -33,5 +46,9 @@ struct PillarBatch {
 // model works in: the ground below the LiDAR, levelled (design.md); identity keeps the sensor frame.
 PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid,
                       const Eigen::Matrix4d& model_frame = Eigen::Matrix4d::Identity());
+
+// The same points as pillarize (same transform, crop and pillars), reduced to PillarStats.
+PillarStats pillar_stats(const std::vector<Frame>& frames, const GridSpec& grid,
+                         const Eigen::Matrix4d& model_frame = Eigen::Matrix4d::Identity());
 
 }  // namespace cad

@@ -1,0 +1,105 @@
+"""Inference at the paper's grid (128 x 384, f = 4): pillarize, model and decode, per backend, with
+the previous path (the paper's architecture on per-point features, TorchScript) as the reference in
+the same process.
+
+    python -m benchmarks.bench_inference [--model models/cad_cpu_sim.pt] [--repeats 30] [--cloud scan.bin]
+
+Inputs: 5-frame stacks of HDL-64E size (5 x 120k points) and VLP-16 size (5 x ~30k), from the beam
+model of benchmarks.bench_pillarize (--cloud: a real KITTI .bin for every frame as a third input).
+The process keeps the threads it is given (2 cores here). Reported: median ms of the input step
+(pillar statistics, or per-point pillarization for the reference), of the network on its backend,
+of decoding, and of `CADModel.infer` as a whole; and which backend `auto` picks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import torch
+
+from benchmarks.bench_pillarize import make_inputs
+from benchmarks.timing import median_ms
+from cad_layer import pillar_stats, pillarize
+from cad_layer.backends import BACKENDS
+from cad_layer.decode import decode
+from cad_layer.ground import ground_transform
+from cad_layer.model import SHIPPED_MODEL, CADModel
+from cad_train.config import CADConfig
+from cad_train.export import export
+from cad_train.model import build_model
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def paper_reference(folder: Path) -> CADModel:
+    """The paper preset (random weights: speed does not depend on them), exported as TorchScript."""
+    cfg = CADConfig.load(ROOT / "config" / "paper.yaml")
+    torch.manual_seed(0)
+    checkpoint = folder / "paper_random.ckpt"
+    torch.save({"model": build_model(cfg.grid, cfg.model).state_dict(), "config": cfg.model_dump()}, checkpoint)
+    return CADModel.load(export(checkpoint, folder / "paper_random.pt"))
+
+
+def stages(model: CADModel, frames, poses, model_frame, repeats: int) -> dict[str, float]:
+    grid = model.grid
+    if model.input_kind == "pillar_stats":
+        stats = pillar_stats(frames, poses, grid, model_frame)
+        inputs = median_ms(lambda: pillar_stats(frames, poses, grid, model_frame), repeats)
+        logits = torch.from_numpy(model.backend.run(stats[None]))
+        network = median_ms(lambda: model.backend.run(stats[None]), repeats)
+    else:
+        batch = pillarize(frames, poses, grid, model_frame)
+        features, index = torch.from_numpy(batch.features), torch.from_numpy(batch.pillar_index)
+        inputs = median_ms(lambda: pillarize(frames, poses, grid, model_frame), repeats)
+        with torch.no_grad():
+            logits = model.module(features, index, 1)
+            network = median_ms(lambda: model.module(features, index, 1), repeats)
+    decoding = median_ms(lambda: decode(logits, grid), repeats)
+    total = median_ms(lambda: model.infer(frames, poses, model_frame=model_frame), repeats)
+    return {"inputs": inputs, "network": network, "decode": decoding, "total": total}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--model", type=Path, default=SHIPPED_MODEL)
+    parser.add_argument("--repeats", type=int, default=30)
+    parser.add_argument("--cloud", help="a KITTI .bin scan used for all five frames, as a third input")
+    args = parser.parse_args()
+    inputs = {"5 x 120k (HDL-64E)": make_inputs("HDL-64E", None), "5 x 30k (VLP-16)": make_inputs("VLP-16", None)}
+    if args.cloud:
+        inputs[f"5 x {Path(args.cloud).name}"] = make_inputs("HDL-64E", args.cloud)
+    heights = {"5 x 30k (VLP-16)": 0.8}
+    auto = CADModel.load(args.model)
+    timings = ", ".join(f"{k} {v:.1f}" for k, v in auto.backend_timings.items())
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; {args.model.name}: auto picks "
+          f"{auto.backend_name} (load-time medians, ms: {timings})")  # fmt: skip
+    models = {}
+    for name in BACKENDS:
+        try:
+            models[f"{args.model.stem} / {name}"] = CADModel.load(args.model, backend=name)
+        except ValueError as error:
+            print(f"({name}: {error})")
+    with tempfile.TemporaryDirectory() as tmp:
+        models["reference: paper arch 128 x 384 / torchscript"] = paper_reference(Path(tmp))
+        print("| input | model / backend | inputs ms | network ms | decode ms | infer total ms | vs reference |")
+        print("|---|---|---|---|---|---|---|")
+        for label, (frames, poses) in inputs.items():
+            model_frame = ground_transform(heights.get(label, 1.73))
+            # The reference takes about a second per call: a few repeats say as much.
+            rows = {
+                name: stages(m, frames, poses, model_frame, 3 if name.startswith("reference") else args.repeats)
+                for name, m in models.items()
+            }
+            reference = rows["reference: paper arch 128 x 384 / torchscript"]["total"]
+            for name, r in rows.items():
+                print(
+                    f"| {label} | {name} (backend {models[name].backend_name}) | {r['inputs']:.1f} | "
+                    f"{r['network']:.1f} | {r['decode']:.2f} | {r['total']:.1f} | {reference / r['total']:.1f}x |"
+                )
+    print(f"frames kept per input: {', '.join(f'{k}: {sum(len(f) for f in v[0])} points' for k, v in inputs.items())}")
+
+
+if __name__ == "__main__":
+    main()

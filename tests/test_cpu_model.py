@@ -1,0 +1,162 @@
+"""The CPU-first model: per-pillar statistics (native vs numpy), the network, its export and the
+inference backends (TorchScript, ONNX Runtime, OpenVINO) agreeing with the eager network."""
+
+import importlib.util
+
+import numpy as np
+import pytest
+import torch
+
+from cad_layer import STAT_NAMES, GridSpec, pillar_stats
+from cad_layer.backends import BACKENDS
+from cad_layer.decode import decode, depth_to_class
+from cad_layer.ground import ground_transform
+from cad_layer.model import ONNX_FILE, CADModel
+from cad_train.data.kitti import find_sequences
+from cad_train.data.samples import CADDataset, mirrored_and_turned, relabel
+from cad_train.data.selection import select
+from cad_train.export import export, load_checkpoint
+from cad_train.model import CADNetCPU, build_model
+from cad_train.model.fusion import StabilityAttention
+from cad_train.train import fit
+from tests.numpy_reference import lidar_like_cloud, random_rigid_pose
+from tests.tiny import tiny_config, tiny_dataset
+
+GRID = GridSpec(radius=15.0, num_radial=32, num_directions=96, z_min=-3.0, z_max=3.0, min_radius=0.0)
+CPU_MODEL = {"arch": "cpu", "pillar_channels": 8, "unet_channels": 8, "embed_channels": 4, "use_intensity": False}
+INSTALLED = [name for name in BACKENDS if name == "torchscript" or importlib.util.find_spec(name) is not None]
+
+
+def test_sam_mixes_keys_as_the_papers_correlation_vector_would():
+    """w_k = sigmoid(b + sum_m a_m (Q_k . K_n_m) / sqrt(E)) over the frames n_m != k: a loop reference."""
+    torch.manual_seed(0)
+    sam = StabilityAttention(6, 4, 3).eval()
+    f_p = torch.randn(2, 4, 6, 8, 12)
+    _, weights = sam(f_p)
+    small = torch.nn.functional.max_pool2d(f_p.reshape(8, 6, 8, 12), 2)
+    keys, queries = sam.key(small).reshape(2, 4, 4, 4, 6), sam.query(small).reshape(2, 4, 4, 4, 6)
+    a, b = sam.weight.weight[0], sam.weight.bias[0]
+    for k in range(1, 4):
+        others = [n for n in range(4) if n != k]
+        logit = b + sum(a[m] * (queries[:, k] * keys[:, n]).sum(1) / 2.0 for m, n in enumerate(others))
+        expected = torch.sigmoid(logit).repeat_interleave(2, -2).repeat_interleave(2, -1)
+        torch.testing.assert_close(weights[:, k - 1, 0], expected, rtol=1e-5, atol=1e-6)
+
+
+def test_the_cpu_network_keeps_the_direction_axis_circular():
+    """Rolling the input along directions rolls the output the same way (no seam at -pi)."""
+    cfg = tiny_config(model=CPU_MODEL, grid={"num_radial": 32, "num_directions": 96, "radius": 15.0})
+    torch.manual_seed(0)
+    net = build_model(cfg.grid, cfg.model).eval()
+    assert isinstance(net, CADNetCPU)
+    stats = torch.rand(1, 3, 32, 96, len(STAT_NAMES))
+    with torch.no_grad():
+        out, rolled = net(stats), net(torch.roll(stats, 16, dims=3))
+    assert out.shape == (1, 96, 32)
+    torch.testing.assert_close(torch.roll(out, 16, dims=1), rolled, rtol=1e-4, atol=1e-5)
+
+
+@pytest.fixture(scope="module")
+def cpu_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tiny_cpu")
+    tiny_dataset(root, frames=8, sequence="00")
+    out = tmp_path_factory.mktemp("cpu_run")
+    train, val = select([root], [])
+    best = fit(tiny_config(model=CPU_MODEL), train, val, out)
+    return root, best, export(best, out / "model.pt")
+
+
+@pytest.mark.parametrize("backend", INSTALLED)
+def test_every_backend_gives_the_eager_networks_depths(cpu_run, backend):
+    root, best, path = cpu_run
+    net, cfg, _ = load_checkpoint(best)
+    model = CADModel.load(path, backend=backend)
+    assert model.input_kind == "pillar_stats" and model.backend_name.startswith(backend)
+    seq = find_sequences(root)[0]
+    frames, poses = [seq.scan(i) for i in (4, 3, 2)], [seq.poses[i] for i in (4, 3, 2)]
+    stats = pillar_stats(frames, poses, cfg.grid.spec(), seq.model_frame)
+    with torch.no_grad():
+        logits = net(torch.from_numpy(stats[None]))
+    expected_depth, _ = decode(logits, cfg.grid.spec())
+    depth, confidence = model.infer(frames, poses, model_frame=seq.model_frame)
+    if model.backend_name in BACKENDS:  # float32: the same classes
+        np.testing.assert_allclose(depth, expected_depth[0].numpy(), atol=1e-6)
+    else:
+        # Reduced precision (OpenVINO's bf16) may only swap classes that were nearly tied: the class
+        # it picks has, under the float32 network, a probability within 0.05 of the best one.
+        probabilities = torch.softmax(logits[0], dim=-1).numpy()
+        picked = depth_to_class(torch.from_numpy(depth), cfg.grid.spec()).numpy()
+        chosen = probabilities[np.arange(len(picked)), picked]
+        assert np.all(chosen >= probabilities.max(axis=1) - 0.05)
+    assert np.all((confidence > 0) & (confidence <= 1))
+
+
+def test_auto_picks_an_installed_backend_and_says_why(cpu_run):
+    _, _, path = cpu_run
+    model = CADModel.load(path)
+    assert model.backend_name.split("-")[0] in INSTALLED
+    if len(INSTALLED) > 1:
+        assert set(model.backend_timings) >= {"torchscript"} and min(model.backend_timings.values()) > 0
+    with pytest.raises(ValueError, match="backend must be"):
+        CADModel.load(path, backend="tensorrt")
+
+
+def test_the_model_file_carries_onnx_only_for_statistics_models(cpu_run):
+    _, _, path = cpu_run
+    extra = {ONNX_FILE: ""}
+    torch.jit.load(str(path), _extra_files=extra)
+    assert len(extra[ONNX_FILE]) > 1000
+
+
+def test_a_corrupt_onnx_falls_back_to_torchscript_with_the_reason(cpu_run, tmp_path, caplog):
+    _, _, path = cpu_run
+    extra = {"cad_model.json": "", ONNX_FILE: ""}
+    module = torch.jit.load(str(path), _extra_files=extra)
+    bad = tmp_path / "bad_onnx.pt"
+    torch.jit.save(module, str(bad), _extra_files={"cad_model.json": extra["cad_model.json"], ONNX_FILE: b"junk"})
+    model = CADModel.load(bad)
+    assert model.backend_name == "torchscript"
+    if len(INSTALLED) > 1:
+        assert "refused the model's ONNX" in caplog.text
+        with pytest.raises(ValueError, match="refused the model's ONNX"):
+            CADModel.load(bad, backend=INSTALLED[1])
+    with pytest.raises(ValueError, match="runs on TorchScript only|carries no ONNX"):
+        torch.jit.save(module, str(tmp_path / "no_onnx.pt"), _extra_files={"cad_model.json": extra["cad_model.json"]})
+        CADModel.load(tmp_path / "no_onnx.pt", backend="onnxruntime")
+
+
+def test_a_mirrored_and_turned_sample_is_the_same_scene_with_its_labels_moved():
+    """Augmentation is exact: the statistics of the mirrored, turned points are the statistics of
+    the original flipped and rolled along directions, as the labels are."""
+    rng = np.random.default_rng(5)
+    frames = [lidar_like_cloud(rng, 4000) for _ in range(2)]
+    poses = [np.eye(4), random_rigid_pose(rng, 0.5)]
+    model_frame = ground_transform(1.0, roll_deg=2.0, pitch_deg=-1.0)
+    stats = pillar_stats(frames, poses, GRID, model_frame)
+    for mirror, shift in [(True, 0), (False, 7), (True, 30)]:
+        moved = mirrored_and_turned(frames, poses, model_frame, mirror, shift, GRID)
+        augmented = pillar_stats(moved[0], moved[1], GRID, moved[2])
+        expected = np.roll(stats[:, :, ::-1] if mirror else stats, shift, axis=2)
+        # points within float rounding of a bin edge may change bins: nearly every pillar agrees
+        same = np.all(np.abs(augmented - expected) < 1e-3, axis=-1)
+        assert same.mean() > 0.995
+        labels = np.arange(96.0)
+        assert relabel(labels, mirror, shift)[shift % 96] == (95.0 if mirror else 0.0)
+
+
+def test_an_augmented_training_sample_moves_its_statistics_and_labels_together(cpu_run):
+    root, best, _ = cpu_run
+    _, cfg, _ = load_checkpoint(best)
+    refs, _ = select([root], [])
+    plain = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, "pillar_stats")[3]
+    augmented_set = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, "pillar_stats", augment=True)
+    torch.manual_seed(1)
+    mirror, shift = bool(torch.randint(2, ()).item()), int(torch.randint(cfg.grid.num_directions, ()).item())
+    torch.manual_seed(1)
+    augmented = augmented_set[3]
+    assert mirror or shift
+    stats = plain["stats"].numpy()
+    expected = np.roll(stats[:, :, ::-1] if mirror else stats, shift, axis=2)
+    np.testing.assert_array_equal(augmented["stats"].numpy(), expected)
+    np.testing.assert_array_equal(augmented["depths"].numpy(), relabel(plain["depths"].numpy(), mirror, shift))
+    np.testing.assert_array_equal(augmented["labels"].numpy(), relabel(plain["labels"].numpy(), mirror, shift))
