@@ -19,6 +19,7 @@ from pathlib import Path
 
 import torch
 
+from benchmarks.bench_node_latency import paper_model
 from benchmarks.bench_pillarize import make_inputs
 from benchmarks.timing import median_ms
 from cad_layer import pillar_stats, pillarize
@@ -26,20 +27,6 @@ from cad_layer.backends import BACKENDS
 from cad_layer.decode import decode
 from cad_layer.ground import ground_transform
 from cad_layer.model import SHIPPED_MODEL, CADModel
-from cad_train.config import CADConfig
-from cad_train.export import export
-from cad_train.model import build_model
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def paper_reference(folder: Path) -> CADModel:
-    """The paper preset (random weights: speed does not depend on them), exported as TorchScript."""
-    cfg = CADConfig.load(ROOT / "config" / "paper.yaml")
-    torch.manual_seed(0)
-    checkpoint = folder / "paper_random.ckpt"
-    torch.save({"model": build_model(cfg.grid, cfg.model).state_dict(), "config": cfg.model_dump()}, checkpoint)
-    return CADModel.load(export(checkpoint, folder / "paper_random.pt"))
 
 
 def stages(model: CADModel, frames, poses, model_frame, repeats: int) -> dict[str, float]:
@@ -82,7 +69,7 @@ def main() -> None:
         except ValueError as error:
             print(f"({name}: {error})")
     with tempfile.TemporaryDirectory() as tmp:
-        models["reference: paper arch 128 x 384 / torchscript"] = paper_reference(Path(tmp))
+        models["reference: paper arch 128 x 384 / torchscript"] = CADModel.load(paper_model(Path(tmp)))
         print("| input | model / backend | inputs ms | network ms | decode ms | infer total ms | vs reference |")
         print("|---|---|---|---|---|---|---|")
         for label, (frames, poses) in inputs.items():

@@ -26,14 +26,12 @@ from cad_train.data.selection import select
 from cad_train.losses import semi_supervised_loss
 from cad_train.model import build_model, input_kind, run_model
 from cad_train.sim.generate import SequenceConfig, generate_sequence
-from cad_train.train import make_loader
+from cad_train.train import make_loader, place
 
 
 def prepared(cfg: CADConfig) -> tuple[torch.nn.Module, torch.optim.Optimizer]:
     torch.manual_seed(0)
-    net = build_model(cfg.grid, cfg.model)
-    if input_kind(cfg.model) == "pillar_stats":
-        net = net.to(memory_format=torch.channels_last)  # as cad_train.train.fit does
+    net = place(build_model(cfg.grid, cfg.model), input_kind(cfg.model), torch.device("cpu"))
     return net, torch.optim.AdamW(net.parameters(), lr=1e-3)
 
 

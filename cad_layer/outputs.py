@@ -35,7 +35,6 @@ class CellRays:
     x, y): computed once per placement of the window and reused while the mount is static."""
 
     def __init__(self, cells_xy: np.ndarray, num_directions: int):
-        self.cells_xy = cells_xy
         self.num_directions = num_directions
         self.r = np.hypot(cells_xy[..., 0], cells_xy[..., 1])
         angle = np.arctan2(cells_xy[..., 1], cells_xy[..., 0])

@@ -72,6 +72,12 @@ def predict_depths(net: torch.nn.Module, batch: dict, grid) -> tuple[torch.Tenso
     return decode_output(output, grid, net.regression)
 
 
+def place(model: torch.nn.Module, kind: str, device: torch.device) -> torch.nn.Module:
+    """The model on its training device; channels last for the network on pillar statistics, whose
+    convolutions (oneDNN) train about 2x faster in it (docs/cpu_realtime.md)."""
+    return model.to(device, memory_format=torch.channels_last) if kind == "pillar_stats" else model.to(device)
+
+
 def to_device(batch: dict, device: torch.device) -> dict:
     return {k: v.to(device, non_blocking=True) if isinstance(v, torch.Tensor) else v for k, v in batch.items()}
 
@@ -214,8 +220,7 @@ def fit(
         except (KeyError, RuntimeError) as error:
             raise ValueError(f"{init}: not a checkpoint of this model configuration ({error})") from None
         log.info("weights from %s", init)
-    # Channels last: the CPU network's convolutions (oneDNN) train about 2x faster in it (docs).
-    model = model.to(device, memory_format=torch.channels_last) if kind == "pillar_stats" else model.to(device)
+    model = place(model, kind, device)
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(
             model, device_ids=[device.index] if device.type == "cuda" else None

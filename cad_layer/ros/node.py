@@ -231,14 +231,13 @@ class CADCostmapNode:
         return messages.occupancy_grid(grid_header, data, self.p.grid_resolution, self.corner, header.stamp)
 
     def rays_of_cells(self, grid_frame: str, base_to_sensor: np.ndarray | None) -> outputs.CellRays:
-        cached = self.cell_rays
-        if cached is not None and cached[0] == grid_frame:
-            if (cached[1] is None and base_to_sensor is None) or (
-                cached[1] is not None
-                and base_to_sensor is not None
-                and np.allclose(cached[1], base_to_sensor, atol=1e-6)
-            ):
-                return cached[2]
+        if self.cell_rays is not None:
+            frame, placed, rays = self.cell_rays
+            unmoved = (placed is None) == (base_to_sensor is None) and (
+                placed is None or np.allclose(placed, base_to_sensor, atol=1e-6)
+            )
+            if frame == grid_frame and unmoved:
+                return rays
         cells = self.cells
         if base_to_sensor is not None:
             flat = np.concatenate([cells.reshape(-1, 2), np.zeros((cells[..., 0].size, 1))], axis=1)

@@ -19,7 +19,7 @@ def build_model(grid: GridConfig, model: ModelConfig) -> CADNet | CADNetCPU:
 def input_kind(model: ModelConfig) -> str:
     """What the network reads: "points" (the pillarizer's per-point features and pillar indices) or
     "pillar_stats" (cad_layer.pillar_stats)."""
-    return CADNetCPU.input_kind if model.arch == "cpu" else "points"
+    return "pillar_stats" if model.arch == "cpu" else "points"
 
 
 def run_model(net: torch.nn.Module, batch: dict) -> torch.Tensor:

@@ -24,8 +24,6 @@ class CADNet(nn.Module):
     sample's indices offset by b * (f+1) * N_r * N_phi (see cad_train.data.collate).
     """
 
-    input_kind: str = "points"
-
     def __init__(self, grid: GridConfig, model: ModelConfig):
         super().__init__()
         if model.fusion != "single" and model.num_history < 1:

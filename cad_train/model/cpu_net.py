@@ -91,8 +91,6 @@ class CADNetCPU(nn.Module):
     channels last, as the convolutions read it (a permuted view, no copy).
     """
 
-    input_kind: str = "pillar_stats"
-
     def __init__(self, grid: GridConfig, model: ModelConfig):
         super().__init__()
         if model.head == "regression":

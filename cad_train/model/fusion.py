@@ -30,7 +30,7 @@ class StabilityAttention(nn.Module):
         self.query = nn.Sequential(nn.Conv2d(channels, embed, 1), nn.ReLU(inplace=True), nn.Conv2d(embed, embed, 1))
         self.key = nn.Sequential(nn.Conv2d(channels, embed, 1), nn.ReLU(inplace=True), nn.Conv2d(embed, embed, 1))
         self.weight = nn.Linear(num_history, 1)
-        # The paper's 3x3 fuse; the CPU network fuses by 1x1 at full resolution (its context comes later).
+        # The paper's 3x3 fuse; the CPU network fuses by 1x1 (its 3x3 context comes in the stages after).
         self.fuse = PolarConv(2 * channels, channels) if fuse_kernel == 3 else PointwiseConv(2 * channels, channels)
         self.scale = float(embed) ** -0.5
         # others[k-1, m] is the m-th frame n != k that history frame k is compared with, as one-hot rows.

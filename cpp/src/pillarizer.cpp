@@ -189,7 +189,6 @@ struct alignas(32) PillarSums {
 };
 
 struct StatsSink {
-  const PolarTables& tables;
   int num_directions;
   float inv_radial_step;
   std::vector<PillarSums>& sums;
@@ -334,9 +333,8 @@ PillarStats pillar_stats(const std::vector<Frame>& frames, const GridSpec& grid,
   out.values.resize(frames.size() * kNumStats * pillars);
   std::vector<PillarSums> sums(pillars);
   const std::vector<float> centre_radius(tables.centre_radius.begin(), tables.centre_radius.end());
-  StatsSink sink{tables, grid.num_directions, static_cast<float>(1.0 / grid.radial_step()), sums,
-                 centre_radius.data()};
-  auto finish = [&](std::size_t k) {  // frame k's sums -> its planes
+  StatsSink sink{grid.num_directions, static_cast<float>(1.0 / grid.radial_step()), sums, centre_radius.data()};
+  auto finish = [&](std::size_t k) {  // frame k's sums -> its values
     write_stats(sums, out.values.data() + k * kNumStats * pillars);
     std::int64_t kept = 0;
     for (const PillarSums& s : sums) kept += static_cast<std::int64_t>(s.count);
