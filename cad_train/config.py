@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -45,10 +45,31 @@ class ModelConfig(Strict):
     pillar_hidden: int = Field(32, ge=4)
     embed_channels: int = Field(16, ge=2, description="SAM query/key width")
     unet_channels: int = Field(32, ge=4, description="first encoder stage; doubles per stage")
+    deep_channels: list[Annotated[int, Field(ge=4)]] | None = Field(
+        None,
+        min_length=1,
+        description="cpu arch: widths of the stages below half resolution (1/4, 1/8, ...); "
+        "default [2, 4] x unet_channels",
+    )
+    deep_blocks: list[Annotated[int, Field(ge=0)]] | None = Field(
+        None, min_length=1, description="cpu arch: separable blocks per deep stage; default 1 at 1/4, 2 below"
+    )
+    ray_context: bool = Field(
+        False,
+        description="cpu arch: the deepest stage adds what lies nearer the sensor along each ray (a cumulative sum)",
+    )
     intensity_scale: float = Field(1.0, gt=0, description="intensities are divided by this (255 for 8-bit sensors)")
     use_intensity: bool = Field(
         True, description="false: the intensity column is zeroed (sensors disagree on its scale; some send none)"
     )
+
+    @model_validator(mode="after")
+    def _cpu_options_need_the_cpu_arch(self) -> ModelConfig:
+        given = [k for k in ("deep_channels", "deep_blocks") if getattr(self, k) is not None]
+        given += ["ray_context"] if self.ray_context else []
+        if self.arch != "cpu" and given:
+            raise ValueError(f"{', '.join(given)}: options of arch 'cpu', not of {self.arch!r}")
+        return self
 
 
 class LossConfig(Strict):

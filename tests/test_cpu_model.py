@@ -17,13 +17,22 @@ from cad_train.data.samples import CADDataset, mirrored_and_turned, relabel
 from cad_train.data.selection import select
 from cad_train.export import export, load_checkpoint
 from cad_train.model import CADNetCPU, build_model
+from cad_train.model.cpu_net import RayContext
 from cad_train.model.fusion import StabilityAttention
 from cad_train.train import fit
 from tests.numpy_reference import lidar_like_cloud, random_rigid_pose
 from tests.tiny import tiny_config, tiny_dataset
 
 GRID = GridSpec(radius=15.0, num_radial=32, num_directions=96, z_min=-3.0, z_max=3.0, min_radius=0.0)
-CPU_MODEL = {"arch": "cpu", "pillar_channels": 8, "unet_channels": 8, "embed_channels": 4, "use_intensity": False}
+CPU_MODEL = {
+    "arch": "cpu",
+    "pillar_channels": 8,
+    "unet_channels": 8,
+    "embed_channels": 4,
+    "use_intensity": False,
+    "deep_channels": [8, 16, 16],
+    "ray_context": True,
+}
 INSTALLED = [name for name in BACKENDS if name == "torchscript" or importlib.util.find_spec(name) is not None]
 
 
@@ -54,6 +63,31 @@ def test_the_cpu_network_keeps_the_direction_axis_circular():
         out, rolled = net(stats), net(torch.roll(stats, 16, dims=3))
     assert out.shape == (1, 96, 32)
     torch.testing.assert_close(torch.roll(out, 16, dims=1), rolled, rtol=1e-4, atol=1e-5)
+
+
+def test_ray_context_sees_only_what_lies_nearer_the_sensor_along_the_same_ray():
+    """Changing a cell changes the context of that cell and of the cells farther out on its ray,
+    and of nothing nearer the sensor nor on other rays."""
+    torch.manual_seed(0)
+    context = RayContext(4).eval()
+    x = torch.rand(1, 4, 16, 12)
+    changed = x.clone()
+    changed[0, :, 6, 5] += 3.0
+    with torch.no_grad():
+        moved = (context(changed) - context(x)).abs().sum(1)[0]
+    assert moved[:6].max() == 0 and moved[:, :5].max() == 0 and moved[:, 6:].max() == 0
+    assert (moved[6:, 5] > 0).all()
+
+
+def test_deep_stages_that_do_not_divide_the_grid_are_refused():
+    cfg = tiny_config(model={**CPU_MODEL, "deep_channels": [8, 8, 8, 8]}, grid={"num_radial": 32, "num_directions": 80})
+    with pytest.raises(ValueError, match="divisible by 32"):
+        build_model(cfg.grid, cfg.model)
+    cfg = tiny_config(model={**CPU_MODEL, "deep_channels": [8, 8], "deep_blocks": [1]})
+    with pytest.raises(ValueError, match="deep_blocks has 1 entries"):
+        build_model(cfg.grid, cfg.model)
+    with pytest.raises(ValueError, match="ray_context: options of arch 'cpu', not of 'paper'"):
+        tiny_config(model={"ray_context": True})
 
 
 @pytest.fixture(scope="module")

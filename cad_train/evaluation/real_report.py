@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from cad_layer.model import SHIPPED_MODEL
+from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.evaluation.methods import load_baseline_params, methods_on_one_grid
 from cad_train.evaluation.real import read_scan, score_scan, top_view
 from cad_train.evaluation.runner import evaluate
@@ -61,9 +61,11 @@ def dataset_tables(model: Path, data: Path) -> tuple[str, str, int]:
 
 
 def section(model: Path | None, v2: Path, v1: Path | None, out: Path) -> str:
+    chosen = f" --model {model}" if model else ""
     model = model or SHIPPED_MODEL
     figures = out.parent / "figures" / "real"
     real, pictures = real_rows(model, figures)
+    preset = CADModel.load(model, backend="torchscript").meta.get("preset", "unknown")
     v2_table, v2_breakdown, v2_frames = dataset_tables(model, v2)
     parts = [
         BEGIN,
@@ -71,11 +73,11 @@ def section(model: Path | None, v2: Path, v1: Path | None, out: Path) -> str:
         "",
         "```",
         f"cad-sim benchmark --config config/benchmark_v2.yaml --out {v2}",
-        f"cad-eval report-real --v2 {v2}" + (f" --v1 {v1}" if v1 else ""),
+        f"cad-eval report-real{chosen} --v2 {v2}" + (f" --v1 {v1}" if v1 else ""),
         "```",
         "",
-        f"`{model.name}`: the ground-frame model of `config/cpu_v2.yaml`, trained on benchmark v2's training split "
-        "only (no real data). Real scans: the share of directions blocked within 2 m (on these open "
+        f"`{model.name}`: the model of the `{preset}` preset (config/), trained on cad-sim data only (no real "
+        "scans). Real scans: the share of directions blocked within 2 m (on these open "
         "streets a robot must be free to move) and, on the labelled SemanticKITTI scan, the accuracy against "
         "its road-border labels (`cad_train/semantickitti.py`); the previous model's figures from "
         "`tools/real_scan_ablation.py` at commit 89143c7. What caused the previous model's failure, what "

@@ -6,7 +6,9 @@ statistics (cad_layer.STAT_NAMES) and the network starts dense. What keeps it ch
 
 - only the current frame at full resolution (one 1x1 layer); every frame embedded straight to half
   resolution by a 2x2 stride-2 conv, and the SAM fusing them there;
-- 3x3 context paid for at 64 x 192 and below: stride-2 3x3 convs, depthwise-separable blocks;
+- 3x3 context paid for at 64 x 192 and below: stride-2 3x3 convs, depthwise-separable blocks,
+  capacity in the cheap deep stages (`deep_channels`), and at the deepest one a cumulative sum
+  along each ray (`ray_context`), so a cell knows what lies between it and the sensor;
 - the current frame's full-resolution features joined back before a 3x3 head, so the radial cell
   of a border is decided where the points are;
 - no BatchNorm at full resolution (it cost more training time than the layers it normalised).
@@ -67,6 +69,23 @@ class Stage(nn.Sequential):
         )
 
 
+class RayContext(nn.Module):
+    """Adds to each cell what lies between it and the sensor along its ray: a cumulative sum over
+    the radial axis of 1x1-projected features, normalised, mixed back by a 1x1 conv. The first
+    border of a ray is the first cell whose ray holds no obstacle nearer the sensor; a stack of
+    3x3 convolutions sees only a few metres of that, this sees the whole ray at any depth."""
+
+    def __init__(self, channels: int):
+        super().__init__()
+        self.project = nn.Conv2d(channels, channels, 1)
+        self.norm = nn.BatchNorm2d(channels)
+        self.mix = PointwiseConv(channels, channels)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        nearer = torch.cumsum(F.relu(self.project(x)), dim=2)
+        return x + self.mix(self.norm(nearer))
+
+
 class Up(nn.Module):
     """2x nearest up-sampling, concatenation with the skip, 1x1 conv and one separable block."""
 
@@ -104,8 +123,17 @@ class CADNetCPU(nn.Module):
         self.regression = False
         scale = torch.ones(len(STAT_NAMES))
         scale[INTENSITY] = 1.0 / model.intensity_scale if model.use_intensity else 0.0
-        c0, base = model.pillar_channels, model.unet_channels
-        c1, c2, c3 = base, 2 * base, 4 * base
+        c0, c1 = model.pillar_channels, model.unet_channels
+        deep = model.deep_channels or [2 * c1, 4 * c1]
+        blocks = model.deep_blocks or [1] + [2] * (len(deep) - 1)
+        if len(blocks) != len(deep):
+            raise ValueError(f"deep_blocks has {len(blocks)} entries, deep_channels {len(deep)}")
+        step = 2 ** (len(deep) + 1)
+        if grid.num_radial % step or grid.num_directions % step:
+            raise ValueError(
+                f"the cpu architecture with {len(deep)} deep stages needs num_radial and num_directions "
+                f"divisible by {step}, not {grid.num_radial} x {grid.num_directions}"
+            )
         self.current = ScaledEmbedding(scale, c0)
         # Every frame, straight to half resolution: a 2x2 stride-2 conv on the statistics.
         self.frame_embed = ScaledEmbedding(scale, c0, stride=2)
@@ -116,8 +144,11 @@ class CADNetCPU(nn.Module):
         )
         self.down1 = PolarConv(c0, c1, stride=2)
         self.merge1 = nn.Sequential(PointwiseConv(c1 + c0, c1), SeparableBlock(c1))
-        self.down2, self.down3 = Stage(c1, c2, 1), Stage(c2, c3, 2)
-        self.up2, self.up1 = Up(c3, c2, c2), Up(c2, c1, c1)
+        widths = [c1, *deep]
+        self.down = nn.ModuleList(Stage(a, b, n) for a, b, n in zip(widths[:-1], deep, blocks, strict=True))
+        self.context = RayContext(deep[-1]) if model.ray_context else nn.Identity()
+        # Deepest first: each joins the stage below's output with the skip of the stage above.
+        self.up = nn.ModuleList(Up(widths[k + 1], widths[k], widths[k]) for k in reversed(range(len(deep))))
         self.up0 = nn.Sequential(nn.Conv2d(c1 + c0, c0, 1), nn.ReLU(inplace=True))
         # A 3x3 head: full-resolution context for the border's exact cell.
         self.head = nn.Conv2d(c0, 1, 3, padding=(1, 0))
@@ -135,10 +166,12 @@ class CADNetCPU(nn.Module):
     def forward(self, stats: torch.Tensor) -> torch.Tensor:
         x0 = self.current(stats[:, 0].permute(0, 3, 1, 2))  # full resolution, the current frame only
         history, _ = self.fused(stats)
-        x1 = self.merge1(torch.cat([self.down1(x0), history], dim=1))
-        x2 = self.down2(x1)
-        x3 = self.down3(x2)
-        y = self.up1(self.up2(x3, x2), x1)
+        skips = [self.merge1(torch.cat([self.down1(x0), history], dim=1))]
+        for stage in self.down:
+            skips.append(stage(skips[-1]))
+        y = self.context(skips[-1])
+        for i, up in enumerate(self.up):
+            y = up(y, skips[-2 - i])
         y = self.up0(torch.cat([upsample2(y), x0], dim=1))
         return self.head(wrap_directions(y)).squeeze(1).transpose(1, 2)
 
