@@ -100,6 +100,13 @@ class TrainConfig(Strict):
     augment: bool = Field(
         False, description="mirror (left <-> right) and turn each training sample by whole direction bins, at random"
     )
+    thin_points: float = Field(
+        0.0,
+        ge=0.0,
+        lt=1.0,
+        description="drop up to this share of each training sample's points at random (one share per sample, "
+        "all its frames): sparser sensors than the data's",
+    )
 
 
 class CADConfig(Strict):

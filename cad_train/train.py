@@ -206,7 +206,7 @@ def fit(
             train_refs[i] for i in sorted(rng.permutation(len(train_refs))[: cfg.train.max_samples_per_epoch])
         ]
     kind = input_kind(cfg.model)
-    train_set = CADDataset(train_refs, grid, cfg.model.num_history, kind, cfg.train.augment)
+    train_set = CADDataset(train_refs, grid, cfg.model.num_history, kind, cfg.train.augment, cfg.train.thin_points)
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=cfg.train.seed) if world > 1 else None
     train_loader = make_loader(train_set, cfg, shuffle=True, sampler=sampler)
     val_loader = (

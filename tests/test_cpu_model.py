@@ -13,7 +13,7 @@ from cad_layer.decode import decode, depth_to_class
 from cad_layer.ground import ground_transform
 from cad_layer.model import ONNX_FILE, CADModel
 from cad_train.data.kitti import find_sequences
-from cad_train.data.samples import CADDataset, mirrored_and_turned, relabel
+from cad_train.data.samples import CADDataset, mirrored_and_turned, relabel, thinned
 from cad_train.data.selection import select
 from cad_train.export import export, load_checkpoint
 from cad_train.model import CADNetCPU, build_model
@@ -194,3 +194,30 @@ def test_an_augmented_training_sample_moves_its_statistics_and_labels_together(c
     np.testing.assert_array_equal(augmented["stats"].numpy(), expected)
     np.testing.assert_array_equal(augmented["depths"].numpy(), relabel(plain["depths"].numpy(), mirror, shift))
     np.testing.assert_array_equal(augmented["labels"].numpy(), relabel(plain["labels"].numpy(), mirror, shift))
+
+
+def test_thinning_keeps_a_random_subset_of_each_frame_in_order():
+    rng = np.random.default_rng(0)
+    frames = [rng.normal(size=(20000, 4)).astype(np.float32), rng.normal(size=(5000, 4)).astype(np.float32)]
+    assert all(np.array_equal(a, b) for a, b in zip(thinned(frames, 0.0), frames, strict=True))
+    torch.manual_seed(0)
+    kept = thinned(frames, 0.4)
+    for frame, subset in zip(frames, kept, strict=True):
+        assert 0.57 < len(subset) / len(frame) < 0.63
+        rows = {row.tobytes(): k for k, row in enumerate(frame)}
+        order = [rows[row.tobytes()] for row in subset]  # every kept point is one of the frame's
+        assert order == sorted(order)
+
+
+def test_a_thinned_training_sample_has_fewer_points_and_the_same_labels(cpu_run):
+    root, best, _ = cpu_run
+    _, cfg, _ = load_checkpoint(best)
+    refs, _ = select([root], [])
+    plain = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, "pillar_stats")[3]
+    torch.manual_seed(2)
+    thin = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, "pillar_stats", thin_points=0.9)[3]
+    count = STAT_NAMES.index("log_count")
+    points = [np.expm1(s["stats"][..., count].numpy()).sum() for s in (plain, thin)]
+    assert points[1] < points[0]
+    np.testing.assert_array_equal(thin["labels"].numpy(), plain["labels"].numpy())
+    np.testing.assert_array_equal(thin["depths"].numpy(), plain["depths"].numpy())

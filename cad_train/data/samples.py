@@ -33,6 +33,7 @@ class CADDataset(Dataset):
         num_history: int,
         input_kind: str = "points",
         augment: bool = False,
+        thin_points: float = 0.0,
     ):
         if not refs:
             raise ValueError("no samples: check the data folders and the split")
@@ -40,6 +41,7 @@ class CADDataset(Dataset):
             raise ValueError(f"input_kind must be points or pillar_stats, got {input_kind!r}")
         self.refs, self.grid, self.num_history, self.input_kind = refs, grid, num_history, input_kind
         self.augment = augment  # draws from torch's generator: DataLoader seeds it per worker and epoch
+        self.thin_points = thin_points
 
     def __len__(self) -> int:
         return len(self.refs)
@@ -51,6 +53,8 @@ class CADDataset(Dataset):
     def __getitem__(self, item: int) -> dict:
         ref = self.refs[item]
         frames, poses = self.frames_of(ref)
+        if self.thin_points > 0:
+            frames = thinned(frames, self.thin_points * torch.rand(()).item())
         model_frame = ref.sequence.model_frame
         mirror, shift = False, 0
         if self.augment:
@@ -89,6 +93,12 @@ class CADDataset(Dataset):
             "has_label": has_label,
             "key": f"{ref.sequence.name}/{ref.index:06d}",
         }
+
+
+def thinned(frames: list[np.ndarray], drop: float) -> list[np.ndarray]:
+    """Each frame without a random `drop` share of its points (torch's generator, as the rest of the
+    augmentation): the same scene seen by a sparser sensor. The labels stay: the world is the same."""
+    return [frame[torch.rand(len(frame)).numpy() >= drop] for frame in frames]
 
 
 def turn(mirror: bool, shift: int, grid: GridSpec) -> np.ndarray:
