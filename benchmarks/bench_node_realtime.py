@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 from benchmarks.bench_node_latency import offline_ms
+from benchmarks.timing import status_kib
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.ros.processes import node, play, record, roscore
 from cad_train.data.bags import read_messages
@@ -36,13 +37,10 @@ def memory_kib(pid: int) -> dict[str, int]:
     """VmRSS and VmHWM of the node: the process rosrun started, or its python child."""
     for candidate in [pid, *children(pid)]:
         try:
-            status = Path(f"/proc/{candidate}/status").read_text()
-            cmdline = Path(f"/proc/{candidate}/cmdline").read_bytes()
+            if b"python" in Path(f"/proc/{candidate}/cmdline").read_bytes():
+                return {k: status_kib(k, candidate) for k in ("VmRSS", "VmHWM")}
         except FileNotFoundError:
             continue
-        if b"python" in cmdline:
-            fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
-            return {k: int(fields[k].split()[0]) for k in ("VmRSS", "VmHWM")}
     return {"VmRSS": -1, "VmHWM": -1}
 
 

@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from benchmarks.timing import median_ms
+from benchmarks.timing import median_ms, status_kib
 from cad_layer import GridSpec, pillar_stats, pillarize
 from tests.numpy_reference import random_rigid_pose, reference_pillar_stats, reference_pillarize
 
@@ -54,19 +54,14 @@ def make_inputs(sensor: str, cloud_file: str | None, frames: int = 5):
     return clouds, poses
 
 
-def _rss_kib(field: str) -> int:
-    with open("/proc/self/status") as status:
-        return next(int(line.split()[1]) for line in status if line.startswith(field + ":"))
-
-
 def _peak_growth_child(sensor: str, cloud_file: str | None, use_reference: bool, queue) -> None:
     frames, poses = make_inputs(sensor, cloud_file)
     grid = GridSpec()
     with open("/proc/self/clear_refs", "w") as clear:
         clear.write("5")  # reset the peak-RSS mark (VmHWM) to the current RSS
-    before = _rss_kib("VmRSS")
+    before = status_kib("VmRSS")
     result = reference_pillarize(frames, poses, grid) if use_reference else pillarize(frames, poses, grid)
-    queue.put((_rss_kib("VmHWM") - before) / 1024.0)
+    queue.put((status_kib("VmHWM") - before) / 1024.0)
     del result
 
 

@@ -26,7 +26,7 @@ from cad_train.data.selection import select
 from cad_train.losses import semi_supervised_loss
 from cad_train.model import build_model, input_kind, run_model
 from cad_train.sim.generate import SequenceConfig, generate_sequence
-from cad_train.train import make_loader, place
+from cad_train.train import make_loader, place, training_set
 
 
 def prepared(cfg: CADConfig) -> tuple[torch.nn.Module, torch.optim.Optimizer]:
@@ -85,7 +85,7 @@ def main() -> None:
         for preset in args.presets:
             cfg = CADConfig.load(f"config/{preset}.yaml")
             kind = input_kind(cfg.model)
-            data = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, kind, cfg.train.augment)
+            data = training_set(refs, cfg)
             bs = cfg.train.batch_size
             start = time.perf_counter()
             samples = [data[i % len(data)] for i in range(2 * bs)]

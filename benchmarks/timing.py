@@ -1,9 +1,10 @@
-"""Shared timing helper of the benchmarks."""
+"""Shared timing and memory helpers of the benchmarks."""
 
 from __future__ import annotations
 
 import statistics
 import time
+from pathlib import Path
 
 
 def median_ms(fn, repeats: int) -> float:
@@ -15,3 +16,11 @@ def median_ms(fn, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - start)
     return 1000 * statistics.median(times)
+
+
+def status_kib(field: str, pid: int | str = "self") -> int:
+    """A memory field of /proc/<pid>/status (VmRSS, VmHWM, ...) in KiB."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1])
+    raise KeyError(f"/proc/{pid}/status has no {field}")

@@ -15,6 +15,13 @@ def ray_angles(num_directions: int) -> np.ndarray:
     return -np.pi + (np.arange(num_directions) + 0.5) * (2 * np.pi / num_directions)
 
 
+def polar(xy: np.ndarray, num_directions: int) -> tuple[np.ndarray, np.ndarray]:
+    """(ray index, horizontal range) of points (..., >= 2: x, y first), ray j as ray_angles gives it."""
+    angle = np.arctan2(xy[..., 1], xy[..., 0])
+    index = np.floor((angle + np.pi) * (num_directions / (2 * np.pi))).astype(np.int64) % num_directions
+    return index, np.hypot(xy[..., 0], xy[..., 1])
+
+
 def known_mask(confidence: np.ndarray, min_confidence: float) -> np.ndarray:
     """Directions trusted enough to publish; the others are published as unknown (NaN / -1)."""
     return confidence >= min_confidence
@@ -36,9 +43,7 @@ class CellRays:
 
     def __init__(self, cells_xy: np.ndarray, num_directions: int):
         self.num_directions = num_directions
-        self.r = np.hypot(cells_xy[..., 0], cells_xy[..., 1])
-        angle = np.arctan2(cells_xy[..., 1], cells_xy[..., 0])
-        self.j = np.floor((angle + np.pi) * (num_directions / (2 * np.pi))).astype(np.int64) % num_directions
+        self.j, self.r = polar(cells_xy, num_directions)
 
 
 def occupancy(depths: np.ndarray, known: np.ndarray, radius: float, cells: np.ndarray | CellRays) -> np.ndarray:

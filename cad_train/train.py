@@ -72,6 +72,13 @@ def predict_depths(net: torch.nn.Module, batch: dict, grid) -> tuple[torch.Tenso
     return decode_output(output, grid, net.regression)
 
 
+def training_set(refs: list[SampleRef], cfg: CADConfig) -> CADDataset:
+    """The training samples as the config asks: the network's input kind, its augmentation."""
+    return CADDataset(
+        refs, cfg.grid.spec(), cfg.model.num_history, input_kind(cfg.model), cfg.train.augment, cfg.train.thin_points
+    )
+
+
 def place(model: torch.nn.Module, kind: str, device: torch.device) -> torch.nn.Module:
     """The model on its training device; channels last for the network on pillar statistics, whose
     convolutions (oneDNN) train about 2x faster in it (docs/cpu_realtime.md)."""
@@ -206,7 +213,7 @@ def fit(
             train_refs[i] for i in sorted(rng.permutation(len(train_refs))[: cfg.train.max_samples_per_epoch])
         ]
     kind = input_kind(cfg.model)
-    train_set = CADDataset(train_refs, grid, cfg.model.num_history, kind, cfg.train.augment, cfg.train.thin_points)
+    train_set = training_set(train_refs, cfg)
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=cfg.train.seed) if world > 1 else None
     train_loader = make_loader(train_set, cfg, shuffle=True, sampler=sampler)
     val_loader = (

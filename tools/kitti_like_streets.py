@@ -24,6 +24,7 @@ from cad_layer.ground import ground_transform
 from cad_layer.model import CADModel
 from cad_train.data.kitti import resample_directions
 from cad_train.evaluation.real import read_scan
+from cad_train.metrics import CORRECT_WITHIN
 from cad_train.sim.generate import SequenceConfig, frame_stream
 from cad_train.sim.lidar import SensorEffects
 
@@ -34,7 +35,7 @@ CAR_BODY = (2.3, 2.3, 0.9, 0.9, 0.6)  # front, back, left, right, top (m), as ca
 def scores(predicted: np.ndarray, truth: np.ndarray) -> str:
     truth = np.minimum(truth, 15.0)
     ring = (predicted > 2.5) & (predicted < 4.6) & (truth > 6.0)
-    accuracy = (np.abs(predicted - truth) <= 0.5).mean()
+    accuracy = (np.abs(predicted - truth) <= CORRECT_WITHIN).mean()
     return f"accuracy {accuracy:6.1%}   border on the blind-zone edge {ring.mean():5.1%}"
 
 

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from cad_layer.outputs import polar
 from cad_layer.profiles import VehicleProfile
 
 
@@ -49,13 +50,6 @@ def to_current_frame(
         m = inverse @ pose
         out.append(points[:, :3].astype(np.float64) @ m[:3, :3].T + m[:3, 3])
     return out
-
-
-def polar(xyz: np.ndarray, num_directions: int) -> tuple[np.ndarray, np.ndarray]:
-    """(direction index, horizontal range) of points; ray j is centred at -pi + (j + 0.5) 2pi/N."""
-    angle = np.arctan2(xyz[:, 1], xyz[:, 0])
-    index = np.floor((angle + np.pi) * (num_directions / (2 * np.pi))).astype(np.int64) % num_directions
-    return index, np.hypot(xyz[:, 0], xyz[:, 1])
 
 
 def nearest_per_direction(index: np.ndarray, ranges: np.ndarray, num_directions: int, radius: float) -> np.ndarray:
