@@ -67,16 +67,23 @@ def test_a_labelled_real_scan_is_scored(tmp_path):
     assert 0.05 < row["accuracy"] < 0.5  # the height band on the road-border labels: about 15%
 
 
-def test_the_real_sensor_section_is_replaced_in_place_and_kept_by_the_report(tmp_path):
-    from cad_train.evaluation.real_report import BEGIN, END, kept_section, replace_section
+def test_marked_sections_are_replaced_in_place_and_kept_by_the_report(tmp_path):
+    from cad_train.doc_sections import keep_sections, kept_section, markers, replace_section
 
-    text = f"{BEGIN}\nnew\n{END}"
-    assert replace_section("# Results\nbody\n", text) == f"# Results\n\n{text}\nbody\n"
-    document = f"# Results\n\n{BEGIN}\nold\n{END}\nbody\n"
-    assert replace_section(document, text) == f"# Results\n\n{text}\nbody\n"
-    (tmp_path / "results.md").write_text(document)
-    assert kept_section(tmp_path / "results.md") == f"{BEGIN}\nold\n{END}"
-    assert kept_section(tmp_path / "missing.md") is None
+    begin, end = markers("real-sensors")
+    text = f"{begin}\nnew\n{end}"
+    assert replace_section("# Results\nbody\n", "real-sensors", text) == f"# Results\n\n{text}\nbody\n"
+    document = f"# Results\n\n{begin}\nold\n{end}\nbody\n"
+    assert replace_section(document, "real-sensors", text) == f"# Results\n\n{text}\nbody\n"
+    nav_begin, nav_end = markers("navigation")
+    nav = f"{nav_begin}\ntable\n{nav_end}"
+    assert replace_section(document, "navigation", nav, at_end=True) == f"{document.rstrip()}\n\n{nav}\n"
+    (tmp_path / "results.md").write_text(replace_section(document, "navigation", nav, at_end=True))
+    assert kept_section(tmp_path / "results.md", "real-sensors") == f"{begin}\nold\n{end}"
+    assert kept_section(tmp_path / "missing.md", "real-sensors") is None
+    # cad-eval report rewrites the rest and puts both sections back: the first after the title.
+    rewritten = keep_sections("# Results\nfresh body\n", tmp_path / "results.md")
+    assert rewritten == f"# Results\n\n{begin}\nold\n{end}\nfresh body\n\n{nav}\n"
 
 
 def test_the_real_sensor_rows_score_every_committed_scan(tmp_path):

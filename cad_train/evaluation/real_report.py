@@ -8,17 +8,18 @@ report` keeps this section when it rewrites the rest of the file.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 from cad_layer.model import SHIPPED_MODEL, CADModel
+from cad_train.doc_sections import markers, replace_section
 from cad_train.evaluation.methods import load_baseline_params, methods_on_one_grid
 from cad_train.evaluation.real import read_scan, score_scan, top_view
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
 from cad_train.evaluation.tables import breakdown_table, comparison_table
 
-BEGIN, END = "<!-- real-sensors:begin -->", "<!-- real-sensors:end -->"
+SECTION = "real-sensors"
+BEGIN, END = markers(SECTION)
 REAL = Path(__file__).resolve().parents[2] / "tests" / "data" / "real"
 KITTI = REAL.parents[2] / ".." / "shared" / "data" / "semantickitti_sample" / "000000.bin"
 BASELINES = ("height-band", "ground-fit")
@@ -104,24 +105,7 @@ def section(model: Path | None, v2: Path, v1: Path | None, out: Path) -> str:
     return "\n".join([*parts, END])
 
 
-def replace_section(document: str, text: str) -> str:
-    """The document with its marked section replaced (or, when it has none, put after the title)."""
-    pattern = re.compile(re.escape(BEGIN) + r".*?" + re.escape(END), re.S)
-    if pattern.search(document):
-        return pattern.sub(lambda _: text, document)
-    title, _, rest = document.partition("\n")
-    return f"{title}\n\n{text}\n{rest}"
-
-
-def kept_section(path: Path) -> str | None:
-    """The marked section of an existing results.md, for `cad-eval report` to keep."""
-    if not path.exists():
-        return None
-    found = re.search(re.escape(BEGIN) + r".*?" + re.escape(END), path.read_text(), re.S)
-    return found.group(0) if found else None
-
-
 def write_real_section(model: Path | None, v2: Path, v1: Path | None, out: Path) -> Path:
     document = out.read_text() if out.exists() else "# Results\n"
-    out.write_text(replace_section(document, section(model, v2, v1, out)))
+    out.write_text(replace_section(document, SECTION, section(model, v2, v1, out)))
     return out

@@ -19,9 +19,9 @@ import torch
 
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.config import CADConfig
+from cad_train.doc_sections import keep_sections
 from cad_train.evaluation import studies
 from cad_train.evaluation.methods import make_method
-from cad_train.evaluation.real_report import kept_section, replace_section
 from cad_train.evaluation.report_text import render
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection, write_plots
@@ -114,6 +114,5 @@ def write_report(data: Path, out: Path, work: Path, model: Path | None, budget: 
         "semi": semi,
         "plots": [p.relative_to(out.parent) for p in plots],
     }
-    text, kept = render(context), kept_section(out)  # the real-sensor section has its own command
-    out.write_text(replace_section(text, kept) if kept else text)
+    out.write_text(keep_sections(render(context), out))  # the marked sections have their own commands
     return out

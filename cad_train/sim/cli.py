@@ -133,6 +133,27 @@ def realism(
     typer.echo(f"wrote {out}")
 
 
+@app.command()
+def live(
+    scenario: Annotated[str, typer.Option(help="A cad-nav scenario: driveway, sidewalk, corridor, stairhall.")] = (
+        "driveway"
+    ),
+    mode: Annotated[str, typer.Option(help="static or dynamic.")] = "static",
+    seed: Annotated[int, typer.Option(min=0)] = 0,
+) -> None:
+    """A ROS 1 node: the scenario's robot publishes its LiDAR, tf and /clock and obeys cmd_vel
+    (needs a roscore and use_sim_time; launch/nav_sandbox.launch starts everything)."""
+    try:
+        from cad_train.nav.ros_world import main as serve
+        from cad_train.nav.scenarios import build_scenario
+
+        build_scenario(scenario, mode, seed)  # an unknown scenario fails here, before ROS
+    except (ImportError, ValueError) as error:
+        fail(error)
+    summary = serve(scenario, mode, seed)
+    typer.echo(json.dumps(summary))
+
+
 @app.command(name="list")
 def list_scenarios() -> None:
     """Scenario families with their parameters, sensors and vehicle profiles."""

@@ -132,14 +132,14 @@ def sign(rng):
     )
 
 
+def _post(rng, name: str, radius: tuple, height: tuple, semantic: int, remission: tuple, thin: bool):
+    """One upright cylinder; draws radius, height, remission in that order."""
+    primitive = _cyl(0, 0, rng.uniform(*radius), 0, rng.uniform(*height), semantic)
+    return name, [primitive], rng.uniform(*remission), thin, 0.0
+
+
 def bollard(rng):
-    return (
-        "bollard",
-        [_cyl(0, 0, rng.uniform(0.07, 0.12), 0, rng.uniform(0.6, 1.0), POLE)],
-        rng.uniform(0.3, 0.6),
-        True,
-        0.0,
-    )
+    return _post(rng, "bollard", (0.07, 0.12), (0.6, 1.0), POLE, (0.3, 0.6), True)
 
 
 def barrier(rng):
@@ -286,6 +286,23 @@ def shelf(rng):
 
 def column(rng):
     return "column", [_cyl(0, 0, rng.uniform(0.15, 0.3), 0, 4.0, OTHER_STRUCTURE)], rng.uniform(0.3, 0.5), True, 0.0
+
+
+def trash_can(rng):
+    """A wheelie bin or a street litter bin: what the paper's robot met on its sidewalk."""
+    return _post(rng, "trash_can", (0.22, 0.35), (0.8, 1.1), OTHER_OBJECT, (0.1, 0.4), False)
+
+
+def traffic_cone(rng):
+    """Low and narrow, below a 0.3 m height band's top but far above the step height."""
+    h = rng.uniform(0.45, 0.75)
+    return (
+        "traffic_cone",
+        [_box(0, 0, 0.18, 0.18, 0, 0.04, OTHER_OBJECT), _cyl(0, 0, 0.1, 0.04, h, OTHER_OBJECT)],
+        rng.uniform(0.5, 0.9),
+        True,
+        0.0,
+    )
 
 
 def wall_box(hx: float, hy: float, height: float, semantic: int = BUILDING):

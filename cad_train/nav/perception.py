@@ -1,0 +1,79 @@
+"""The methods a navigation run compares, each turning clouds into the planner's lethal cells.
+
+Every method gets the newest cloud with its history (sensor frame, odom poses) and returns the
+costmap it would give move_base: CAD through the node's cad/grid semantics, the height band and
+ground-fit as a LaserScan into an ObstacleLayer, the voxel layer from the points themselves.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from cad_layer.model import SHIPPED_MODEL
+from cad_layer.profiles import VehicleProfile
+from cad_train.evaluation.methods import DEFAULT_BASELINES, make_method
+from cad_train.nav.costmap import OdomRaster, cad_grid, obstacle_layer
+from cad_train.nav.voxels import VoxelLayer, VoxelParams
+
+METHODS = ("cad", "cad-grid", "height-band", "stvl", "ground-fit")
+LABELS = {
+    "cad": "CAD, cad/scan into an ObstacleLayer (config/costmap_cad.yaml)",
+    "cad-grid": "CAD, cad/grid (occupied from the border to R)",
+    "height-band": "height band into an ObstacleLayer",
+    "stvl": "STVL-like decaying voxels",
+    "ground-fit": "ground-fit into an ObstacleLayer",
+}
+BASELINE_DIRECTIONS, BASELINE_RADIUS = 384, 15.0  # the paper's grid, as the CAD outputs
+
+
+class DepthPerception:
+    """A per-direction depth (a CAD model or a geometric baseline) into one of the costmap layers."""
+
+    def __init__(self, name: str, method, layer):
+        self.name, self.method, self.layer = name, method, layer
+        self.num_frames = method.num_frames
+
+    def process(self, frames, poses, model_frame, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
+        depths, _ = self.method.predict(frames, poses, vehicle, model_frame)
+        return self.layer(raster, np.asarray(depths, np.float64), pose, self.method.radius)
+
+
+class VoxelPerception:
+    name = "stvl"
+    num_frames = 1
+
+    def __init__(self, params: VoxelParams | None = None):
+        self.layer = VoxelLayer(params)
+
+    def process(self, frames, poses, model_frame, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
+        points = frames[0][:, :3].astype(np.float64)
+        level = points @ model_frame[:3, :3].T + model_frame[:3, 3]  # z above the ground
+        x, y, yaw = pose
+        c, s = np.cos(yaw), np.sin(yaw)
+        xyz = np.column_stack(
+            [x + c * level[:, 0] - s * level[:, 1], y + s * level[:, 0] + c * level[:, 1], level[:, 2]]
+        )
+        self.layer.update(xyz, np.array([x, y, model_frame[2, 3]]), t)
+        return self.layer.raster(raster)
+
+
+def make_perception(spec: str, model: Path | None = None):
+    """`cad` and `cad-grid` (the shipped model, or `model`, through the node's two outputs),
+    `height-band`, `stvl`, `ground-fit`."""
+    if spec in ("cad", "cad-grid"):
+        path = Path(model) if model else SHIPPED_MODEL
+        if not path.is_file():
+            raise FileNotFoundError(f"no CAD model at {path}")
+        layer = cad_grid if spec == "cad-grid" else obstacle_layer
+        return DepthPerception(spec, make_method(str(path), 0, 0.0), layer)
+    if spec == "stvl":
+        return VoxelPerception()
+    if spec in ("height-band", "ground-fit"):
+        method = make_method(spec, BASELINE_DIRECTIONS, BASELINE_RADIUS, DEFAULT_BASELINES)
+        return DepthPerception(spec, method, obstacle_layer)
+    raise ValueError(f"unknown navigation method {spec!r}; known: {', '.join(METHODS)}")
+
+
+__all__ = ["METHODS", "LABELS", "make_perception", "DepthPerception", "VoxelPerception", "VehicleProfile"]
