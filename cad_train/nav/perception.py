@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 
 from cad_layer.model import SHIPPED_MODEL
-from cad_layer.profiles import VehicleProfile
 from cad_train.evaluation.methods import DEFAULT_BASELINES, make_method
 from cad_train.nav.costmap import OdomRaster, cad_grid, obstacle_layer
 from cad_train.nav.voxels import VoxelLayer, VoxelParams
@@ -74,6 +73,3 @@ def make_perception(spec: str, model: Path | None = None):
         method = make_method(spec, BASELINE_DIRECTIONS, BASELINE_RADIUS, DEFAULT_BASELINES)
         return DepthPerception(spec, method, obstacle_layer)
     raise ValueError(f"unknown navigation method {spec!r}; known: {', '.join(METHODS)}")
-
-
-__all__ = ["METHODS", "LABELS", "make_perception", "DepthPerception", "VoxelPerception", "VehicleProfile"]

@@ -169,9 +169,14 @@ def _densify(route: np.ndarray, step: float) -> np.ndarray:
     return np.asarray(out)
 
 
+def _window_index(raster, rows, cols, x, y) -> tuple[np.ndarray, np.ndarray]:
+    """Window (row, col) of points, unclipped: the raster's cells less the window's corner."""
+    r, c, _ = raster.index(np.stack([x, y], axis=-1))
+    return r - rows.start, c - cols.start
+
+
 def _sample(grid, raster, rows, cols, x, y, outside):
-    r = np.floor((y - raster.y0) / raster.resolution).astype(np.int64) - rows.start
-    c = np.floor((x - raster.x0) / raster.resolution).astype(np.int64) - cols.start
+    r, c = _window_index(raster, rows, cols, x, y)
     ok = (r >= 0) & (r < grid.shape[0]) & (c >= 0) & (c < grid.shape[1])
     out = np.full(x.shape, outside, np.float64)
     out[ok] = grid[r[ok], c[ok]]
@@ -180,10 +185,8 @@ def _sample(grid, raster, rows, cols, x, y, outside):
 
 def _cells_of(xy: np.ndarray, raster, rows, cols) -> tuple[np.ndarray, np.ndarray]:
     """Window (row, col) of points (N, 2), clipped into the window."""
-    shape = (rows.stop - rows.start, cols.stop - cols.start)
-    r = np.floor((xy[:, 1] - raster.y0) / raster.resolution).astype(np.int64) - rows.start
-    c = np.floor((xy[:, 0] - raster.x0) / raster.resolution).astype(np.int64) - cols.start
-    return np.clip(r, 0, shape[0] - 1), np.clip(c, 0, shape[1] - 1)
+    r, c = _window_index(raster, rows, cols, xy[:, 0], xy[:, 1])
+    return np.clip(r, 0, rows.stop - rows.start - 1), np.clip(c, 0, cols.stop - cols.start - 1)
 
 
 def _cell_of(xy: np.ndarray, raster, rows, cols) -> tuple[int, int]:

@@ -129,6 +129,6 @@ def animate(
 
     anim = FuncAnimation(fig, show, frames=frames, blit=False)
     out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(out, writer=PillowWriter(fps=10 // every * 1))
+    anim.save(out, writer=PillowWriter(fps=max(1, 10 // every)))
     plt.close(fig)
     return out

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from cad_train.nav.contact import KINDS
-from cad_train.nav.loop import OUTCOMES, RunResult, run
+from cad_train.nav.loop import OUTCOMES, run
 from cad_train.nav.perception import LABELS, make_perception
-from cad_train.nav.scenarios import LAYOUTS, MODES, build_scenario
+from cad_train.nav.scenarios import MODES, build_scenario
 
 # The paper's Table (real-world navigation): success static/dynamic, collisions ped / neg / other as
 # "collisions / failed runs" static and dynamic, average speed static/dynamic. '-' where not given.
@@ -57,25 +57,21 @@ def run_all(
     on_run: Callable[[dict], None] | None = None,
 ) -> tuple[list[dict], dict]:
     """Every run (skipping those already on disk); returns the summaries and, per scenario and
-    mode, the results of this invocation with their trajectories (for the plots)."""
+    mode, the results this invocation ran."""
     summaries, fresh = [], {}
     perceptions = {}
     for scenario in scenarios:
         for mode in MODES:
             for seed in seeds:
-                built = None
                 for method in methods:
                     path = run_file(out, scenario, mode, method, seed)
                     if path.is_file():
                         summary = json.loads(path.read_text())
                     else:
-                        if built is None:
-                            built = build_scenario(scenario, mode, seed)
-                        # A fresh world per method: walkers and their phases start equal.
-                        scene = build_scenario(scenario, mode, seed) if method != methods[0] else built
                         if method not in perceptions or method == "stvl":  # the voxel map is per run
                             perceptions[method] = make_perception(method, model)
-                        result = run(scene, perceptions[method])
+                        # A fresh world per run: the walkers' phases, which yielding shifts, start equal.
+                        result = run(build_scenario(scenario, mode, seed), perceptions[method])
                         summary = result.summary()
                         path.parent.mkdir(parents=True, exist_ok=True)
                         path.write_text(json.dumps(summary, indent=1))
@@ -107,13 +103,17 @@ def aggregate(summaries: list[dict], scenario: str, mode: str, method: str) -> d
     }
 
 
+# The paper's columns; ours add how the other runs ended and the method's time.
+COLUMNS = ("scenario", "method", "success static", "success dynamic", "ped. static", "ped. dynamic", "neg. static",
+           "neg. dynamic", "other static", "other dynamic", "speed static", "speed dynamic")  # fmt: skip
+
+
+def _header(columns: tuple[str, ...]) -> list[str]:
+    return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+
+
 def markdown(summaries: list[dict], scenarios: list[str], methods: list[str]) -> str:
-    lines = [
-        "| scenario | method | success static | success dynamic | ped. static | ped. dynamic | neg. static "
-        "| neg. dynamic | other static | other dynamic | speed static | speed dynamic | stuck / timeout / crashed "
-        "| ms per frame |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+    lines = _header((*COLUMNS, "stuck / timeout / crashed", "ms per frame"))
     for scenario in scenarios:
         for method in methods:
             a = {mode: aggregate(summaries, scenario, mode, method) for mode in MODES}
@@ -134,11 +134,7 @@ def markdown(summaries: list[dict], scenarios: list[str], methods: list[str]) ->
 
 
 def paper_markdown(scenarios: list[str]) -> str:
-    lines = [
-        "| scenario | method | success static | success dynamic | ped. static | ped. dynamic | neg. static "
-        "| neg. dynamic | other static | other dynamic | speed static | speed dynamic |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+    lines = _header(COLUMNS)
     for scenario in scenarios:
         for method, row in PAPER[scenario].items():
             lines.append(f"| {scenario} | {method} | " + " | ".join(row) + " |")
@@ -156,10 +152,3 @@ def totals(summaries: list[dict], methods: list[str]) -> dict[str, dict]:
             **{kind: sum(r["collision"] == kind for r in runs) for kind in KINDS},
         }
     return out
-
-
-def known_scenarios() -> list[str]:
-    return list(LAYOUTS)
-
-
-__all__ = ["RunResult", "run_all", "markdown", "paper_markdown", "totals", "aggregate", "known_scenarios"]
