@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from cad_layer.profiles import UGV
 from cad_train.nav.cli import app
 from cad_train.nav.loop import run
 from cad_train.nav.perception import make_perception
@@ -80,6 +81,8 @@ def test_cad_nav_refuses_what_cannot_run(tmp_path):
     assert code == 2 and "no CAD model" in out
     code, out = cad_nav("table", "--seeds", "x", "--out", tmp_path)
     assert code == 2 and "seeds" in out
+    code, out = cad_nav("record", "--out", tmp_path, "--methods", "truth,laser-eyes")
+    assert code == 2 and "unknown method laser-eyes" in out and not (tmp_path / "sequences").exists()
 
 
 def test_cad_nav_table_writes_its_section_and_resumes(tmp_path):
@@ -103,3 +106,67 @@ def test_cad_nav_table_writes_its_section_and_resumes(tmp_path):
     assert results.read_text().count("<!-- navigation:begin -->") == 1
     summary = json.loads(run_files[0].read_text())
     assert summary["outcome"] in ("success", "collision", "stuck", "timeout")
+
+
+def test_the_oracle_goes_round_the_stairwell_its_route_crosses():
+    """Perfect CAD (the world's exact geometry) through the same layer and planner: the planner's
+    ceiling. The route runs over the stairwell; a perception that sees it must lead round it."""
+    built = build_scenario("stairhall", "static", 0)
+    result = run(built, make_perception("truth"))
+    assert result.outcome == "success", result.summary()
+    terrain = Terrain.of(built.world, built.vehicle, around=built.route)
+    assert all(terrain.kind[terrain.cell(p)] == FREE for p in result.trajectory[:, 1:3])
+
+
+def test_the_oracle_refuses_to_answer_without_a_world():
+    with pytest.raises(RuntimeError, match="bound WorldSim"):
+        make_perception("truth").truth()
+
+
+def test_a_recorded_run_is_a_training_sequence_with_the_worlds_exact_labels(tmp_path):
+    from cad_layer import GridSpec
+    from cad_layer.ground import ground_transform
+    from cad_train.data.kitti import find_sequences
+    from cad_train.data.selection import select
+    from cad_train.nav.record import record_run, write_index
+    from cad_train.sim.ground_truth import accessible_depth
+
+    summary = record_run("stairhall", "static", 0, "height-band", tmp_path, limit_s=2.0)
+    assert summary["outcome"] == "timeout" and summary["frames"] == 20  # 10 Hz for 2 s
+    (sequence,) = find_sequences(tmp_path)
+    assert len(sequence) == 20 and sequence.mount["sensor_height"] == pytest.approx(0.8)
+    np.testing.assert_allclose(sequence.model_frame, ground_transform(0.8))
+    poses = sequence.poses
+    assert np.all(np.diff(poses[:, 0, 3]) >= 0) and poses[-1, 0, 3] - poses[0, 0, 3] > 0.3  # it drove forward
+    world = build_scenario("stairhall", "static", 0).world  # static: the same primitives at every t
+    angles = GridSpec(radius=15.0, num_directions=384).direction_angles()
+    for index in (0, 19):
+        expected, _ = accessible_depth(world.ground, world.primitives_at(0.0), poses[index], angles, UGV, 15.0)
+        np.testing.assert_allclose(sequence.depths(index), expected, atol=1e-6)
+        points = sequence.scan(index)
+        assert len(points) > 1000 and np.median(points[:, 2]) < 0  # sensor frame: the floor 0.8 m below
+    write_index(tmp_path, [summary], stride=4)  # cad-train thins it; the history stays consecutive
+    train, val = select([tmp_path], [], stride=2)
+    assert [r.index for r in train] == [0, 8, 16] and not val
+
+
+def test_a_run_recorded_with_another_lidar_keeps_its_mount_and_sensor(tmp_path):
+    from cad_train.data.kitti import find_sequences
+    from cad_train.nav.record import drawn_mount, record_run
+    from cad_train.sim.sensors import sensor_model
+
+    summary = record_run("corridor", "static", 0, "truth", tmp_path, limit_s=1.0, sensor="os1-32", sensor_height=2.1)
+    assert summary["sequence"].endswith("_os1-32") and summary["frames"] == 10
+    (sequence,) = find_sequences(tmp_path)
+    assert sequence.mount["sensor_height"] == pytest.approx(2.1) and sequence.meta["sensor"]["name"] == "os1-32"
+    assert sequence.poses[0][2, 3] == pytest.approx(2.1, abs=0.05)  # the sensor 2.1 m over the corridor floor
+    points = sequence.scan(0)
+    floor = np.abs(points[:, 2] + 2.1) < 0.1  # the corridor's floor, 2.1 m below the sensor (no drops there)
+    assert floor.mean() > 0.05 and points[:, 2].min() > -2.3
+    elevation = np.rad2deg(np.arctan2(points[:, 2], np.hypot(points[:, 0], points[:, 1])))
+    lowest = min(sensor_model("os1-32").elevations_deg)
+    assert lowest < -16 and elevation.min() < -16 and elevation.min() > lowest - 1  # not the VLP-16's -15 deg
+    with pytest.raises(ValueError, match="unknown sensor"):
+        record_run("corridor", "static", 0, "truth", tmp_path, sensor="laser-eyes")
+    assert drawn_mount("stairhall", "static", 3, "cad") == drawn_mount("stairhall", "static", 3, "cad")
+    assert len({drawn_mount("stairhall", "static", k, "cad") for k in range(6)}) == 6

@@ -36,7 +36,8 @@ def select(
     """(training refs, validation refs).
 
     Sequences under `data` are labelled, unless a benchmark.yaml beside them says `labeled: false`;
-    with a benchmark.yaml its splits decide train and val, otherwise the last 10% of every labelled
+    with a benchmark.yaml its splits decide train and val (and an entry's `stride` thins its
+    sequence further: recorded navigation runs), otherwise the last 10% of every labelled
     sequence validates. `unlabeled` folders (KITTI layout, or bags converted by cad_train.data.bags)
     add unlabelled frames (`include_unlabeled=False` drops the benchmark set's own unlabelled
     sequences too). `labeled_fraction` or an explicit set of "sequence/frame" keys keeps the
@@ -48,7 +49,7 @@ def select(
         for seq in find_sequences(root):
             entry = entries.get(seq.name, {})
             split = entry.get("split", "train")
-            frames = list(_frames(seq, stride))
+            frames = list(_frames(seq, stride * int(entry.get("stride", 1))))
             if split == "test":
                 continue
             if split == "val":

@@ -151,6 +151,51 @@ def table(
     typer.echo(f"{len(summaries)} runs in {out}; figures in {figures}")
 
 
+@app.command()
+def record(
+    out: Annotated[Path, typer.Option(help="Dataset root: sequences/<scenario>_<mode>_<method>_<seed>/ go here.")],
+    seeds: Annotated[str, typer.Option(help="Seeds: keep them apart from the table's (0-9).")] = "100-104",
+    scenarios: Annotated[str, typer.Option(help="Comma-separated.")] = "driveway,sidewalk,corridor,stairhall",
+    modes: Annotated[str, typer.Option(help="Comma-separated.")] = "static,dynamic",
+    methods: Annotated[str, typer.Option(help="The drivers, comma-separated (truth: the oracle).")] = "truth",
+    every: Annotated[int, typer.Option(min=1, help="Record every N-th sweep (1: the node's history).")] = 1,
+    train_stride: Annotated[int, typer.Option(min=1, help="benchmark.yaml: cad-train takes every N-th frame.")] = 4,
+    limit: Annotated[float | None, typer.Option(min=1.0, help="End each run after this many seconds.")] = None,
+    sensor: Annotated[str, typer.Option(help="The robot's LiDAR, or `random`: a robot LiDAR and height per run.")] = (
+        "vlp16"
+    ),
+    sensor_height: Annotated[float | None, typer.Option(min=0.1, max=3.0, help="m; default the SCOUT's 0.8.")] = None,
+    model: ModelOption = None,
+) -> None:
+    """Navigation runs recorded as labelled training sequences (cad-sim's KITTI layout)."""
+    from cad_train.nav.perception import METHODS, make_perception
+    from cad_train.nav.record import drawn_mount, record_run, write_index
+    from cad_train.nav.scenarios import LAYOUTS, MODES
+    from cad_train.progress import progress
+    from cad_train.sim.sensors import sensor_model
+
+    try:
+        seed_list = _seeds(seeds)
+        scenario_list, mode_list = _names(scenarios, list(LAYOUTS), "scenario"), _names(modes, MODES, "mode")
+        driver_list = _names(methods, METHODS, "method")
+        jobs = [(s, m, seed, d) for s in scenario_list for m in mode_list for d in driver_list for seed in seed_list]
+        for d in {job[3] for job in jobs}:
+            make_perception(d, model)
+        if sensor != "random":
+            sensor_model(sensor)
+    except (ValueError, FileNotFoundError) as error:
+        fail(error)
+    summaries = []
+    for scenario, mode, seed, method in progress(jobs, "cad-nav record", total=len(jobs)):
+        lidar, height = drawn_mount(scenario, mode, seed, method) if sensor == "random" else (sensor, sensor_height)
+        summary = record_run(scenario, mode, seed, method, out, every, model, limit, lidar, height)
+        summaries.append(summary)
+        write_index(out, summaries, train_stride)  # after each run: an interrupted call keeps its sequences
+        typer.echo(f"{summary['sequence']}: {summary['frames']} frames, {summary['outcome']}")
+    frames = sum(s["frames"] for s in summaries)
+    typer.echo(f"{len(jobs)} sequences, {frames} frames in {out / 'sequences'}; index {out / 'benchmark.yaml'}")
+
+
 @app.command(name="list")
 def list_all() -> None:
     """Scenarios, modes and methods."""

@@ -121,6 +121,8 @@ def _drive(scenario, perception, spec, params, sensor_name, record, result, traj
     planner = RouteFollower(scenario.route, spec, params)
     history: deque = deque(maxlen=perception.num_frames)
     model_frame = ground_transform(vehicle.sensor_height)
+    if hasattr(perception, "bind"):  # methods that read the world itself (the oracle, the recorder)
+        perception.bind(sim)
     pending: tuple[float, OdomRaster] | None = None
     busy_until = 0.0
     command = (0.0, 0.0)

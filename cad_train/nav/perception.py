@@ -11,18 +11,21 @@ from pathlib import Path
 
 import numpy as np
 
+from cad_layer import GridSpec
 from cad_layer.model import SHIPPED_MODEL
 from cad_train.evaluation.methods import DEFAULT_BASELINES, make_method
 from cad_train.nav.costmap import OdomRaster, cad_grid, obstacle_layer
 from cad_train.nav.voxels import VoxelLayer, VoxelParams
+from cad_train.sim.ground_truth import accessible_depth
 
-METHODS = ("cad", "cad-grid", "height-band", "stvl", "ground-fit")
+METHODS = ("cad", "cad-grid", "height-band", "stvl", "ground-fit", "truth")
 LABELS = {
     "cad": "CAD, cad/scan into an ObstacleLayer (config/costmap_cad.yaml)",
     "cad-grid": "CAD, cad/grid (occupied from the border to R)",
     "height-band": "height band into an ObstacleLayer",
     "stvl": "STVL-like decaying voxels",
     "ground-fit": "ground-fit into an ObstacleLayer",
+    "truth": "exact CAD from the world's geometry into an ObstacleLayer (the planner's ceiling)",
 }
 BASELINE_DIRECTIONS, BASELINE_RADIUS = 384, 15.0  # the paper's grid, as the CAD outputs
 
@@ -58,9 +61,36 @@ class VoxelPerception:
         return self.layer.raster(raster)
 
 
+class TruthPerception:
+    """The oracle: the exact accessible depth of the world at the sensor's true pose (what a perfect
+    CAD model would say), through the same ObstacleLayer as `cad`. Its row is what the planner can
+    do with perfect perception, so the other rows' losses split into perception's and planning's."""
+
+    name = "truth"
+    num_frames = 1
+
+    def __init__(self, radius: float = BASELINE_RADIUS, num_directions: int = BASELINE_DIRECTIONS):
+        self.radius = radius
+        self.angles = GridSpec(radius=radius, num_directions=num_directions).direction_angles()
+        self.sim = None
+
+    def bind(self, sim) -> None:
+        self.sim = sim
+
+    def truth(self) -> tuple[np.ndarray, np.ndarray]:
+        """Depths and categories of the newest sweep's pose."""
+        if self.sim is None or self.sim.last_pose is None:
+            raise RuntimeError("the truth method needs a bound WorldSim that has scanned")
+        sim = self.sim
+        return accessible_depth(sim.world.ground, sim.primitives, sim.last_pose, self.angles, sim.vehicle, self.radius)
+
+    def process(self, frames, poses, model_frame, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
+        return obstacle_layer(raster, self.truth()[0], pose, self.radius)
+
+
 def make_perception(spec: str, model: Path | None = None):
     """`cad` and `cad-grid` (the shipped model, or `model`, through the node's two outputs),
-    `height-band`, `stvl`, `ground-fit`."""
+    `height-band`, `stvl`, `ground-fit`, `truth` (the oracle)."""
     if spec in ("cad", "cad-grid"):
         path = Path(model) if model else SHIPPED_MODEL
         if not path.is_file():
@@ -69,6 +99,8 @@ def make_perception(spec: str, model: Path | None = None):
         return DepthPerception(spec, make_method(str(path), 0, 0.0), layer)
     if spec == "stvl":
         return VoxelPerception()
+    if spec == "truth":
+        return TruthPerception()
     if spec in ("height-band", "ground-fit"):
         method = make_method(spec, BASELINE_DIRECTIONS, BASELINE_RADIUS, DEFAULT_BASELINES)
         return DepthPerception(spec, method, obstacle_layer)

@@ -58,6 +58,8 @@ class WorldSim:
         self.trajectory: list[tuple[float, float, float, float]] = [(0.0, self.state.x, self.state.y, self.state.yaw)]
         self.outcome: str | None = None
         self.contact: Contact | None = None
+        self.last_scan, self.last_pose = None, None  # the newest sweep and the sensor's true pose
+        self.observers: list = []  # called with this sim after every sweep (cad-nav record)
         self._best = (math.inf, 0.0)  # distance to the goal, when
 
     def scan(self) -> tuple[np.ndarray, np.ndarray]:
@@ -67,6 +69,9 @@ class WorldSim:
         ground = self.world.ground.height_at(np.array([s.x]), np.array([s.y]))[0]
         pose = planar(s.x, s.y, s.yaw, float(np.nan_to_num(ground)) + self.vehicle.sensor_height)
         scan = simulate_scan(self.world, self.primitives, self._ground, self.sensor, pose, self.rng, self._beam_offsets)
+        self.last_scan, self.last_pose = scan, pose
+        for observer in self.observers:
+            observer(self)
         return scan.points, self.sensor_in_odom()
 
     def sensor_in_odom(self) -> np.ndarray:
