@@ -28,6 +28,7 @@ from cad_layer.runtime import CADRuntime
 from cad_layer.transforms import transform_to_matrix
 
 NAME = "cad_costmap_node"
+MOUNT_FIRST_WAIT = 0.5  # s the first cloud of a frame waits for tf ground_frame <- frame
 LATENCY_WINDOW = 1000  # clouds the latency figures of /diagnostics cover (100 s at 10 Hz)
 
 
@@ -62,6 +63,7 @@ class CADCostmapNode:
         self.counts = collections.Counter()
         self.last_stamp: float | None = None
         self.model_frames: dict[str, np.ndarray] = {}  # cloud frame -> sensor -> ground, while tf is static
+        self.mount_asked: set[str] = set()  # cloud frames whose mount was looked up once (with a wait)
         self.stale_reported = False
         self.lock = threading.Lock()
         self.sub = rospy.Subscriber("points", PointCloud2, self.on_cloud, queue_size=1, buff_size=1 << 25)
@@ -141,6 +143,7 @@ class CADCostmapNode:
         if self.last_stamp is not None and stamp < self.last_stamp:
             self.tf.clear()  # a bag started again: its transforms start again too
             self.model_frames.clear()
+            self.mount_asked.clear()
             rospy.logwarn(
                 "%s: time jumped back %.2f s (bag loop?): history and tf cleared", NAME, self.last_stamp - stamp
             )
@@ -181,8 +184,13 @@ class CADCostmapNode:
         """Sensor -> ground from tf ground_frame <- frame (cached: mounts are static), else ~sensor_height."""
         if frame in self.model_frames:
             return self.model_frames[frame]
-        # The latest mount, without waiting: a static transform has no stamp to wait for.
-        mount = self.lookup(self.p.ground_frame, frame, rospy.Time(0), wait=False) if self.p.ground_frame else None
+        # The latest mount. Without a ~sensor_height to fall back on, the first cloud of a frame waits up
+        # to MOUNT_FIRST_WAIT for it (a bag's or a driver's /tf_static can arrive just after the first
+        # cloud, which would otherwise be dropped); later ones, and any with a fallback, do not wait.
+        first = frame not in self.mount_asked and self.p.sensor_height <= 0
+        self.mount_asked.add(frame)
+        mount = self.lookup(self.p.ground_frame, frame, rospy.Time(0), timeout=MOUNT_FIRST_WAIT if first else 0.0) \
+            if self.p.ground_frame else None  # fmt: skip
         try:
             if mount is not None:
                 values = mount_of(mount)
@@ -197,10 +205,11 @@ class CADCostmapNode:
             return ground_transform(self.p.sensor_height)
         return None
 
-    def lookup(self, target: str, source: str, stamp, wait: bool = True) -> np.ndarray | None:
+    def lookup(self, target: str, source: str, stamp, timeout: float | None = None) -> np.ndarray | None:
+        """The transform at `stamp`, waiting up to `timeout` s (default ~transform_tolerance)."""
         try:
-            timeout = rospy.Duration(self.p.transform_tolerance if wait else 0.0)
-            t = self.tf.lookup_transform(target, source, stamp, timeout)
+            wait = rospy.Duration(self.p.transform_tolerance if timeout is None else timeout)
+            t = self.tf.lookup_transform(target, source, stamp, wait)
         except tf2_ros.TransformException:  # lookup, connectivity, extrapolation, timeout
             return None
         return transform_to_matrix(t.transform)
