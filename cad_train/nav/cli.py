@@ -105,7 +105,7 @@ def table(
     from cad_train.nav.perception import METHODS, make_perception
     from cad_train.nav.plots import animate as write_animation
     from cad_train.nav.report import figures as write_figures
-    from cad_train.nav.report import read_summaries, section, write_section
+    from cad_train.nav.report import section, write_section
     from cad_train.nav.scenarios import LAYOUTS, build_scenario
     from cad_train.nav.table import markdown, run_all
     from cad_train.nav.terrain import Terrain
@@ -129,10 +129,9 @@ def table(
         if summary["outcome"] == "crashed":
             typer.secho(f"crashed: {summary}", fg=typer.colors.RED, err=True)
 
-    _, fresh = run_all(out, scenario_list, method_list, seed_list, model, on_run=tick)
+    summaries, fresh = run_all(out, scenario_list, method_list, seed_list, model, on_run=tick)
     ran = sum(len(runs) for by_method in fresh.values() for runs in by_method.values())
     minutes = (time.perf_counter() - start) / 60
-    summaries = read_summaries(out, scenario_list, method_list, seed_list)
     typer.echo(markdown(summaries, scenario_list, method_list))
     paths = write_figures(out, summaries, scenario_list, method_list, figures)
     animation = None

@@ -8,17 +8,17 @@ edge). Recording such runs gives the model those views, with labels from the wor
 
 from __future__ import annotations
 
+import zlib
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from cad_layer import __version__
-from cad_layer.labels import CATEGORY_NAMES
 from cad_train.nav.loop import run
 from cad_train.nav.perception import TruthPerception, make_perception
 from cad_train.nav.scenarios import build_scenario
 from cad_train.sim.dataset import SequenceWriter
+from cad_train.sim.generate import world_meta
 from cad_train.sim.randomise import HEIGHTS, ROBOT_SENSORS
 from cad_train.sim.sensors import sensor_model
 
@@ -91,7 +91,7 @@ def record_run(
 def drawn_mount(scenario: str, mode: str, seed: int, method: str) -> tuple[str, float]:
     """A robot LiDAR and a mount height (robots' and cars' range, 0.3-2.2 m) drawn from the run's
     names: each recorded run then sees another sensor's blind ring."""
-    rng = np.random.default_rng([seed, 13, len(scenario), len(mode), len(method)])
+    rng = np.random.default_rng([seed, 13, zlib.crc32(f"{scenario}/{mode}/{method}".encode())])
     low, high = HEIGHTS["robot"][0], HEIGHTS["car"][1]
     return str(rng.choice(ROBOT_SENSORS)), round(float(rng.uniform(low, high)), 3)
 
@@ -113,24 +113,9 @@ def write_index(out: Path, summaries: list[dict], stride: int) -> Path:
 
 
 def _meta(built, method: str, every: int, summary: dict, sensor: str = "vlp16") -> dict:
-    world, vehicle = built.world, built.vehicle
-    return {
-        "format": "cad-sim/1",
-        "generator_version": __version__,
-        "source": {
-            "cad-nav": {
-                "scenario": built.name,
-                "mode": built.mode,
-                "seed": built.seed,
-                "method": method,
-                "every": every,
-                "outcome": summary["outcome"],
-            }
-        },  # fmt: skip
-        "sensor": sensor_model(sensor).model_dump(),
-        "vehicle": vehicle.model_dump(),
-        "mount": {"sensor_height": vehicle.sensor_height, "roll_deg": 0.0, "pitch_deg": 0.0},
-        "grid": {"num_directions": DIRECTIONS, "radius": RADIUS},
-        "categories": list(CATEGORY_NAMES),
-        "objects": [{"id": o.object_id, "name": o.name, "dynamic": o.dynamic, "thin": o.thin} for o in world.objects],
-    }
+    vehicle = built.vehicle
+    mount = {"sensor_height": vehicle.sensor_height, "roll_deg": 0.0, "pitch_deg": 0.0}
+    source = {"scenario": built.name, "mode": built.mode, "seed": built.seed, "method": method, "every": every,
+              "outcome": summary["outcome"]}  # fmt: skip
+    meta = world_meta(built.world, sensor_model(sensor), vehicle, mount, DIRECTIONS, RADIUS)
+    return meta | {"source": {"cad-nav": source}}

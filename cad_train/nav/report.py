@@ -6,7 +6,6 @@ and the text always show the same runs, and a table that was stopped and resumed
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -136,15 +135,3 @@ def write_section(results: Path, text: str) -> Path:
     document = results.read_text() if results.exists() else "# Results\n"
     results.write_text(replace_section(document, SECTION, text, at_end=True))
     return results
-
-
-def read_summaries(out: Path, scenarios: list[str], methods: list[str], seeds: list[int]) -> list[dict]:
-    found = []
-    for scenario in scenarios:
-        for mode in MODES:
-            for seed in seeds:
-                for method in methods:
-                    path = run_file(out, scenario, mode, method, seed)
-                    if path.is_file():
-                        found.append(json.loads(path.read_text()))
-    return found

@@ -111,18 +111,26 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
         yield k, t, pose, scan, depths, categories
 
 
-def sequence_meta(config: SequenceConfig, world: World) -> dict:
+def world_meta(
+    world: World, sensor: SensorModel, vehicle: VehicleProfile, mount: dict, num_directions: int, radius: float
+) -> dict:
+    """cad/meta.json of a sequence recorded in `world`, whoever drove it (a cad-sim path, a cad-nav run)."""
     return {
         "format": "cad-sim/1",
         "generator_version": __version__,
-        "config": config.model_dump(),
-        "sensor": config.resolved_sensor().model_dump(),
-        "vehicle": config.resolved_vehicle().model_dump(),
-        "mount": config.mount(),
-        "grid": {"num_directions": config.num_directions, "radius": config.radius},
+        "sensor": sensor.model_dump(),
+        "vehicle": vehicle.model_dump(),
+        "mount": mount,
+        "grid": {"num_directions": num_directions, "radius": radius},
         "categories": list(CATEGORY_NAMES),
         "objects": [{"id": o.object_id, "name": o.name, "dynamic": o.dynamic, "thin": o.thin} for o in world.objects],
     }
+
+
+def sequence_meta(config: SequenceConfig, world: World) -> dict:
+    sensor, vehicle = config.resolved_sensor(), config.resolved_vehicle()
+    meta = world_meta(world, sensor, vehicle, config.mount(), config.num_directions, config.radius)
+    return meta | {"config": config.model_dump()}
 
 
 def generate_sequence(config: SequenceConfig, out: str | Path, bag: str | Path | None = None) -> Path:
