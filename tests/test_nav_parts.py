@@ -10,10 +10,12 @@ import pytest
 from cad_layer.profiles import UGV
 from cad_train.nav.contact import NEGATIVE, OTHER, boxes_overlap, circles_overlap, wheel_contact
 from cad_train.nav.costmap import OdomRaster, cad_grid, obstacle_layer
-from cad_train.nav.planner import RouteFollower
+from cad_train.nav.motion import MotionTracker
+from cad_train.nav.planner import PlannerParams, RouteFollower, _inside
 from cad_train.nav.robot import Odometry, RobotSpec, RobotState, step
 from cad_train.nav.terrain import OBJECT, STEP, VOID, Terrain
 from cad_train.nav.voxels import VoxelLayer, VoxelParams
+from cad_train.nav.world_sim import Walkers
 from cad_train.sim import objects as ob
 from cad_train.sim.ground import Ground
 from cad_train.sim.objects import Path
@@ -178,7 +180,7 @@ def test_the_planner_finds_the_gap_in_a_wall_across_its_route():
     follower = RouteFollower(route, SPEC)
     state = RobotState(-5.0, 0.0, 0.0)
     for k in range(400):
-        plan = follower.plan(state, lambda p: p, raster, 0.1 * k, 0.1)
+        plan = follower.plan(state, lambda p: p, raster, 0.1 * k)
         state = step(state, SPEC, plan.v, plan.w, 0.1)
         centres, radius = SPEC.circles()
         for off in centres:
@@ -187,3 +189,83 @@ def test_the_planner_finds_the_gap_in_a_wall_across_its_route():
         if math.hypot(state.x - 5.0, state.y) < 0.5:
             break
     assert math.hypot(state.x - 5.0, state.y) < 0.5, (state.x, state.y)
+
+
+def _raster_with(discs: list[tuple[float, float, float]], wall_y: float | None = None) -> OdomRaster:
+    """A raster over -8..8 m with lethal discs (x, y, radius) and, optionally, a dotted wall along
+    y = wall_y (every third cell marked, as an ObstacleLayer marks a wall seen at a glancing angle)."""
+    raster = OdomRaster.around(np.array([[-8.0, -8.0], [8.0, 8.0]]), 0.0)
+    cells = raster.centres(slice(0, raster.lethal.shape[0]), slice(0, raster.lethal.shape[1]))
+    for x, y, r in discs:
+        raster.lethal |= np.hypot(cells[..., 0] - x, cells[..., 1] - y) <= r
+    if wall_y is not None:
+        row = int((wall_y - raster.y0) / raster.resolution)
+        raster.lethal[row, ::3] = True
+    return raster
+
+
+def test_the_motion_tracker_measures_a_walker_and_leaves_poles_and_dotted_walls_static():
+    tracker = MotionTracker()
+    velocity = np.array([1.0, -0.5])
+    rows, cols = slice(0, 160), slice(0, 160)
+    for k in range(8):
+        t = 0.1 * k
+        walker = np.array([-3.0, 2.0]) + velocity * t
+        raster = _raster_with([(*walker, 0.2), (2.0, -2.0, 0.1)], wall_y=4.0)
+        tracker.update(raster, rows, cols, t)
+        tracker.update(raster, rows, cols, t + 0.05)  # the same costmap again: no new measurement
+    moving = tracker.moving()
+    assert len(moving.radii) == 1
+    assert np.allclose(moving.velocities[0], velocity, atol=0.1)
+    assert np.allclose(moving.at(np.array([1.0]))[0, 0], walker + velocity, atol=0.15)
+
+
+def _crossing_run(track_motion: bool) -> tuple[float, float]:
+    """The robot drives along y = 0 at full speed to x = 7 while a walker crosses its way at x = 3.2 from
+    y = -2.5 at 1 m/s, timed to meet it; the walker does not yield (a test of the planner alone).
+    Returns the least distance between footprint and walker's disc and where the robot ended."""
+    params = PlannerParams(track_motion=track_motion)
+    follower = RouteFollower(np.array([[0.0, 0.0], [7.0, 0.0]]), SPEC, params)
+    state = RobotState(0.0, 0.0, 0.0, SPEC.max_speed)
+    closest = math.inf
+    for k in range(200):
+        t = 0.1 * k
+        walker = np.array([3.2, -2.5 + 1.0 * t])
+        raster = _raster_with([(*walker, 0.25)])
+        plan = follower.plan(state, lambda p: p, raster, t)
+        for _ in range(2):
+            state = step(state, SPEC, plan.v, plan.w, 0.05)
+        corners = SPEC.footprint(state.x, state.y, state.yaw)
+        inside = _inside(walker[None, None], SPEC, state)[0, 0]
+        edges = min(_point_segment(walker, corners[i], corners[(i + 1) % 4]) for i in range(4))
+        closest = min(closest, 0.0 if inside else edges - 0.25)
+    return closest, state.x
+
+
+def _point_segment(p, a, b) -> float:
+    u = np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+    return float(np.hypot(*(p - a - u * (b - a))))
+
+
+def test_the_planner_lets_a_crossing_walker_pass_where_the_walkers_present_cells_alone_would_not():
+    blind, _ = _crossing_run(track_motion=False)
+    assert blind <= 0.0  # planning on where the walker is, the robot meets it
+    clear, end = _crossing_run(track_motion=True)
+    assert clear > 0.1 and end > 6.5  # it keeps clear of the walker, then drives on to the goal
+
+
+def test_a_walker_kept_waiting_by_a_standing_robot_steps_aside_and_walks_on():
+    def walk(patience: float) -> tuple[float, float]:
+        world = World("hall", Ground.flat(-10, -10, 10, 10, material="floor"), Path(np.array([[-5, 0], [5, 0]]), 1.0))
+        towards = Path(np.array([[6.0, 0.0], [-6.0, 0.0]]), 1.0)
+        world.add(ob.pedestrian, np.random.default_rng(0), 0.0, 0.0, 0.0, towards)
+        walkers, robot, closest = Walkers(world, patience=patience), np.zeros(2), math.inf
+        for k in range(300):
+            walkers.step(robot, 0.05 * k, 0.05)
+            closest = min(closest, float(np.hypot(*walkers.positions(0.05 * (k + 1))[0])))
+        return float(walkers.positions(15.0)[0, 0]), closest
+
+    x, closest = walk(patience=2.0)
+    assert x < -1.0 and closest >= 1.0  # past the robot, having kept its distance
+    x, _ = walk(patience=math.inf)
+    assert x == pytest.approx(1.6, abs=0.1)  # without patience: waiting at reach, for ever

@@ -22,7 +22,7 @@ from cad_train.nav.costmap import OdomRaster
 from cad_train.nav.planner import PlannerParams, RouteFollower
 from cad_train.nav.robot import RobotSpec
 from cad_train.nav.scenarios import NavScenario
-from cad_train.nav.world_sim import OUTCOMES, PHYSICS_DT, SENSOR_PERIOD, WorldSim
+from cad_train.nav.world_sim import OUTCOMES, SENSOR_PERIOD, WorldSim
 
 log = logging.getLogger(__name__)
 
@@ -144,7 +144,7 @@ def _drive(scenario, perception, spec, params, sensor_name, record, result, traj
                     pending = (busy_until, fresh)
                 else:
                     result.skipped += 1
-                plan = planner.plan(sim.believed(), sim.localisation(), raster, t, PHYSICS_DT * SENSOR_PERIOD)
+                plan = planner.plan(sim.believed(), sim.localisation(), raster, t)
                 command = (plan.v, plan.w)
                 if record:
                     result.frames.append(_frame(sim, raster, params, plan))

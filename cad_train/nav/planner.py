@@ -1,11 +1,14 @@
-"""The local planner: a navigation function on the costmap window and a dynamic-window search.
+"""The local planner: a navigation function on the costmap window, a trajectory rollout, and
+the walkers' motion read off the costmap.
 
-As base_local_planner's DWA: the costmap is inflated (distance to the nearest lethal cell), a
-wavefront (Dijkstra) from a local goal on the route gives every cell its path distance, and the
-velocity pair within one control period's reach whose forward-simulated arc keeps the footprint
-clear and ends lowest on that function wins. With no admissible arc the robot stops; after a
-while it turns in place where that is admissible. The planner knows the route (a localised robot)
-and nothing of the world but the costmap.
+As base_local_planner: the costmap is inflated (distance to the nearest lethal cell), a wavefront
+(Dijkstra) from a local goal on the route gives every cell its path distance, and of the velocity
+targets, each driven towards at the acceleration limits for a few seconds, the one whose
+trajectory keeps the footprint clear and ends lowest on that function (scored a little ahead of
+the robot, as DWA's forward point) wins. As TEB with costmap_converter's dynamic obstacles, small
+blobs that move are tracked (cad_train.nav.motion) and a trajectory that meets one where it is
+going soon is out, one that meets it later costs. With no admissible trajectory the robot stops.
+The planner knows the route (a localised robot) and nothing of the world but the costmap.
 """
 
 from __future__ import annotations
@@ -19,7 +22,9 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from cad_train.nav.contact import MOVING
 from cad_train.nav.costmap import OdomRaster
+from cad_train.nav.motion import MotionTracker, Moving
 from cad_train.nav.robot import RobotSpec, RobotState
 
 
@@ -29,12 +34,21 @@ class PlannerParams(BaseModel):
     window: float = Field(7.0, gt=1.0, description="m, half side of the planning window")
     lookahead: float = Field(5.0, gt=0.5, description="m along the route to the local goal")
     horizon: float = Field(2.5, gt=0.2, description="s of forward simulation per arc")
-    speed_samples: int = Field(7, ge=2)
+    speed_samples: int = Field(11, ge=2)
     turn_samples: int = Field(15, ge=3)
     margin: float = Field(0.05, ge=0, description="m beyond the footprint an arc must keep clear (the cells' size)")
     safety: float = Field(0.3, gt=0, description="m beyond that margin over which closeness costs")
     inflation: float = Field(0.6, gt=0, description="m over which cost decays beyond the footprint")
     goal_tolerance: float = Field(0.3, gt=0, description="m; the planner stops this close")
+    path_weight: float = Field(0.6, ge=0, description="cost per metre (up to one) the end lies off the route")
+    forward: float = Field(0.35, ge=0, description="m ahead of a trajectory's end where its heading is scored")
+    align: float = Field(0.5, ge=0, description="weight of that point's field beyond the end's")
+    track_motion: bool = Field(True, description="keep arcs clear of where moving blobs are going")
+    personal_space: float = Field(0.3, ge=0, description="m more an arc keeps from a walker than from a wall")
+    social_range: float = Field(1.0, gt=0, description="m past the personal space over which nearness costs")
+    social_weight: float = Field(2.0, ge=0, description="cost of driving at the personal space's edge")
+    predict_hard: float = Field(1.5, ge=0, description="s; a predicted conflict this soon rules an arc out")
+    predict_weight: float = Field(2.0, ge=0, description="cost of a conflict at the arc's start, fading to its end")
 
 
 @dataclass
@@ -51,13 +65,13 @@ class RouteFollower:
         self.spec = spec
         self.route = _densify(route, 0.1)
         self.progress = 0  # index of the route point reached, only grows
-        self.blocked_since: float | None = None
+        self.motion = MotionTracker()
 
     def _advance(self, xy: np.ndarray) -> None:
         ahead = self.route[self.progress : self.progress + 60]  # at most 6 m further
         self.progress += int(np.argmin(np.linalg.norm(ahead - xy, axis=1)))
 
-    def plan(self, state: RobotState, odom_from_world, raster: OdomRaster, t: float, dt: float) -> Plan:
+    def plan(self, state: RobotState, odom_from_world, raster: OdomRaster, t: float) -> Plan:
         """One control period. `odom_from_world` maps (N, 2) world points into the odom frame (the
         localisation); `state` holds the odom pose and the current velocities."""
         p, spec = self.p, self.spec
@@ -72,15 +86,17 @@ class RouteFollower:
         clearance = ndimage.distance_transform_edt(~lethal) * raster.resolution
         offsets, radius = spec.circles()
         needed = radius + p.margin
-        graph, free = _graph(clearance, raster.resolution, spec.width / 2, p.inflation)
+        graph, free = _graph(clearance, raster.resolution, needed, p.inflation)
         reach = dijkstra(graph, indices=_nearest_free(free, _cell_of(here, raster, rows, cols)))
         local = self._local_goal(route, raster, rows, cols, clearance, needed, here, reach.reshape(free.shape))
         field = dijkstra(graph, indices=_nearest_free(free, _cell_of(local, raster, rows, cols))).reshape(free.shape)
-        v, w, count = self._search(state, raster, rows, cols, clearance, field, offsets, needed, dt)
-        if count == 0 or (v == 0.0 and w == 0.0):
-            self.blocked_since = t if self.blocked_since is None else self.blocked_since
-        else:
-            self.blocked_since = None
+        moving = None
+        if p.track_motion:
+            self.motion.update(raster, rows, cols, t)
+            moving = self.motion.moving()
+            moving = moving if len(moving.radii) else None
+        near = route[self.progress : self.progress + int(2 * p.window / 0.1)]  # the route in the window
+        v, w, count = self._search(state, raster, rows, cols, clearance, field, offsets, needed, moving, t, near)
         return Plan(v, w, count, local)
 
     def _local_goal(self, route, raster, rows, cols, clearance, needed, here, reach) -> np.ndarray:
@@ -107,50 +123,109 @@ class RouteFollower:
             slice(rows.start + best[0], rows.start + best[0] + 1), slice(cols.start + best[1], cols.start + best[1] + 1)
         )[0, 0]
 
-    def _search(self, state, raster, rows, cols, clearance, field, offsets, needed, dt):
+    def _search(self, state, raster, rows, cols, clearance, field, offsets, needed, moving: Moving | None, t, near):
         p, spec = self.p, self.spec
-        v_lo = max(0.0, state.v - spec.max_accel * dt)
-        v_hi = min(spec.max_speed, state.v + spec.max_accel * dt)
-        w_lo = max(-spec.max_turn_rate, state.w - spec.max_turn_accel * dt)
-        w_hi = min(spec.max_turn_rate, state.w + spec.max_turn_accel * dt)
-        vs, ws = np.meshgrid(np.linspace(v_lo, v_hi, p.speed_samples), np.linspace(w_lo, w_hi, p.turn_samples))
+        # Trajectory rollout (base_local_planner without dwa): targets over the whole range, each
+        # reached at the acceleration limits. Arcs of constant velocity cannot brake: at speed they
+        # all run into a walker's way, and the robot would have no choice but to run beside them.
+        vs, ws = np.meshgrid(
+            np.linspace(0.0, spec.max_speed, p.speed_samples),
+            np.linspace(-spec.max_turn_rate, spec.max_turn_rate, p.turn_samples),
+        )
         vs, ws = vs.ravel(), ws.ravel()
-        if self.blocked_since is not None:  # turning in place, as a recovery
-            vs = np.concatenate([vs, [0.0, 0.0]])
-            ws = np.concatenate([ws, [spec.max_turn_rate * 0.6, -spec.max_turn_rate * 0.6]])
         steps = int(round(p.horizon / 0.1))
         tt = 0.1 * np.arange(1, steps + 1)
-        yaw = state.yaw + ws[:, None] * tt[None, :]
-        # Arcs, integrated exactly for constant (v, w).
-        with np.errstate(divide="ignore", invalid="ignore"):
-            straight = np.abs(ws) < 1e-6
-            rx = np.where(
-                straight[:, None],
-                vs[:, None] * tt * math.cos(state.yaw),
-                vs[:, None] / ws[:, None] * (np.sin(yaw) - math.sin(state.yaw)),
-            )
-            ry = np.where(
-                straight[:, None],
-                vs[:, None] * tt * math.sin(state.yaw),
-                -vs[:, None] / ws[:, None] * (np.cos(yaw) - math.cos(state.yaw)),
-            )
-        x, y = state.x + rx, state.y + ry
-        worst = np.full(len(vs), np.inf)
-        for off in offsets:  # the footprint's circles along each arc
-            cx, cy = x + off * np.cos(yaw), y + off * np.sin(yaw)
-            worst = np.minimum(worst, _sample(clearance, raster, rows, cols, cx, cy, np.inf).min(axis=1))
-        # An arc that touches a lethal cell anywhere is out; the margin beyond the footprint is a cost.
+        x, y, yaw, speed = _rollout(state, spec, vs, ws, steps, 0.1)
+
+        def clearance_at(px, py, pyaw):
+            """The least clearance of the footprint's circles at poses (any shape)."""
+            out = np.full(np.shape(px), np.inf)
+            for off in offsets:
+                cx, cy = px + off * np.cos(pyaw), py + off * np.sin(pyaw)
+                out = np.minimum(out, _sample(clearance, raster, rows, cols, cx, cy, np.inf))
+            return out
+
+        worst = clearance_at(x, y, yaw).min(axis=1)  # along each arc
+        # An arc that comes within `needed` of a lethal cell is out, unless the robot is that close
+        # already and the arc never gets closer and ends farther (the way out of a tight spot, e.g. a
+        # start beside a tree); beyond `needed`, closeness costs.
+        here = float(clearance_at(np.array([state.x]), np.array([state.y]), np.array([state.yaw]))[0])
         admissible = worst >= needed
+        if here < needed:
+            admissible |= (worst >= here) & (clearance_at(x[:, -1], y[:, -1], yaw[:, -1]) > here + 0.5 * p.margin)
         if not admissible.any():
             return 0.0, 0.0, 0
+        dynamic = np.zeros(len(vs))
+        if moving is not None:
+            # Standing still stays allowed: it is the fallback, and a robot that stands hits nobody.
+            reach = needed + p.personal_space
+            first, gap = _walker_gaps(moving, state, x, y, yaw, speed >= MOVING, tt, t - moving.t, offsets, reach)
+            admissible &= first > p.predict_hard
+            dynamic = np.where(np.isfinite(first), p.predict_weight * (1.0 - first / tt[-1]), 0.0)
+            # Driving beside a walker costs, so yielding (braking and letting them by) can win.
+            dynamic += p.social_weight * np.clip(1.0 - np.maximum(gap, 0.0) / p.social_range, 0.0, 1.0)
+            if not admissible.any():
+                return 0.0, 0.0, 0
         end_cost = _sample(field, raster, rows, cols, x[:, -1:], y[:, -1:], np.inf)[:, 0]
+        # As DWA's forward point: the field a little ahead of the arc's end scores its heading, so
+        # turning towards the way on is worth something even where turning moves the robot nowhere.
+        fx, fy = x[:, -1] + p.forward * np.cos(yaw[:, -1]), y[:, -1] + p.forward * np.sin(yaw[:, -1])
+        front = _sample(field, raster, rows, cols, fx, fy, np.inf)
+        end_cost = end_cost + p.align * np.where(np.isfinite(front), front - np.minimum(end_cost, 1e9), 3.0 * p.forward)
         tight = np.maximum(needed + p.safety - worst, 0.0) / p.safety
-        cost = end_cost + 1.0 * tight + 0.4 * (spec.max_speed - vs)
+        # base_local_planner's path distance: off the route costs, up to a metre (beyond, the way
+        # round a blocked route is the wavefront's business), so yielding beats swerving.
+        off_route = np.min(np.hypot(x[:, -1:] - near[None, :, 0], y[:, -1:] - near[None, :, 1]), axis=1)
+        cost = (
+            end_cost + 1.0 * tight + 0.4 * (spec.max_speed - vs) + dynamic + p.path_weight * np.minimum(off_route, 1.0)
+        )
         cost[~admissible | ~np.isfinite(end_cost)] = np.inf
         if not np.isfinite(cost).any():
             return 0.0, 0.0, int(admissible.sum())
         best = int(np.argmin(cost))
         return float(vs[best]), float(ws[best]), int(admissible.sum())
+
+
+def _rollout(state: RobotState, spec: RobotSpec, vs: np.ndarray, ws: np.ndarray, steps: int, dt: float):
+    """Poses and speeds (N, steps) of the robot driving towards each target (vs, ws) from its
+    present velocities at the acceleration limits, as robot.step moves it."""
+    v = np.full(len(vs), state.v)
+    w = np.full(len(vs), state.w)
+    px, py, pyaw = np.full(len(vs), state.x), np.full(len(vs), state.y), np.full(len(vs), state.yaw)
+    out = np.empty((4, len(vs), steps))
+    for k in range(steps):
+        v = v + np.clip(vs - v, -spec.max_accel * dt, spec.max_accel * dt)
+        w = w + np.clip(ws - w, -spec.max_turn_accel * dt, spec.max_turn_accel * dt)
+        mid = pyaw + 0.5 * w * dt
+        px, py, pyaw = px + v * dt * np.cos(mid), py + v * dt * np.sin(mid), pyaw + w * dt
+        out[:, :, k] = px, py, pyaw, v
+    return out[0], out[1], out[2], out[3]
+
+
+def _walker_gaps(moving: Moving, state, x, y, yaw, driving, tt, lag: float, offsets, reach: float):
+    """Per trajectory (rows of x, y, yaw: (N, T) poses at times tt (T,) from now), over the poses
+    where it is `driving`: the time of the first whose footprint circles come within `reach` plus
+    a track's radius of where that track is predicted then (the tracks were seen `lag` s ago) and
+    nearer than the robot is to it now (the way away from a walker stays open), inf for none; and
+    the least gap between circles and tracks beyond `reach`. A robot that stands hits nobody, and
+    standing is the fallback."""
+    now = moving.at(np.array([lag]))[:, 0]  # (K, 2)
+    near = np.full(len(now), np.inf)
+    for off in offsets:
+        cx, cy = state.x + off * math.cos(state.yaw), state.y + off * math.sin(state.yaw)
+        near = np.minimum(near, np.hypot(cx - now[:, 0], cy - now[:, 1]))
+    ahead = moving.at(tt + lag)  # (K, T, 2)
+    hit = np.zeros(x.shape, bool)
+    gap = np.full(x.shape, np.inf)
+    for off in offsets:
+        cx, cy = x + off * np.cos(yaw), y + off * np.sin(yaw)
+        d = np.hypot(cx[None] - ahead[:, None, :, 0], cy[None] - ahead[:, None, :, 1])  # (K, N, T)
+        beyond = d - (reach + moving.radii[:, None, None])
+        hit |= np.any((beyond < 0) & (d < near[:, None, None]), axis=0)
+        gap = np.minimum(gap, beyond.min(axis=0))
+    hit &= driving
+    first = np.where(hit.any(axis=1), tt[np.argmax(hit, axis=1)], np.inf)
+    return first, np.where(driving, gap, np.inf).min(axis=1)
 
 
 def _inside(cells: np.ndarray, spec: RobotSpec, state: RobotState) -> np.ndarray:
@@ -204,12 +279,13 @@ def _nearest_free(free: np.ndarray, cell: tuple[int, int]) -> int:
     return int(cell[0] * free.shape[1] + cell[1])
 
 
-def _graph(clearance: np.ndarray, resolution: float, half_width: float, inflation: float):
-    """8-connected graph over the cells where the robot's half width fits, each step weighted by
-    its length and an inflation penalty near obstacles; and that mask."""
+def _graph(clearance: np.ndarray, resolution: float, needed: float, inflation: float):
+    """8-connected graph over the cells where the footprint's circles fit (the clearance the arcs
+    are held to: a wavefront through gaps the arcs cannot take leaves the robot in front of them),
+    each step weighted by its length and an inflation penalty near obstacles; and that mask."""
     ny, nx = clearance.shape
-    free = clearance > half_width
-    penalty = 1.0 + 3.0 * np.exp(-np.maximum(clearance - half_width, 0.0) / inflation)
+    free = clearance >= needed
+    penalty = 1.0 + 3.0 * np.exp(-np.maximum(clearance - needed, 0.0) / inflation)
     index = np.arange(ny * nx).reshape(ny, nx)
     src, dst, weight = [], [], []
     for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):

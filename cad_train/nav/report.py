@@ -92,9 +92,10 @@ def section(
         "A SCOUT-like UGV (0.9 x 0.7 m, at most 1.0 m/s) with a VLP-16 at 0.8 m, simulated "
         "every 0.1 s from its true pose; odometry with drift; a route that knows no obstacle (in the stair hall "
         "it runs over the stairwell, as a 2D map's would); static obstacles dropped on it, and in the dynamic "
-        "mode pedestrians crossing it and walking along it towards the robot (each stands and waits while the "
-        "robot is less than 1.6 m ahead of them). Each method's costmap reaches a DWA planner with a wavefront "
-        "on the costmap window after the method's real compute time here (docs/navigation.md). Cells are "
+        "mode pedestrians crossing it and walking along it towards the robot (each waits while the robot is in "
+        "their way, then steps aside). Each method's costmap reaches a trajectory-rollout planner with a wavefront "
+        "on the costmap window, which tracks moving blobs on the costmap and keeps clear of where they are going, "
+        "after the method's real compute time here (docs/navigation.md). Cells are "
         "`collisions of that kind / runs that failed`, as in the paper; success = within 0.5 m of the goal, "
         "no collision; speed is the mean over successful runs (m/s).",
         "",

@@ -110,7 +110,7 @@ class RoutePlannerNode:
             self.velocity = (math.hypot(pose[1] - self.last_pose[1], pose[2] - self.last_pose[2]) / dt, turn / dt)
         self.last_pose = pose
         state = RobotState(pose[1], pose[2], pose[3], *self.velocity)
-        plan = follower.plan(state, lambda points: points @ m[:2, :2].T + m[:2, 3], raster, pose[0], PERIOD)
+        plan = follower.plan(state, lambda points: points @ m[:2, :2].T + m[:2, 3], raster, pose[0])
         command = Twist()
         command.linear.x, command.angular.z = plan.v, plan.w
         self.cmd.publish(command)

@@ -22,21 +22,33 @@ OUTCOMES = ("success", "collision", "stuck", "timeout", "crashed")
 
 
 class Walkers:
-    """Pedestrians that yield as people do: one who has the robot less than `reach` ahead (within
-    60 degrees of their heading) stands and waits until it is not; the robot has to go round. Holding
-    is a shift of the walker's path phase, so their motion stays the path's."""
+    """Pedestrians that yield as people do: one who has the robot in their way (less than `reach`
+    ahead and less than `aside` to either side of their line) stands and waits until it is not;
+    after `patience` s of waiting they step aside, away from the robot, until it no longer is
+    (people walk round a robot that has stopped for them: waiting for ever would deadlock both).
+    Holding is a shift of the walker's path phase and stepping aside a shift of the whole path, so
+    their motion stays the path's."""
 
-    def __init__(self, world, reach: float = 1.6):
+    def __init__(self, world, reach: float = 1.6, aside: float = 1.0, patience: float = 2.0, step: float = 0.5):
         self.walkers = [o for o in world.objects if o.name == "pedestrian" and o.path is not None]
-        self.reach = reach
+        self.reach, self.aside, self.patience, self.sidestep = reach, aside, patience, step
+        self.waited = [0.0] * len(self.walkers)
 
     def step(self, robot_xy: np.ndarray, t: float, dt: float) -> None:
-        for o in self.walkers:
+        for k, o in enumerate(self.walkers):
             x, y, yaw = o.pose_at(t)
             rel = robot_xy - np.array([x, y])
-            distance = float(np.hypot(*rel))
-            if distance < self.reach and rel @ np.array([math.cos(yaw), math.sin(yaw)]) > 0.5 * distance:
-                o.path.phase -= o.path.speed * dt
+            heading = np.array([math.cos(yaw), math.sin(yaw)])
+            normal = np.array([-heading[1], heading[0]])
+            ahead, lateral = float(rel @ heading), float(rel @ normal)
+            if not (0.0 < ahead < self.reach and abs(lateral) < self.aside):
+                self.waited[k] = 0.0
+                continue
+            o.path.phase -= o.path.speed * dt
+            self.waited[k] += dt
+            if self.waited[k] > self.patience:
+                side = -1.0 if lateral > 0 else 1.0
+                o.path.waypoints = o.path.waypoints + side * self.sidestep * dt * normal
 
     def positions(self, t: float) -> np.ndarray:
         return np.array([o.pose_at(t)[:2] for o in self.walkers]).reshape(-1, 2)
