@@ -212,8 +212,9 @@ def test_the_motion_tracker_measures_a_walker_and_leaves_poles_and_dotted_walls_
         t = 0.1 * k
         walker = np.array([-3.0, 2.0]) + velocity * t
         raster = _raster_with([(*walker, 0.2), (2.0, -2.0, 0.1)], wall_y=4.0)
-        tracker.update(raster, rows, cols, t)
-        tracker.update(raster, rows, cols, t + 0.05)  # the same costmap again: no new measurement
+        centres = raster.centres(rows, cols)
+        tracker.update(raster, rows, cols, centres, t)
+        tracker.update(raster, rows, cols, centres, t + 0.05)  # the same costmap again: no new measurement
     moving = tracker.moving()
     assert len(moving.radii) == 1
     assert np.allclose(moving.velocities[0], velocity, atol=0.1)

@@ -58,13 +58,14 @@ class MotionTracker:
         self.tracks: list[Track] = []
         self._source = None  # the costmap last read (each output of a method is a new one)
 
-    def update(self, raster, rows: slice, cols: slice, t: float) -> None:
-        """Read the window (rows, cols) of a costmap (an OdomRaster) at time t; a costmap already
-        read is skipped (the planner runs every period, the method's output comes when it comes)."""
+    def update(self, raster, rows: slice, cols: slice, centres: np.ndarray, t: float) -> None:
+        """Read the window (rows, cols) of a costmap (an OdomRaster), whose cell centres the caller
+        has (raster.centres(rows, cols)), at time t; a costmap already read is skipped (the planner
+        runs every period, the method's output comes when it comes)."""
         if raster is self._source:
             return
         self._source = raster
-        blobs = _blobs(raster.lethal[rows, cols], raster.centres(rows, cols), raster.resolution, self.p)
+        blobs = _blobs(raster.lethal[rows, cols], centres, raster.resolution, self.p)
         self.tracks = self._associate(blobs, t)
 
     def _associate(self, blobs: list[tuple[np.ndarray, float]], t: float) -> list[Track]:

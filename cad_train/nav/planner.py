@@ -82,7 +82,8 @@ class RouteFollower:
         if np.linalg.norm(goal - here) < p.goal_tolerance:
             return Plan(0.0, 0.0, 0, goal)
         rows, cols = raster.window(state.x, state.y, p.window)
-        lethal = raster.lethal[rows, cols] & ~_inside(raster.centres(rows, cols), spec, state)
+        centres = raster.centres(rows, cols)
+        lethal = raster.lethal[rows, cols] & ~_inside(centres, spec, state)
         clearance = ndimage.distance_transform_edt(~lethal) * raster.resolution
         offsets, radius = spec.circles()
         needed = radius + p.margin
@@ -92,7 +93,7 @@ class RouteFollower:
         field = dijkstra(graph, indices=_nearest_free(free, _cell_of(local, raster, rows, cols))).reshape(free.shape)
         moving = None
         if p.track_motion:
-            self.motion.update(raster, rows, cols, t)
+            self.motion.update(raster, rows, cols, centres, t)
             moving = self.motion.moving()
             moving = moving if len(moving.radii) else None
         near = route[self.progress : self.progress + int(2 * p.window / 0.1)]  # the route in the window
@@ -140,8 +141,7 @@ class RouteFollower:
         def clearance_at(px, py, pyaw):
             """The least clearance of the footprint's circles at poses (any shape)."""
             out = np.full(np.shape(px), np.inf)
-            for off in offsets:
-                cx, cy = px + off * np.cos(pyaw), py + off * np.sin(pyaw)
+            for cx, cy in _circle_centres(px, py, pyaw, offsets):
                 out = np.minimum(out, _sample(clearance, raster, rows, cols, cx, cy, np.inf))
             return out
 
@@ -171,6 +171,7 @@ class RouteFollower:
         # turning towards the way on is worth something even where turning moves the robot nowhere.
         fx, fy = x[:, -1] + p.forward * np.cos(yaw[:, -1]), y[:, -1] + p.forward * np.sin(yaw[:, -1])
         front = _sample(field, raster, rows, cols, fx, fy, np.inf)
+        # (an end off the field stays inf; the guard only keeps inf - inf out of the arithmetic)
         end_cost = end_cost + p.align * np.where(np.isfinite(front), front - np.minimum(end_cost, 1e9), 3.0 * p.forward)
         tight = np.maximum(needed + p.safety - worst, 0.0) / p.safety
         # base_local_planner's path distance: off the route costs, up to a metre (beyond, the way
@@ -202,6 +203,12 @@ def _rollout(state: RobotState, spec: RobotSpec, vs: np.ndarray, ws: np.ndarray,
     return out[0], out[1], out[2], out[3]
 
 
+def _circle_centres(x, y, yaw, offsets):
+    """The centres (cx, cy) of the footprint's covering circles at poses of any shape, circle by circle."""
+    for off in offsets:
+        yield x + off * np.cos(yaw), y + off * np.sin(yaw)
+
+
 def _walker_gaps(moving: Moving, state, x, y, yaw, driving, tt, lag: float, offsets, reach: float):
     """Per trajectory (rows of x, y, yaw: (N, T) poses at times tt (T,) from now), over the poses
     where it is `driving`: the time of the first whose footprint circles come within `reach` plus
@@ -211,14 +218,12 @@ def _walker_gaps(moving: Moving, state, x, y, yaw, driving, tt, lag: float, offs
     standing is the fallback."""
     now = moving.at(np.array([lag]))[:, 0]  # (K, 2)
     near = np.full(len(now), np.inf)
-    for off in offsets:
-        cx, cy = state.x + off * math.cos(state.yaw), state.y + off * math.sin(state.yaw)
+    for cx, cy in _circle_centres(state.x, state.y, state.yaw, offsets):
         near = np.minimum(near, np.hypot(cx - now[:, 0], cy - now[:, 1]))
     ahead = moving.at(tt + lag)  # (K, T, 2)
     hit = np.zeros(x.shape, bool)
     gap = np.full(x.shape, np.inf)
-    for off in offsets:
-        cx, cy = x + off * np.cos(yaw), y + off * np.sin(yaw)
+    for cx, cy in _circle_centres(x, y, yaw, offsets):
         d = np.hypot(cx[None] - ahead[:, None, :, 0], cy[None] - ahead[:, None, :, 1])  # (K, N, T)
         beyond = d - (reach + moving.radii[:, None, None])
         hit |= np.any((beyond < 0) & (d < near[:, None, None]), axis=0)
