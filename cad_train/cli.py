@@ -106,6 +106,23 @@ def export(
 
 
 @app.command()
+def blend(
+    checkpoint: Annotated[Path, typer.Argument(help="A checkpoint of `cad-train fit --init MODEL`.")],
+    init: Annotated[Path, typer.Option(help="The model or checkpoint the fine-tune started from.")],
+    keep: Annotated[float, typer.Option(min=0.0, max=1.0, help="Share of the fine-tuned weights.")] = 0.7,
+    out: Annotated[Path, typer.Option(help="Checkpoint to write (then `cad-train export` it).")] = Path("blended.pt"),
+) -> None:
+    """Blend a fine-tune's weights with its init's (WiSE-FT): keep * fine-tuned + (1 - keep) * init."""
+    from cad_train.blend import blend_checkpoint
+
+    try:
+        path = blend_checkpoint(checkpoint, init, keep, out)
+    except (ValueError, FileNotFoundError) as error:
+        fail(error)
+    typer.echo(f"wrote {path} ({keep:g} of {checkpoint.name}, {1 - keep:g} of {init.name})")
+
+
+@app.command()
 def evaluate(
     checkpoint: Annotated[Path, typer.Argument(help="A checkpoint written by `cad-train fit`.")],
     data: Annotated[Path, typer.Option(help="Dataset root with a benchmark.yaml (cad-sim benchmark).")],

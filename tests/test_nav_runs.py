@@ -1,6 +1,7 @@
 """Closed-loop runs and cad-nav on a small seed set: outcomes that follow from the worlds' geometry
 and the methods' semantics, and clear refusals of runs that cannot start."""
 
+import hashlib
 import json
 
 import numpy as np
@@ -106,6 +107,9 @@ def test_cad_nav_table_writes_its_section_and_resumes(tmp_path):
     assert results.read_text().count("<!-- navigation:begin -->") == 1
     summary = json.loads(run_files[0].read_text())
     assert summary["outcome"] in ("success", "collision", "stuck", "timeout")
+    code, out = cad_nav(*args[:7], "--out", tmp_path / "runs", "--no-animate")  # no --results, no --figures
+    assert code == 0, out
+    assert (tmp_path / "runs" / "figures" / "corridor_static.png").is_file()  # beside the runs, not in docs/
 
 
 def test_the_oracle_goes_round_the_stairwell_its_route_crosses():
@@ -170,3 +174,36 @@ def test_a_run_recorded_with_another_lidar_keeps_its_mount_and_sensor(tmp_path):
         record_run("corridor", "static", 0, "truth", tmp_path, sensor="laser-eyes")
     assert drawn_mount("stairhall", "static", 3, "cad") == drawn_mount("stairhall", "static", 3, "cad")
     assert len({drawn_mount("stairhall", "static", k, "cad") for k in range(6)}) == 6
+
+
+def test_a_continued_table_reruns_cad_runs_driven_by_another_model_only(tmp_path, monkeypatch):
+    import cad_train.nav.table as table
+
+    driven = []
+
+    class Result:
+        trajectory = np.zeros((1, 4))
+
+        def __init__(self, method):
+            self.method = method
+
+        def summary(self):
+            return {"scenario": "corridor", "mode": "static", "seed": 0, "method": self.method}
+
+    monkeypatch.setattr(table, "make_perception", lambda method, model: method)
+    monkeypatch.setattr(table, "build_scenario", lambda *args: None)
+    monkeypatch.setattr(table, "run", lambda scenario, method: driven.append(method) or Result(method))
+    first, second = tmp_path / "a.pt", tmp_path / "b.pt"
+    first.write_bytes(b"one model")
+    second.write_bytes(b"another model")
+
+    def table_with(model):
+        driven.clear()
+        table.run_all(tmp_path / "nav", ["corridor"], ["cad", "height-band"], [0], model)
+        return sorted(driven)
+
+    assert table_with(first) == ["cad", "cad", "height-band", "height-band"]  # both modes
+    assert table_with(first) == []
+    assert table_with(second) == ["cad", "cad"]
+    summary = json.loads(table.run_file(tmp_path / "nav", "corridor", "static", "cad", 0).read_text())
+    assert summary["model_sha256"] == hashlib.sha256(b"another model").hexdigest()

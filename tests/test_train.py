@@ -315,3 +315,41 @@ def test_an_exported_model_gives_the_same_initial_weights_as_its_checkpoint(tmp_
     assert all(torch.equal(from_checkpoint[k], from_model[k]) for k in from_model)
     with pytest.raises(FileNotFoundError):
         initial_weights(tmp_path / "missing.pt", net)
+
+
+def test_a_blend_is_the_weighted_mean_of_the_fine_tune_and_its_init(trained, tmp_path):
+    from cad_train.blend import blend_checkpoint
+
+    out, _ = trained
+    tuned_path = out / "checkpoints" / "last.pt"
+    tuned = torch.load(tuned_path, weights_only=False)
+    init = dict(tuned, model={k: v + 1.0 if v.is_floating_point() else v + 7 for k, v in tuned["model"].items()})
+    torch.save(init, tmp_path / "init.pt")
+
+    blended = torch.load(
+        blend_checkpoint(tuned_path, tmp_path / "init.pt", 0.25, tmp_path / "b.pt"), weights_only=False
+    )
+    for name, weight in tuned["model"].items():
+        if weight.is_floating_point():  # 0.25 * w + 0.75 * (w + 1) = w + 0.75
+            assert torch.allclose(blended["model"][name], weight + 0.75, atol=1e-5), name
+        else:  # counters are the fine-tune's
+            assert torch.equal(blended["model"][name], weight), name
+    assert "optimizer" not in blended and blended["data"]["blend"] == {
+        "fine_tuned": "last.pt",
+        "init": "init.pt",
+        "keep": 0.25,
+    }
+    model = CADModel.load(export(tmp_path / "b.pt", tmp_path / "b_model.pt"))
+    depths, _ = model.infer([np.zeros((0, 4), np.float32)], [np.eye(4)], sensor_height=0.8)
+    assert np.all(np.isfinite(depths))
+
+    with pytest.raises(ValueError, match="keep must be within"):
+        blend_checkpoint(tuned_path, tmp_path / "init.pt", 1.5, tmp_path / "c.pt")
+    other = dict(tuned, model={k: v for k, v in list(tuned["model"].items())[1:]})
+    torch.save(other, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match="different parameters"):
+        blend_checkpoint(tuned_path, tmp_path / "other.pt", 0.5, tmp_path / "c.pt")
+    result = subprocess.run([*CLI, "blend", str(tuned_path), "--init", str(tmp_path / "none.pt")],
+                            capture_output=True, text=True)  # fmt: skip
+    assert result.returncode != 0 and "no checkpoint or model at" in result.stderr + result.stdout
+    assert not (tmp_path / "c.pt").exists()

@@ -97,7 +97,9 @@ def table(
     model: ModelOption = None,
     out: Annotated[Path, typer.Option(help="Run files (kept: a second call resumes).")] = Path("runs/nav"),
     results: Annotated[Path | None, typer.Option(help="Write the section into this results.md.")] = None,
-    figures: Annotated[Path, typer.Option(help="Folder for the top views.")] = Path("docs/figures/nav"),
+    figures: Annotated[
+        Path | None, typer.Option(help="Top views; default: figures/nav beside RESULTS, else OUT/figures.")
+    ] = None,
     animate: Annotated[bool, typer.Option(help="Also animate CAD's first dynamic sidewalk run.")] = True,
 ) -> None:
     """Every run of the table (resuming from OUT), then the table, the paper's beside it, the plots."""
@@ -119,6 +121,8 @@ def table(
             make_perception(m, model)  # a missing model stops here, before any run
     except (ValueError, FileNotFoundError) as error:
         fail(error)
+    if figures is None:  # an experiment's table never overwrites the committed figures
+        figures = results.parent / "figures" / "nav" if results is not None else out / "figures"
     start = time.perf_counter()
     total = len(seed_list) * len(scenario_list) * 2 * len(method_list)
     bar = progress(range(total), "cad-nav table", total=total)
@@ -141,7 +145,8 @@ def table(
         terrain = Terrain.of(built.world, built.vehicle, around=built.route)
         animation = write_animation(result, terrain, built.route, figures / "sidewalk_dynamic_cad.gif", every=3)
     if results is not None:
-        command = (f"cad-nav table --seeds {seeds} --scenarios {scenarios} --methods {methods} "
+        chosen = f"--model {model} " if model else ""
+        command = (f"cad-nav table --seeds {seeds} --scenarios {scenarios} --methods {methods} {chosen}"
                    f"--out {out} --results {results} --figures {figures}")  # fmt: skip
         text = section(summaries, scenario_list, method_list, seed_list, command, paths, results.parent, animation,
                        (ran, minutes))  # fmt: skip

@@ -7,16 +7,21 @@ crashed). The markdown puts the paper's figures (real SCOUT, VLP-16, TEB) beside
 
 from __future__ import annotations
 
+import hashlib
 import json
+import logging
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from cad_layer.model import SHIPPED_MODEL
 from cad_train.nav.contact import KINDS
 from cad_train.nav.loop import OUTCOMES, run
 from cad_train.nav.perception import LABELS, make_perception
 from cad_train.nav.scenarios import MODES, build_scenario
+
+log = logging.getLogger(__name__)
 
 # The paper's Table (real-world navigation): success static/dynamic, collisions ped / neg / other as
 # "collisions / failed runs" static and dynamic, average speed static/dynamic. '-' where not given.
@@ -48,6 +53,25 @@ def run_file(out: Path, scenario: str, mode: str, method: str, seed: int) -> Pat
     return out / "runs" / f"{scenario}_{mode}_{method}_{seed}.json"
 
 
+def model_identity(method: str, model: Path | None) -> str | None:
+    """The sha256 of the model file a CAD method drives with (None for the model-free methods), so
+    that a table continued with another model reruns its CAD runs instead of reusing them."""
+    if method not in ("cad", "cad-grid"):
+        return None
+    path = Path(model) if model else SHIPPED_MODEL
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+
+
+def _reusable(path: Path, identity: str | None) -> dict | None:
+    if not path.is_file():
+        return None
+    summary = json.loads(path.read_text())
+    if summary.get("model_sha256") != identity:
+        log.info("%s was driven by another model; running it again", path.name)
+        return None
+    return summary
+
+
 def run_all(
     out: Path,
     scenarios: list[str],
@@ -56,23 +80,23 @@ def run_all(
     model: Path | None = None,
     on_run: Callable[[dict], None] | None = None,
 ) -> tuple[list[dict], dict]:
-    """Every run (skipping those already on disk); returns the summaries and, per scenario and
-    mode, the results this invocation ran."""
+    """Every run (skipping those already on disk, CAD runs only where the same model drove them);
+    returns the summaries and, per scenario and mode, the results this invocation ran."""
     summaries, fresh = [], {}
     perceptions = {}
+    identities = {method: model_identity(method, model) for method in methods}
     for scenario in scenarios:
         for mode in MODES:
             for seed in seeds:
                 for method in methods:
                     path = run_file(out, scenario, mode, method, seed)
-                    if path.is_file():
-                        summary = json.loads(path.read_text())
-                    else:
+                    summary = _reusable(path, identities[method])
+                    if summary is None:
                         if method not in perceptions or method == "stvl":  # the voxel map is per run
                             perceptions[method] = make_perception(method, model)
                         # A fresh world per run: the walkers' phases, which yielding shifts, start equal.
                         result = run(build_scenario(scenario, mode, seed), perceptions[method])
-                        summary = result.summary()
+                        summary = result.summary() | {"model_sha256": identities[method]}
                         path.parent.mkdir(parents=True, exist_ok=True)
                         path.write_text(json.dumps(summary, indent=1))
                         np.save(path.with_suffix(".npy"), result.trajectory)
