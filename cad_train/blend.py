@@ -10,13 +10,10 @@ real streets as the shipped model does.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-import torch
-
 from cad_train.export import load_checkpoint
-from cad_train.train import initial_weights
+from cad_train.train import initial_weights, write_checkpoint
 
 
 def blend_weights(fine_tuned: dict, init: dict, keep: float) -> dict:
@@ -52,7 +49,5 @@ def blend_checkpoint(checkpoint: Path, init: Path, keep: float, out: Path) -> Pa
     }
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(out.name + ".partial")
-    torch.save(blended, partial)
-    os.replace(partial, out)  # a crash never leaves a half-written checkpoint under the real name
+    write_checkpoint(blended, out)
     return out

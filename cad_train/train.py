@@ -174,9 +174,14 @@ def _init_distributed(device_name: str) -> tuple[int, int, torch.device]:
     return rank, world, device
 
 
-def save_checkpoint(path: Path, run: Run, epoch: int, best: float, data_summary: dict) -> None:
+def write_checkpoint(state: dict, path: Path) -> None:
     tmp = path.with_suffix(".tmp")
-    torch.save(
+    torch.save(state, tmp)
+    tmp.replace(path)  # never a half-written checkpoint
+
+
+def save_checkpoint(path: Path, run: Run, epoch: int, best: float, data_summary: dict) -> None:
+    write_checkpoint(
         {
             "model": run.net.state_dict(),
             "optimizer": run.optimizer.state_dict(),
@@ -187,9 +192,8 @@ def save_checkpoint(path: Path, run: Run, epoch: int, best: float, data_summary:
             "data": data_summary,
             "version": __version__,
         },
-        tmp,
+        path,
     )
-    tmp.replace(path)  # never a half-written checkpoint
 
 
 def fit(

@@ -88,11 +88,18 @@ class TruthPerception:
         return obstacle_layer(raster, self.truth()[0], pose, self.radius)
 
 
+MODEL_METHODS = ("cad", "cad-grid")  # the methods a CAD model file drives
+
+
+def model_path(model: Path | None) -> Path:
+    return Path(model) if model else SHIPPED_MODEL
+
+
 def make_perception(spec: str, model: Path | None = None):
     """`cad` and `cad-grid` (the shipped model, or `model`, through the node's two outputs),
     `height-band`, `stvl`, `ground-fit`, `truth` (the oracle)."""
-    if spec in ("cad", "cad-grid"):
-        path = Path(model) if model else SHIPPED_MODEL
+    if spec in MODEL_METHODS:
+        path = model_path(model)
         if not path.is_file():
             raise FileNotFoundError(f"no CAD model at {path}")
         layer = cad_grid if spec == "cad-grid" else obstacle_layer

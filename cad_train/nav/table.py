@@ -15,10 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cad_layer.model import SHIPPED_MODEL
 from cad_train.nav.contact import KINDS
 from cad_train.nav.loop import OUTCOMES, run
-from cad_train.nav.perception import LABELS, make_perception
+from cad_train.nav.perception import LABELS, MODEL_METHODS, make_perception, model_path
 from cad_train.nav.scenarios import MODES, build_scenario
 
 log = logging.getLogger(__name__)
@@ -56,9 +55,9 @@ def run_file(out: Path, scenario: str, mode: str, method: str, seed: int) -> Pat
 def model_identity(method: str, model: Path | None) -> str | None:
     """The sha256 of the model file a CAD method drives with (None for the model-free methods), so
     that a table continued with another model reruns its CAD runs instead of reusing them."""
-    if method not in ("cad", "cad-grid"):
+    if method not in MODEL_METHODS:
         return None
-    path = Path(model) if model else SHIPPED_MODEL
+    path = model_path(model)
     return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
 
 
