@@ -13,6 +13,7 @@ from cad_train.nav.costmap import OdomRaster, cad_grid, obstacle_layer
 from cad_train.nav.motion import MotionTracker
 from cad_train.nav.planner import PlannerParams, RouteFollower, _inside
 from cad_train.nav.robot import Odometry, RobotSpec, RobotState, step
+from cad_train.nav.scenarios import PASSAGE
 from cad_train.nav.terrain import OBJECT, STEP, VOID, Terrain
 from cad_train.nav.voxels import VoxelLayer, VoxelParams
 from cad_train.nav.world_sim import Walkers
@@ -105,13 +106,14 @@ def test_wheels_over_a_drop_or_up_a_step_collide_and_a_ramp_does_not():
     assert wheel_contact(void, before, after, UGV).kind == NEGATIVE
 
 
-def _hall(gap: bool) -> World:
-    """A 20 m hall split by a wall across x = 0, with or without a 2 m gap at y = -1..1."""
+def _hall(gap: bool, width: float = 2.0) -> World:
+    """A 20 m hall split by a wall across x = 0, with or without a gap of `width` m around y = 0."""
     world = World("hall", Ground.flat(-10, -10, 10, 10, material="floor"), Path(np.array([[-5, 0], [5, 0]]), 1.0))
     rng = np.random.default_rng(0)
     if gap:
-        for y in (-5.75, 5.75):
-            world.add(ob.wall_box(0.1, 4.75, 2.0), rng, 0.0, y)
+        length = 5.75 - width / 2
+        for side in (-1, 1):
+            world.add(ob.wall_box(0.1, length, 2.0), rng, 0.0, side * (width / 2 + length))
     else:
         world.add(ob.wall_box(0.1, 10.5, 2.0), rng, 0.0, 0.0)
     return world
@@ -124,6 +126,14 @@ def test_the_terrain_raster_knows_walls_steps_and_voids_and_what_is_reachable():
     assert t_closed.kind[t_closed.cell(np.array([0.0, 0.0]))] == OBJECT
     assert not t_closed.reachable(route[0], route[1])
     assert Terrain.of(opened, UGV, around=route).reachable(route[0], route[1])
+    # a 1.0 m gap fits the 0.7 m footprint, not the planner's circles, margin and a cell (1.06 m)
+    narrow = Terrain.of(_hall(gap=True, width=1.0), UGV, around=route)
+    assert narrow.reachable(route[0], route[1])
+    assert not narrow.reachable(route[0], route[1], passage=PASSAGE)
+    assert Terrain.of(_hall(gap=True, width=1.3), UGV, around=route).reachable(route[0], route[1], passage=PASSAGE)
+    # the stricter room is not asked for within `ends` of the start: a run may start in a tight spot
+    assert narrow.reachable(np.array([-0.5, 0.0]), route[1], passage=PASSAGE, ends=1.0)
+    assert not narrow.reachable(np.array([-1.5, 0.0]), route[1], passage=PASSAGE, ends=1.0)
     world = World("pit", _stepped_ground(0.3), Path(route, 1.0))
     world.ground.void(3.0, -5, 5, 5)
     terrain = Terrain.of(world, UGV, around=route)

@@ -15,6 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cad_layer.profiles import UGV, VehicleProfile
+from cad_train.nav.costmap import RESOLUTION
+from cad_train.nav.planner import PlannerParams
+from cad_train.nav.robot import RobotSpec
 from cad_train.nav.terrain import Terrain
 from cad_train.sim import objects as ob
 from cad_train.sim.objects import Path
@@ -23,6 +26,10 @@ from cad_train.sim.world import World
 
 MODES = ("static", "dynamic")
 ATTEMPTS = 20  # sub-seeds tried for a reachable goal
+# The room the planner needs in a gap: its footprint circles, its margin and one costmap cell (a
+# gap's edges fall anywhere in a cell). A 1.0 m gap between objects fits the 0.7 m robot but not
+# the planner, whose oracle then stood in front of it (corridor seed 9).
+PASSAGE = RobotSpec().circles()[1] + PlannerParams().margin + RESOLUTION
 
 
 @dataclass
@@ -158,7 +165,7 @@ def build_scenario(name: str, mode: str, seed: int, speed: float = 1.0) -> NavSc
         length = float(np.linalg.norm(np.diff(layout.route, axis=0), axis=1).sum())
         _add_obstacles(world, layout, rng, length)
         terrain = Terrain.of(world, UGV, around=layout.route)
-        if not terrain.reachable(layout.route[0], layout.route[-1]):
+        if not terrain.reachable(layout.route[0], layout.route[-1], passage=PASSAGE):
             continue
         if mode == "dynamic":
             _add_pedestrians(world, layout.route, rng, length)

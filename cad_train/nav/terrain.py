@@ -72,9 +72,20 @@ class Terrain:
             raise ValueError(f"({xy[0]:.1f}, {xy[1]:.1f}) lies outside the terrain raster")
         return row, col
 
-    def reachable(self, start: np.ndarray, goal: np.ndarray) -> bool:
-        """Whether the footprint's centre can move from start to goal keeping its clearance."""
+    def reachable(self, start: np.ndarray, goal: np.ndarray, passage: float | None = None, ends: float = 1.0) -> bool:
+        """Whether the footprint's centre can move from start to goal keeping its clearance, and
+        `passage` (m, centre to the nearest blocked cell) where it is more than `ends` from both:
+        a planner needs more room in a gap than the footprint itself, but a start or goal beside an
+        obstacle is still a fair run."""
         room = self.clearance >= self.clearance_needed
+        if passage is not None:
+            ny, nx = self.clearance.shape
+            ys, xs = np.mgrid[0:ny, 0:nx]
+            centres = np.stack([self.x0 + (xs + 0.5) * self.resolution, self.y0 + (ys + 0.5) * self.resolution], -1)
+            near_end = np.zeros(room.shape, bool)
+            for end in (start, goal):
+                near_end |= np.linalg.norm(centres - end, axis=-1) <= ends
+            room &= near_end | (self.clearance >= passage)
         a, b = self.cell(start), self.cell(goal)
         if not (room[a] and room[b]):
             return False
