@@ -6,6 +6,8 @@ in metres, raw, as the public CAD labelling tools write them (``<frame>.data``).
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -15,11 +17,44 @@ CATEGORY_NAMES = ("free", "thin", "dynamic", "negative", "other")
 FREE, THIN, DYNAMIC, NEGATIVE, OTHER = range(len(CATEGORY_NAMES))
 
 
+def write_atomic(path: str | Path, data: bytes) -> None:
+    """Writes a file whole or not at all: a temporary file beside it, flushed to disk, then renamed
+    over it. A full disk or a crash leaves the old file (or none), never a half-written one."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
 def write_depths(path: str | Path, depths: np.ndarray) -> None:
     depths = np.asarray(depths, dtype=np.float64)
     if depths.ndim != 1 or not np.isfinite(depths).all() or (depths < 0).any():
         raise ValueError("depths must be a 1-D array of finite, non-negative metres")
-    Path(path).write_bytes(depths.astype("<f8").tobytes())
+    write_atomic(path, depths.astype("<f8").tobytes())
+
+
+def write_categories(path: str | Path, categories: np.ndarray) -> None:
+    """The category sidecar (``<frame>.category``): one uint8 code per direction (CATEGORY_NAMES)."""
+    categories = np.asarray(categories)
+    if categories.ndim != 1 or categories.size and (categories.min() < 0 or categories.max() >= len(CATEGORY_NAMES)):
+        raise ValueError(f"categories must be a 1-D array of codes 0..{len(CATEGORY_NAMES) - 1}")
+    write_atomic(path, categories.astype(np.uint8).tobytes())
+
+
+def read_categories(path: str | Path, num_directions: int | None = None) -> np.ndarray:
+    codes = np.frombuffer(Path(path).read_bytes(), dtype=np.uint8).copy()
+    if num_directions is not None and len(codes) != num_directions:
+        raise ValueError(f"{path}: holds {len(codes)} categories, expected {num_directions}")
+    if codes.size and codes.max() >= len(CATEGORY_NAMES):
+        raise ValueError(f"{path}: category codes must be 0..{len(CATEGORY_NAMES) - 1}")
+    return codes
 
 
 def read_depths(path: str | Path, num_directions: int | None = None) -> np.ndarray:

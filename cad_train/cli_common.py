@@ -21,6 +21,17 @@ def version_option(program: str):
     return Annotated[bool, typer.Option("--version", callback=show, is_eager=True, help="Print the version and exit.")]
 
 
+def parse_ego_box(text: str | None) -> tuple[float, ...] | None:
+    """--ego-box front,back,left,right (m around the LiDAR); cad_layer.ground.crop_ego_body checks
+    the values where it crops."""
+    if not text:
+        return None
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--ego-box: give front,back,left,right in metres, got {text!r}") from None
+
+
 def fail(error: Exception) -> None:
     """Print the error (one line per pydantic problem) and exit with status 2."""
     if isinstance(error, ValidationError):

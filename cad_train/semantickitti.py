@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from cad_layer import GridSpec
-from cad_layer.labels import DYNAMIC, FREE, OTHER, THIN, write_depths
+from cad_layer.labels import DYNAMIC, FREE, OTHER, THIN, write_categories, write_depths
 from cad_layer.profiles import VehicleProfile
 
 DRIVABLE = (40, 44, 49, 60)
@@ -113,6 +113,6 @@ def label_sequence(sequence: Path, grid: GridSpec, vehicle: VehicleProfile, wind
             np.concatenate(clouds), np.concatenate(classes), np.concatenate(moving), grid, vehicle
         )
         write_depths(sequence / "cad" / f"{scan_path.stem}.data", depths)
-        categories.tofile(sequence / "cad" / f"{scan_path.stem}.category")
+        write_categories(sequence / "cad" / f"{scan_path.stem}.category", categories)
         written += 1
     return written

@@ -25,6 +25,9 @@ MOUNT_ACCURACY = 0.55  # measured 0.58-0.92 over these mounts (docs/real_sensors
 # measured 42.7% (the model before the navigation fine-tune: 51.0%); the 90% is out of reach
 # for geometric labels (docs/real_sensors.md)
 KITTI_ACCURACY = 0.40
+# on the three OS1-128 street frames labelled with cad-label (docs/labelling.md): measured 77.4%
+LABELLED_REAL = REAL / "ouster_os1_128_street"
+REAL_ACCURACY = 0.72
 
 
 @pytest.fixture(scope="module")
@@ -92,6 +95,17 @@ def test_shipped_model_on_the_labelled_real_kitti_scan(model):
     depths, _ = model.infer(scan.frames, scan.poses, model_frame=scan.model_frame)
     truth, _ = resample_directions(scan.labels, model.grid.num_directions)
     assert (np.abs(depths - np.minimum(truth, 15.0)) <= 0.5).mean() >= KITTI_ACCURACY
+
+
+def test_shipped_model_on_the_real_frames_labelled_with_cad_label():
+    from cad_train.data.kitti import find_sequences
+    from cad_train.evaluation.methods import CADMethod
+    from cad_train.evaluation.runner import evaluate
+
+    (sequence,) = find_sequences(LABELLED_REAL)
+    assert all(sequence.has_label(i) for i in range(len(sequence)))
+    result = evaluate(CADMethod(SHIPPED), [(sequence, list(range(len(sequence))))])
+    assert result.scores["frames"] == 3 and result.scores["total_accuracy"] >= REAL_ACCURACY
 
 
 def test_shipped_model_keeps_a_stairwell_inside_the_vlp16s_blind_ring(model):

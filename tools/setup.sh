@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One-command setup on Debian 12 (bookworm) or 13 (trixie); safe to re-run.
-#   1. Debian packages: ROS 1 (ros_comm), PCL, Eigen, a C++ toolchain  (skipped when present)
+#   1. Debian packages: ROS 1 (ros_comm), PCL, Eigen, a C++ toolchain, chromium for the label app's
+#      test  (skipped when present)
 #   2. build/venv from /usr/bin/python3 with system site packages, so rospy and torch live together
 #   3. torch==2.13.0, the build tools and this project (editable, with its native module)
 set -euo pipefail
@@ -12,6 +13,7 @@ APT_PACKAGES=(
   python3-geometry-msgs python3-visualization-msgs python3-diagnostic-msgs python3-roslaunch python3-rostest
   libsensor-msgs-dev libnav-msgs-dev libpcl-dev libeigen3-dev
   python3-venv python3-dev cmake make g++ git
+  chromium chromium-driver  # cad-label's browser test (tests/test_label_browser.py)
 )
 
 say() { printf '\033[1m[setup]\033[0m %s\n' "$*"; }

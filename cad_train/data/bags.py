@@ -18,7 +18,7 @@ from rosbags.rosbag1 import Reader
 
 from cad_layer import pointcloud2_to_array
 from cad_layer.ground import mount_of
-from cad_layer.labels import write_depths
+from cad_layer.labels import write_categories, write_depths
 from cad_layer.transforms import transform_to_matrix
 from cad_train.sim.bag import typestore
 
@@ -91,7 +91,8 @@ def bag_to_sequence(
             raise ValueError(f"{bag}: several PointCloud2 topics {sorted({c.topic for c in clouds})}; pick one")
         truths = _truth_scans(reader, store, truth_topic, bag) if truth_topic else {}
         tfs = [c for c in reader.connections if c.topic in ("/tf", "/tf_static")]
-        for connection, _, raw in reader.messages(connections=tfs):
+        # rosbags reads every message for an empty connection list, so a bag without tf skips this
+        for connection, _, raw in reader.messages(connections=tfs) if tfs else ():
             tree.add(store.deserialize_ros1(raw, connection.msgtype), connection.topic == "/tf_static")
         (out / "velodyne").mkdir(parents=True, exist_ok=True)
         poses, stamps, skipped, mount = [], [], 0, None
@@ -150,7 +151,7 @@ def _truth_scans(reader, store, topic: str, bag: Path) -> dict[int, tuple[np.nda
 def _write_truth(folder: Path, name: str, depths: np.ndarray, categories: np.ndarray) -> None:
     folder.mkdir(exist_ok=True)
     write_depths(folder / f"{name}.data", depths)
-    categories.tofile(folder / f"{name}.category")
+    write_categories(folder / f"{name}.category", categories)
 
 
 def read_messages(bag: str | Path, topic: str) -> list:

@@ -11,7 +11,7 @@ import numpy as np
 import yaml
 
 from cad_layer.ground import check_sensor_height, ground_transform
-from cad_layer.labels import read_depths
+from cad_layer.labels import read_categories, read_depths
 
 # Beside poses.txt in a KITTI-layout sequence: `sensor_height: 1.73` (m of the LiDAR above the
 # ground), optionally `roll_deg` and `pitch_deg` of the mount.
@@ -76,7 +76,8 @@ def resolve_mount(sources: dict[str, dict], override: float | None, where: Path)
 
 @dataclass(frozen=True)
 class Sequence:
-    """One sequence folder: sequences/<name>/ with velodyne/, poses.txt and optionally cad/.
+    """One sequence folder: sequences/<name>/ with velodyne/ (or the scans in it), poses.txt (optional
+    for a single scan) and optionally cad/.
 
     `sensor_height` (m) overrides the height the sequence's metadata gives (cad-eval --sensor-height)."""
 
@@ -89,13 +90,17 @@ class Sequence:
 
     @cached_property
     def scans(self) -> list[Path]:
-        scans = sorted((self.path / "velodyne").glob("*.bin"))
+        """velodyne/*.bin, or *.bin in the folder itself (a flat folder of real scans, tests/data/real)."""
+        folder = self.path / "velodyne" if (self.path / "velodyne").is_dir() else self.path
+        scans = sorted(folder.glob("*.bin"))
         if not scans:
             raise FileNotFoundError(f"{self.path}: no velodyne/*.bin scans")
         return scans
 
     @cached_property
     def poses(self) -> np.ndarray:
+        if len(self.scans) == 1 and not (self.path / "poses.txt").exists():
+            return np.eye(4)[None]  # one scan needs no poses: it has no history
         poses = read_poses(self.path)
         if len(poses) != len(self.scans):
             raise ValueError(f"{self.path}: {len(self.scans)} scans but {len(poses)} poses")
@@ -146,7 +151,7 @@ class Sequence:
 
     def categories(self, index: int) -> np.ndarray | None:
         path = self.path / "cad" / f"{self.scans[index].stem}.category"
-        return np.fromfile(path, dtype=np.uint8) if path.exists() else None
+        return read_categories(path) if path.exists() else None
 
 
 def find_sequences(root: str | Path, sensor_height: float | None = None) -> list[Sequence]:
@@ -154,7 +159,7 @@ def find_sequences(root: str | Path, sensor_height: float | None = None) -> list
     root = Path(root)
     if sensor_height is not None:
         check_sensor_height(sensor_height, "--sensor-height")
-    if (root / "velodyne").is_dir():
+    if (root / "velodyne").is_dir() or any(root.glob("*.bin")):
         return [Sequence(root, sensor_height)]
     folders = sorted(p for p in (root / "sequences").glob("*") if (p / "velodyne").is_dir())
     if not folders:

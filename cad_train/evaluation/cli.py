@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 from pydantic import ValidationError
 
-from cad_train.cli_common import fail, version_option
+from cad_train.cli_common import fail, parse_ego_box, version_option
 
 VersionOption = version_option("cad-eval")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
@@ -120,7 +120,7 @@ def real(
     from cad_train.evaluation.session import run_real
 
     try:
-        box = tuple(float(v) for v in ego_box.split(",")) if ego_box else None
+        box = parse_ego_box(ego_box)
         run_real(scans, method, sensor_height, plots, json_out, baseline_params, box)
     except (ValidationError, ValueError, FileNotFoundError) as error:
         fail(error)

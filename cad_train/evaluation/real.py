@@ -2,8 +2,9 @@
 
 A scan is a KITTI-style `.bin` (float32 x y z intensity, sensor frame). Its folder may hold
 `sensor.yaml` (sensor_height, optional roll_deg / pitch_deg) and `poses.txt` (history frames, KITTI
-format, lidar of frame 0 -> lidar of frame i). A SemanticKITTI `.label` beside the scan gives CAD
-labels (the car profile's road-border semantics, cad_train.semantickitti) and so an accuracy.
+format, lidar of frame 0 -> lidar of frame i). CAD labels drawn with cad-label (`cad/<scan>.data`),
+or a SemanticKITTI `.label` beside the scan (the car profile's road-border semantics,
+cad_train.semantickitti), give an accuracy.
 Reported per scan: the share of directions blocked within 2 m (on an open street a robot must be
 free to move) and, with labels, the accuracy; a top view with every method's border.
 """
@@ -17,6 +18,7 @@ import numpy as np
 
 from cad_layer import GridSpec
 from cad_layer.ground import crop_ego_body, ground_transform
+from cad_layer.labels import read_depths
 from cad_layer.outputs import ray_angles
 from cad_layer.profiles import CAR
 from cad_train.data.kitti import SENSOR_FILE, read_mount_file, read_poses, resample_directions, resolve_mount
@@ -57,7 +59,10 @@ def read_scan(path: Path, num_history: int = 4, sensor_height: float | None = No
         poses = [all_poses[i] for i in history]
     labels = None
     label_path = path.with_suffix(".label")
-    if label_path.exists():
+    cad_label = path.parent / "cad" / f"{path.stem}.data"
+    if cad_label.exists():  # drawn with cad-label (tests/data/real/ouster_os1_128_street)
+        labels = read_depths(cad_label, GridSpec().num_directions)
+    elif label_path.exists():
         classes = (np.fromfile(label_path, "<u4") & 0xFFFF).astype(np.int64)
         if len(classes) != len(frames[0]):
             raise ValueError(f"{label_path}: {len(classes)} labels for {len(frames[0])} points")

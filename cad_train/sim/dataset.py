@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cad_layer.labels import write_depths
+from cad_layer.labels import write_categories, write_depths
 
 CALIB = (
     "".join(f"P{k}: 7.0e+02 0 6.0e+02 0 0 7.0e+02 1.8e+02 0 0 0 1 0\n" for k in range(4))
@@ -50,7 +50,7 @@ class SequenceWriter:
         points.astype("<f4").tofile(self.dir / "velodyne" / f"{name}.bin")
         label.astype("<u4").tofile(self.dir / "labels" / f"{name}.label")
         object_id.astype("<u4").tofile(self.dir / "cad" / f"{name}.object")
-        category.astype(np.uint8).tofile(self.dir / "cad" / f"{name}.category")
+        write_categories(self.dir / "cad" / f"{name}.category", category)
         write_depths(self.dir / "cad" / f"{name}.data", depths)
         self.poses.append(pose)
         self.times.append(t)
