@@ -58,6 +58,9 @@ def fit(
     max_samples: Annotated[int | None, typer.Option(help="Cap training samples (quick runs).")] = None,
     workers: Annotated[int | None, typer.Option(help="DataLoader worker processes.")] = None,
     labeled_only: Annotated[bool, typer.Option(help="Leave out the data's unlabelled sequences.")] = False,
+    rest_unlabeled: Annotated[
+        bool, typer.Option(help="With --labeled-fraction/--labeled-frames: the other frames train unlabelled.")
+    ] = False,
 ) -> None:
     """Train CADNet (supervised, or semi-supervised with --unlabeled). Under torchrun: DDP."""
     from cad_train.config import CADConfig
@@ -81,7 +84,14 @@ def fit(
         keys = set(labeled_frames.read_text().split()) if labeled_frames else None
         folders = _unlabeled_folders(unlabeled, out / "cache")
         train_refs, val_refs = select(
-            data, folders, cfg.train.labeled_fraction, keys, cfg.train.frame_stride, cfg.train.seed, not labeled_only
+            data,
+            folders,
+            cfg.train.labeled_fraction,
+            keys,
+            cfg.train.frame_stride,
+            cfg.train.seed,
+            not labeled_only,
+            rest_unlabeled,
         )
         summary = {"data": [str(p) for p in data], "unlabeled": [str(p) for p in unlabeled]}
         best = run_fit(cfg, train_refs, val_refs, out, device, resume, summary, init)

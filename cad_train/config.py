@@ -85,6 +85,18 @@ class LossConfig(Strict):
     mu_2: float = 100.0
     unlabeled_weight: float = Field(0.5, ge=0, description="lambda")
     entropy_group: int = Field(8, ge=1, description="b: radial bins summed for the entropy term")
+    # The default is the mode that helped where both were measured (docs/training.md, adaptation
+    # study); the paper's presets (paper.yaml, cpu.yaml) name the paper's.
+    unlabeled_mode: Literal["entropy", "teacher"] = Field(
+        "teacher",
+        description="what unlabelled samples train: the paper's entropy and variance terms, or the border a "
+        "mean teacher (an average of the model's own weights) gives with confidence >= teacher_threshold",
+    )
+    teacher_decay: float = Field(0.99, ge=0.0, lt=1.0, description="the teacher's weights move this slowly per step")
+    teacher_threshold: float = Field(0.7, gt=0.0, lt=1.0, description="directions the teacher is surer of train")
+    teacher_start: int = Field(
+        1, ge=0, description="epochs of labels alone before the teacher teaches (it follows the model meanwhile)"
+    )
 
 
 class TrainConfig(Strict):
@@ -95,6 +107,19 @@ class TrainConfig(Strict):
     workers: int = Field(2, ge=0)
     seed: int = 0
     labeled_fraction: float = Field(1.0, gt=0, le=1)
+    labeled_share: float | None = Field(
+        None,
+        gt=0.0,
+        lt=1.0,
+        description="share of labelled samples in every batch, drawn with replacement (a few labelled frames among "
+        "many unlabelled ones are not diluted); None: the data's own mix",
+    )
+    samples_per_epoch: int | None = Field(
+        None,
+        ge=1,
+        description="draw this many samples per epoch, with replacement (a few labelled frames then "
+        "train as many steps as many frames would); None: each sample once",
+    )
     max_samples_per_epoch: int | None = Field(None, ge=1, description="caps an epoch (quick runs)")
     frame_stride: int = Field(1, ge=1, description="use every n-th frame as a sample")
     augment: bool = Field(

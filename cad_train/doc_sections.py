@@ -1,7 +1,7 @@
 """Sections of docs/results.md that one command each writes, between two HTML comment markers.
 
 `cad-eval report` rewrites the rest of the file and keeps every marked section; `cad-eval
-report-real` and `cad-nav table` replace only their own.
+report-real`, `cad-nav table` and tools/semi_adaptation.py replace only their own.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-SECTIONS = ("real-sensors", "navigation")  # in the order a fresh document gets them
+SECTIONS = ("real-sensors", "navigation", "adaptation")  # in the order a fresh document gets them
 
 
 def markers(name: str) -> tuple[str, str]:

@@ -1,7 +1,8 @@
 """The paper's losses (Methods, Semi-supervised Training), on probabilities psi (B, N_phi, N_r).
 
 Supervised: CADLoss = alpha * DisMSE + w_ce(t) * CE. Unsupervised: L_reg (entropy over groups of
-b bins) + w_var(t) * beta * L_var. Total: mean L_l over labelled + lambda * mean L_u over
+b bins) + w_var(t) * beta * L_var, or (teacher mode, not the paper's) cross-entropy against a mean
+teacher's confident borders. Total: mean L_l over labelled + lambda * mean L_u over
 unlabelled samples. Each term is averaged over directions (the paper's 1/N_phi) and summed over
 radial bins; indices d are 0-based here, which changes nothing (the terms depend on d - l).
 """
@@ -71,6 +72,16 @@ def unsupervised_loss(logits: torch.Tensor, epoch: float, cfg: LossConfig) -> to
     ) * cfg.beta * radial_variance(psi)
 
 
+def pseudo_label_loss(logits: torch.Tensor, teacher_logits: torch.Tensor, threshold: float) -> torch.Tensor:
+    """Per sample (B,): mean_j [c_j >= threshold] (-log psi_{j, t_j}), t_j and c_j the teacher's most
+    likely bin and its probability: the directions the teacher is sure of train like labels, the
+    others not at all (their share of N_phi is the weight of what is learnt)."""
+    teacher = torch.softmax(teacher_logits.detach(), dim=-1)
+    confidence, target = teacher.max(dim=-1)
+    ce = -torch.log_softmax(logits, dim=-1).gather(-1, target.unsqueeze(-1)).squeeze(-1)
+    return (ce * (confidence >= threshold)).mean(-1)
+
+
 def supervised_loss(
     output: torch.Tensor, labels: torch.Tensor, epoch: float, cfg: LossConfig, head: str
 ) -> torch.Tensor:
@@ -85,13 +96,29 @@ def supervised_loss(
 
 
 def semi_supervised_loss(
-    output: torch.Tensor, labels: torch.Tensor, labeled: torch.Tensor, epoch: float, cfg: LossConfig, head: str
+    output: torch.Tensor,
+    labels: torch.Tensor,
+    labeled: torch.Tensor,
+    epoch: float,
+    cfg: LossConfig,
+    head: str,
+    teacher_output: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """mean L_l over labelled samples + lambda * mean L_u over unlabelled ones (B in one batch)."""
-    total = output.new_zeros(())
+    """mean L_l over labelled samples + lambda * mean L_u over unlabelled ones (B in one batch). L_u
+    is the paper's (entropy, variance) or, in teacher mode, the teacher's confident borders."""
+    total = (output * 0).sum()  # zero, but in the graph: a batch with nothing to learn still steps
+
     if labeled.any():
         total = total + supervised_loss(output[labeled], labels[labeled], epoch, cfg, head).mean()
     unlabeled = ~labeled
     if unlabeled.any() and head != "regression" and cfg.unlabeled_weight > 0:
-        total = total + cfg.unlabeled_weight * unsupervised_loss(output[unlabeled], epoch, cfg).mean()
+        if cfg.unlabeled_mode == "teacher":
+            if epoch < cfg.teacher_start:
+                return total
+            if teacher_output is None:
+                raise ValueError("unlabeled_mode teacher needs the teacher's output")
+            unsupervised = pseudo_label_loss(output[unlabeled], teacher_output[unlabeled], cfg.teacher_threshold)
+        else:
+            unsupervised = unsupervised_loss(output[unlabeled], epoch, cfg)
+        total = total + cfg.unlabeled_weight * unsupervised.mean()
     return total

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import logging
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.distributed as dist
-from torch.utils.data import DataLoader, DistributedSampler
+from torch.utils.data import DataLoader, DistributedSampler, WeightedRandomSampler
 
 from cad_layer import __version__
 from cad_layer.decode import decode_output
@@ -53,6 +54,18 @@ class Run:
     device: torch.device
     rank: int = 0
     world: int = 1
+    teacher: torch.nn.Module | None = None  # the mean teacher of unlabeled_mode teacher
+
+    def update_teacher(self) -> None:
+        """teacher <- decay * teacher + (1 - decay) * model, parameters and buffers (BatchNorm's
+        running statistics); integer buffers are copied."""
+        decay = self.config.loss.teacher_decay
+        with torch.no_grad():
+            for ours, theirs in zip(self.teacher.state_dict().values(), self.net.state_dict().values(), strict=True):
+                if ours.dtype.is_floating_point:
+                    ours.mul_(decay).add_(theirs.detach(), alpha=1 - decay)
+                else:
+                    ours.copy_(theirs)
 
     @property
     def net(self) -> torch.nn.Module:
@@ -95,12 +108,24 @@ def train_epoch(run: Run, loader: DataLoader, epoch: int) -> dict:
     for batch in progress(loader, f"epoch {epoch}", total=len(loader)):
         batch = to_device(batch, run.device)
         output = run_model(run.model, batch)
+        teacher_output = None
+        if run.teacher is not None and not batch["labeled"].all() and epoch >= run.config.loss.teacher_start:
+            with torch.no_grad():
+                teacher_output = run_model(run.teacher, batch)
         loss = semi_supervised_loss(
-            output, batch["labels"], batch["labeled"], float(epoch), run.config.loss, run.config.model.head
+            output,
+            batch["labels"],
+            batch["labeled"],
+            float(epoch),
+            run.config.loss,
+            run.config.model.head,
+            teacher_output,
         )
         run.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         run.optimizer.step()
+        if run.teacher is not None:
+            run.update_teacher()
         total += loss.item() * batch["batch_size"]
         seen += batch["batch_size"]
         labeled += int(batch["labeled"].sum())
@@ -145,6 +170,17 @@ def make_loader(dataset: CADDataset, cfg: CADConfig, shuffle: bool, sampler=None
         generator=generator,
         persistent_workers=cfg.train.workers > 0,
     )
+
+
+def epoch_sampler(refs: list[SampleRef], share: float | None, samples: int | None, seed: int) -> WeightedRandomSampler:
+    """Draws an epoch of `samples` (default len(refs)) samples with replacement: `share` of them
+    labelled on average where the data has both kinds, else every sample alike."""
+    labeled = np.array([r.labeled for r in refs])
+    weights = np.ones(len(refs))
+    if share is not None and labeled.any() and not labeled.all():
+        weights = np.where(labeled, share / labeled.sum(), (1 - share) / (~labeled).sum())
+    generator = torch.Generator().manual_seed(seed)
+    return WeightedRandomSampler(torch.as_tensor(weights, dtype=torch.double), samples or len(refs), True, generator)
 
 
 def initial_weights(path: Path, model: torch.nn.Module) -> dict:
@@ -219,6 +255,10 @@ def fit(
     kind = input_kind(cfg.model)
     train_set = training_set(train_refs, cfg)
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=cfg.train.seed) if world > 1 else None
+    if cfg.train.labeled_share is not None or cfg.train.samples_per_epoch is not None:
+        if world > 1:
+            raise ValueError("train.labeled_share and samples_per_epoch are not available under torchrun")
+        sampler = epoch_sampler(train_refs, cfg.train.labeled_share, cfg.train.samples_per_epoch, cfg.train.seed)
     train_loader = make_loader(train_set, cfg, shuffle=True, sampler=sampler)
     val_loader = (
         make_loader(CADDataset(val_refs, grid, cfg.model.num_history, kind), cfg, shuffle=False) if val_refs else None
@@ -232,13 +272,18 @@ def fit(
             raise ValueError(f"{init}: not a checkpoint of this model configuration ({error})") from None
         log.info("weights from %s", init)
     model = place(model, kind, device)
+    teacher = None
+    if cfg.loss.unlabeled_mode == "teacher" and any(not r.labeled for r in train_refs):
+        teacher = copy.deepcopy(model).eval()  # evaluated as the exported model is: running statistics
+        for p in teacher.parameters():
+            p.requires_grad_(False)
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(
             model, device_ids=[device.index] if device.type == "cuda" else None
         )
     optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay)
     scheduler = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=cfg.train.epochs)
-    run = Run(cfg, model, optimizer, scheduler, device, rank, world)
+    run = Run(cfg, model, optimizer, scheduler, device, rank, world, teacher)
 
     checkpoints = out / "checkpoints"
     summary = {
@@ -255,6 +300,8 @@ def fit(
         optimizer.load_state_dict(state["optimizer"])
         scheduler.load_state_dict(state["scheduler"])
         start_epoch, best = state["epoch"] + 1, state["best_val_mae"]
+        if run.teacher is not None:  # the teacher is not checkpointed: it restarts as the resumed model
+            run.teacher.load_state_dict(run.net.state_dict())
         log.info("resumed from epoch %d", state["epoch"])
     if rank == 0:
         checkpoints.mkdir(parents=True, exist_ok=True)
@@ -262,7 +309,7 @@ def fit(
         (out / "data.json").write_text(json.dumps(summary, indent=1))
     writer = _tensorboard(out) if rank == 0 else None
     for epoch in range(start_epoch, cfg.train.epochs):
-        if sampler is not None:
+        if isinstance(sampler, DistributedSampler):
             sampler.set_epoch(epoch)
         lr = scheduler.get_last_lr()[0]
         row = {"epoch": epoch, **train_epoch(run, train_loader, epoch), "lr": lr}

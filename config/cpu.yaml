@@ -8,5 +8,5 @@ grid: {radius: 15.0, num_radial: 64, num_directions: 192, z_min: -3.0, z_max: 3.
 model: {num_history: 4, fusion: sam, head: cadloss, pillar_channels: 24, pillar_hidden: 24, embed_channels: 8,
         unet_channels: 16}
 loss: {alpha: 1.0, beta: 0.01, sigma_g: 4.5, sigma_1: 1.5, mu_1: 3, sigma_2: 2.0, mu_2: 2,
-       unlabeled_weight: 0.5, entropy_group: 4}
+       unlabeled_weight: 0.5, entropy_group: 4, unlabeled_mode: entropy}
 train: {epochs: 16, batch_size: 4, lr: 0.003, weight_decay: 0.0001, workers: 2, seed: 0, frame_stride: 2}

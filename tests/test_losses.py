@@ -14,6 +14,7 @@ from cad_train.losses import (
     dis_mse,
     distance_weight,
     entropy_regularisation,
+    pseudo_label_loss,
     radial_variance,
     ramp,
     semi_supervised_loss,
@@ -31,6 +32,7 @@ CFG = LossConfig(
     mu_2=5.0,
     unlabeled_weight=0.25,
     entropy_group=2,
+    unlabeled_mode="entropy",
 )
 UNIFORM4 = torch.full((1, 1, 4), 0.25)
 
@@ -99,6 +101,37 @@ def test_semi_supervised_total_is_labelled_mean_plus_lambda_unlabelled_mean():
     assert total.item() == pytest.approx(expected.item(), rel=1e-6)
     only_unlabeled = semi_supervised_loss(logits, labels, torch.zeros(3, dtype=torch.bool), 20.0, CFG, "cadloss")
     assert only_unlabeled.item() == pytest.approx(0.25 * unsupervised_loss(logits, 20.0, CFG).mean().item())
+
+
+def test_pseudo_labels_train_the_directions_the_teacher_is_sure_of_by_hand():
+    # direction 0: teacher sure of bin 2 (p = e^3 / (e^3 + 3) = 0.87); direction 1: unsure (uniform)
+    teacher = torch.tensor([[[0.0, 0.0, 3.0, 0.0], [0.0, 0.0, 0.0, 0.0]]])
+    student = torch.tensor([[[0.0, 1.0, 0.0, 0.0], [5.0, 0.0, 0.0, 0.0]]])
+    ce_bin2 = -math.log(1.0 / (math.e + 3.0))  # student's -log p(bin 2) in direction 0
+    assert pseudo_label_loss(student, teacher, 0.5).item() == pytest.approx(ce_bin2 / 2)  # mean over 2 directions
+    assert pseudo_label_loss(student, teacher, 0.9).item() == 0.0  # nothing the teacher is that sure of
+    loss = pseudo_label_loss(student.clone().requires_grad_(), teacher.requires_grad_(), 0.5)
+    loss.backward()  # the teacher gets no gradient: its output is a target
+    assert teacher.grad is None
+
+
+def test_teacher_mode_replaces_the_entropy_terms_for_unlabelled_samples():
+    torch.manual_seed(0)
+    logits, teacher = torch.randn(3, 5, 4), torch.randn(3, 5, 4) * 4
+    labels = torch.randint(0, 4, (3, 5))
+    labeled = torch.tensor([True, False, False])
+    cfg = CFG.model_copy(update={"unlabeled_mode": "teacher", "teacher_threshold": 0.4})
+    total = semi_supervised_loss(logits, labels, labeled, 20.0, cfg, "cadloss", teacher)
+    expected = (
+        cad_loss(logits[[0]], labels[[0]], 20.0, cfg).mean()
+        + 0.25 * pseudo_label_loss(logits[[1, 2]], teacher[[1, 2]], 0.4).mean()
+    )
+    assert total.item() == pytest.approx(expected.item(), rel=1e-6)
+    with pytest.raises(ValueError, match="needs the teacher"):
+        semi_supervised_loss(logits, labels, labeled, 20.0, cfg, "cadloss")
+    late = cfg.model_copy(update={"teacher_start": 2})  # labels alone in epochs 0 and 1
+    alone = cad_loss(logits[[0]], labels[[0]], 1.0, cfg).mean()
+    assert semi_supervised_loss(logits, labels, labeled, 1.0, late, "cadloss").item() == pytest.approx(alone.item())
 
 
 def test_ablation_heads():

@@ -7,7 +7,7 @@ from cad_train.sim.generate import SequenceConfig, frame_stream
 from cad_train.sim.lidar import EGO_HIT, SensorEffects, simulate_scan
 from cad_train.sim.objects import Path
 from cad_train.sim.randomise import randomised
-from cad_train.sim.sensors import KITTI_HDL64_DEG, SENSORS
+from cad_train.sim.sensors import HELD_OUT_SENSORS, KITTI_HDL64_DEG, SENSORS
 from cad_train.sim.world import World
 from tests.sim_scenes import box, empty_world, shape
 
@@ -22,7 +22,8 @@ def exact(name):
     "name, beams, low, high",
     [("vlp16", 16, -15, 15), ("vlp32c", 32, -25, 15), ("hdl32e", 32, -30.67, 10.67), ("hdl64", 64, -23.58, 2.39),
      ("vls128", 128, -25, 15), ("os0-32", 32, -45, 45), ("os1-64", 64, -22.5, 22.5), ("os2-128", 128, -11.25, 11.25),
-     ("pandar64", 64, -25, 15), ("pandar-xt32", 32, -16, 15), ("livox-mid360", 40, -7, 52)],
+     ("pandar64", 64, -25, 15), ("pandar-xt32", 32, -16, 15), ("livox-mid360", 40, -7, 52),
+     ("hesai-qt64", 64, -52.1, 52.1)],
 )  # fmt: skip
 def test_sensor_models_have_their_beams_and_field_of_view(name, beams, low, high):
     sensor = SENSORS[name]
@@ -186,7 +187,7 @@ def test_benchmark_v2_covers_every_sensor_in_training_and_tests_unseen_scenes():
     spec = load_benchmark_set("config/benchmark_v2.yaml")
     train = [s for s in spec.sequences if s.split == "train"]
     test = [s for s in spec.sequences if s.split == "test"]
-    assert {s.sensor for s in train} == set(SENSORS)
+    assert {s.sensor for s in train} == set(SENSORS) - set(HELD_OUT_SENSORS)
     heights = [s.sensor_height for s in train]
     assert min(heights) < 0.5 and max(heights) > 2.0
     assert {s.scenario for s in test} - {s.scenario for s in train} == {"trail", "parking_lot"}

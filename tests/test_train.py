@@ -129,6 +129,64 @@ def test_selection_fractions_keys_and_validation_split(data):
     assert [(r.sequence.name, r.index) for r in keys] == [("00", 1), ("00", 3)]
     mixed, _ = select([data], [data], labeled_fraction=1.0)
     assert sum(not r.labeled for r in mixed) == 16  # every frame of both sequences, unlabelled
+    rest, _ = select([data], [], labeled_fraction=0.5, seed=3, rest_unlabeled=True)
+    assert len(rest) == len(train) and {(r.sequence.name, r.index) for r in rest if r.labeled} == {
+        (r.sequence.name, r.index) for r in few
+    }
+
+
+def test_a_sequence_labelled_in_part_trains_its_other_frames_unlabelled(data, tmp_path):
+    import shutil
+
+    folder = tmp_path / "robot"
+    shutil.copytree(data / "sequences" / "00", folder)
+    for i in (0, 2, 3, 4, 5, 6, 7, 9):  # cad-label was used on frames 1 and 8 only
+        (folder / "cad" / f"{i:06d}.data").unlink()
+    train, val = select([folder], [])
+    assert [r.index for r in val] == []  # the last 10% (frame 9) has no label: nothing to validate on
+    assert sorted(r.index for r in train if r.labeled) == [1, 8]
+    assert sorted(r.index for r in train if not r.labeled) == [0, 2, 3, 4, 5, 6, 7, 9]
+
+
+def test_the_adaptation_preset_fine_tunes_the_shipped_network():
+    from cad_layer.model import SHIPPED_MODEL
+    from cad_train.config import CADConfig
+
+    shipped = CADModel.load(SHIPPED_MODEL, backend="torchscript").meta["config"]
+    adapt = CADConfig.load("config/adapt.yaml")
+    assert adapt.model.model_dump() == shipped["model"] and adapt.grid.model_dump() == shipped["grid"]
+    assert adapt.loss.unlabeled_mode == "teacher" and adapt.train.labeled_share == 0.5
+
+
+def test_a_labelled_share_per_batch_and_a_fixed_epoch_length(data):
+    from cad_train.train import epoch_sampler
+
+    refs, _ = select([data], [], labeled_fraction=0.2, seed=0, rest_unlabeled=True)
+    labeled = np.array([r.labeled for r in refs])
+    drawn = np.array(list(epoch_sampler(refs, 0.5, 4000, seed=0)))
+    assert len(drawn) == 4000 and labeled.sum() <= 3
+    assert 0.45 < labeled[drawn].mean() < 0.55  # half of the draws, from the 20% labelled
+    uniform = np.array(list(epoch_sampler(refs, None, 4000, seed=0)))
+    assert abs(labeled[uniform].mean() - labeled.mean()) < 0.05
+
+
+def test_the_mean_teacher_follows_the_model_slowly_and_trains_unlabelled_frames(data, tmp_path):
+    from cad_train.train import Run
+
+    cfg = tiny_config(loss={"unlabeled_mode": "teacher", "teacher_decay": 0.9})
+    student, teacher = torch.nn.BatchNorm1d(2), torch.nn.BatchNorm1d(2)
+    with torch.no_grad():
+        student.weight.fill_(1.0), teacher.weight.fill_(0.0)
+    student.num_batches_tracked.fill_(7)
+    run = Run(cfg, student, None, None, torch.device("cpu"), teacher=teacher)
+    run.update_teacher()
+    assert torch.allclose(teacher.weight, torch.full((2,), 0.1)) and int(teacher.num_batches_tracked) == 7
+    refs, val = select([data], [], labeled_fraction=0.3, seed=0, rest_unlabeled=True)
+    cfg = tiny_config(loss={"unlabeled_mode": "teacher"}, train={"labeled_share": 0.5, "samples_per_epoch": 6})
+    fit(cfg, refs, val, tmp_path / "teacher")
+    rows = read_metrics(tmp_path / "teacher")
+    assert len(rows) == 2 and int(rows[0]["labeled"]) + int(rows[0]["unlabeled"]) == 6
+    assert int(rows[0]["unlabeled"]) > 0 and float(rows[-1]["train_loss"]) > 0
 
 
 def test_labels_resample_to_a_coarser_grid_by_the_nearest_border():

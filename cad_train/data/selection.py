@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -32,16 +33,19 @@ def select(
     stride: int = 1,
     seed: int = 0,
     include_unlabeled: bool = True,
+    rest_unlabeled: bool = False,
 ) -> tuple[list[SampleRef], list[SampleRef]]:
     """(training refs, validation refs).
 
     Sequences under `data` are labelled, unless a benchmark.yaml beside them says `labeled: false`;
     with a benchmark.yaml its splits decide train and val (and an entry's `stride` thins its
     sequence further: recorded navigation runs), otherwise the last 10% of every labelled
-    sequence validates. `unlabeled` folders (KITTI layout, or bags converted by cad_train.data.bags)
+    sequence validates (its labelled frames; a frame without a label file trains unlabelled).
+    `unlabeled` folders (KITTI layout, or bags converted by cad_train.data.bags)
     add unlabelled frames (`include_unlabeled=False` drops the benchmark set's own unlabelled
     sequences too). `labeled_fraction` or an explicit set of "sequence/frame" keys keeps the
-    labels of only some training frames; the other labelled frames are left out.
+    labels of only some training frames; the other labelled frames are left out, or train
+    unlabelled with `rest_unlabeled` (a study of few labels among many frames of one domain).
     """
     train, val = [], []
     for root in map(Path, data):
@@ -60,15 +64,18 @@ def select(
                 continue
             if not entries:
                 cut = int(len(frames) * (1 - VALIDATION_SHARE))
-                frames, held_out = frames[:cut], frames[cut:]
-                val += [SampleRef(seq, i, True) for i in held_out]
-            train += [SampleRef(seq, i, True) for i in frames]
+                val += [SampleRef(seq, i, True) for i in frames[cut:] if seq.has_label(i)]
+                frames = frames[:cut] + [i for i in frames[cut:] if not seq.has_label(i)]
+            # a frame without a label file (a sequence labelled in part, with cad-label) trains unlabelled
+            train += [SampleRef(seq, i, seq.has_label(i)) for i in frames]
     for root in map(Path, unlabeled):
         train += [SampleRef(seq, i, False) for seq in find_sequences(root) for i in _frames(seq, stride)]
-    return keep_labels(train, labeled_fraction, labeled_frames, seed), val
+    return keep_labels(train, labeled_fraction, labeled_frames, seed, rest_unlabeled), val
 
 
-def keep_labels(refs: list[SampleRef], fraction: float, keys: set[str] | None, seed: int) -> list[SampleRef]:
+def keep_labels(
+    refs: list[SampleRef], fraction: float, keys: set[str] | None, seed: int, rest_unlabeled: bool = False
+) -> list[SampleRef]:
     labeled = [r for r in refs if r.labeled]
     if keys is not None:
         chosen = {id(r) for r in labeled if f"{r.sequence.name}/{r.index:06d}" in keys}
@@ -77,6 +84,8 @@ def keep_labels(refs: list[SampleRef], fraction: float, keys: set[str] | None, s
         chosen = {id(labeled[i]) for i in order[: max(1, round(fraction * len(labeled)))]}
     else:
         return refs
+    if rest_unlabeled:
+        return [r if not r.labeled or id(r) in chosen else replace(r, labeled=False) for r in refs]
     return [r for r in refs if not r.labeled or id(r) in chosen]
 
 

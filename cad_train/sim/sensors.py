@@ -109,6 +109,10 @@ def _sensors() -> dict[str, SensorModel]:
                     min_range=0.3, max_range=200.0, range_noise=0.02),
         SensorModel(name="pandar-xt32", elevations_deg=_uniform(-16, 15, 32), azimuth_steps=2000, min_range=0.05,
                     max_range=120.0, range_noise=0.01),
+        # Hesai QT64, a dome for robots: 104.2 deg of elevation (datasheet; spaced evenly here), 0.6 deg
+        # azimuth at 10 Hz, 0.1-60 m. In no training set: the unseen sensor of docs/training.md's adaptation.
+        SensorModel(name="hesai-qt64", elevations_deg=_uniform(-52.1, 52.1, 64), azimuth_steps=600, min_range=0.1,
+                    max_range=60.0, range_noise=0.03),
     ]  # fmt: skip
     ouster = [
         _ouster(f"{kind}-{beams}", fov, beams, max_range)
@@ -129,6 +133,9 @@ def _sensors() -> dict[str, SensorModel]:
 
 
 SENSORS = _sensors()
+# In no training set (benchmark v1, v2, cad-nav's random sensors): the unseen sensor of the
+# semi-supervised adaptation study (docs/training.md).
+HELD_OUT_SENSORS = ("hesai-qt64",)
 # The mounts users have (design.md): robots carry their LiDAR low, cars on the roof.
 CAR_SENSORS = ("hdl64", "vls128", "pandar64", "os2-64", "os2-128", "vlp32c", "hdl32e", "os1-64", "os1-128",
                "os1-32-gradient")  # fmt: skip
