@@ -13,7 +13,7 @@ from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
-from cad_layer.labels import OTHER, THIN, read_categories, read_depths
+from cad_layer.labels import DYNAMIC, OTHER, THIN, read_categories, read_depths
 from cad_train.label.cli import Prefill, open_session
 from cad_train.label.server import LabelServer
 from tests.tiny import tiny_dataset
@@ -108,6 +108,16 @@ def test_edit_save_reload_in_a_real_browser(app):
     painted = [(a + k) % N for k in range(7)]
     np.testing.assert_allclose(depths[painted], 3.0, atol=2 / scale)
     assert (cats[painted] == THIN).all()
+
+    # dynamic category, Alt-drag over three of those rays: their category changes, not their depth
+    ActionChains(browser).send_keys("3").perform()
+    chain = ActionChains(browser).move_to_element_with_offset(overlay, *_at(browser, *_ray(a, 5.0)))
+    chain.key_down(Keys.ALT).click_and_hold().move_to_element_with_offset(overlay, *_at(browser, *_ray(a + 2, 5.0)))
+    chain.release().key_up(Keys.ALT).perform()
+    _saved(browser)
+    recoloured, cats = _files(session, 0)
+    np.testing.assert_array_equal(recoloured, depths)
+    assert (cats[painted[:3]] == DYNAMIC).all() and (cats[painted[3:]] == THIN).all()
 
     # snap a ray to the nearest current point above the step height (with a second one within 0.3 m)
     cloud = session.cloud(0)

@@ -152,8 +152,9 @@ async function carryToNext() {
     carried = await postJSON(`/api/frames/${S.index}/carry`,
       { depths: Array.from(S.depths), categories: Array.from(S.cats) }, "POST").then((r) => r.json());
   } catch (error) { setStatus("error", `copy failed: ${error.message}`); return; }
-  await loadFrame(S.index + 1);
-  if (!S.editable) return;
+  const target = S.index + 1;
+  await loadFrame(target);
+  if (S.index !== target || !S.editable) return; // another load was under way, or the frame cannot be edited
   if (S.source === "labels" && !confirm("The next frame is labelled already. Replace its border with the copied one? (Undo brings it back.)")) return;
   const before = snapshot();
   S.depths = Float64Array.from(carried.depths);
