@@ -95,7 +95,7 @@ def fit(
         )
         summary = {"data": [str(p) for p in data], "unlabeled": [str(p) for p in unlabeled]}
         best = run_fit(cfg, train_refs, val_refs, out, device, resume, summary, init)
-    except (ValidationError, ValueError, FileNotFoundError) as error:
+    except (ValidationError, ValueError, OSError) as error:  # OSError: a full disk (the last checkpoint stays whole)
         fail(error)
     typer.echo(f"best checkpoint: {best}")
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import io
 import json
 import logging
 import os
@@ -19,6 +20,7 @@ from torch.utils.data import DataLoader, DistributedSampler, WeightedRandomSampl
 
 from cad_layer import __version__
 from cad_layer.decode import decode_output
+from cad_layer.labels import write_atomic
 from cad_layer.model import jit_load
 from cad_train.config import CADConfig
 from cad_train.data.samples import CADDataset, Collate, SampleRef
@@ -211,9 +213,10 @@ def _init_distributed(device_name: str) -> tuple[int, int, torch.device]:
 
 
 def write_checkpoint(state: dict, path: Path) -> None:
-    tmp = path.with_suffix(".tmp")
-    torch.save(state, tmp)
-    tmp.replace(path)  # never a half-written checkpoint
+    """Whole or not at all (write_atomic): a kill -9 or a full disk leaves the previous checkpoint."""
+    buffer = io.BytesIO()
+    torch.save(state, buffer)
+    write_atomic(path, buffer.getvalue())
 
 
 def save_checkpoint(path: Path, run: Run, epoch: int, best: float, data_summary: dict) -> None:
@@ -302,6 +305,8 @@ def fit(
         start_epoch, best = state["epoch"] + 1, state["best_val_mae"]
         if run.teacher is not None:  # the teacher is not checkpointed: it restarts as the resumed model
             run.teacher.load_state_dict(run.net.state_dict())
+        if rank == 0:
+            _forget_epochs_after(out / "metrics.csv", state["epoch"])
         log.info("resumed from epoch %d", state["epoch"])
     if rank == 0:
         checkpoints.mkdir(parents=True, exist_ok=True)
@@ -329,6 +334,20 @@ def fit(
     if world > 1:
         dist.destroy_process_group()
     return checkpoints / "best.pt"
+
+
+def _forget_epochs_after(path: Path, epoch: int) -> None:
+    """metrics.csv without the rows of epochs after the checkpoint (a kill between an epoch's row
+    and its checkpoint would log that epoch twice)."""
+    if not path.exists():
+        return
+    with path.open(newline="") as f:
+        rows = [r for r in csv.DictReader(f) if int(r["epoch"]) <= epoch]
+    buffer = io.StringIO()
+    w = csv.DictWriter(buffer, fieldnames=METRICS_FIELDS, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    write_atomic(path, buffer.getvalue().encode())
 
 
 def _log_row(path: Path, row: dict, writer) -> None:

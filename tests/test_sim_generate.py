@@ -169,3 +169,35 @@ def test_cli_realism_compares_a_scan_with_a_synthetic_frame(generated, tmp_path)
     assert run.returncode == 0, run.stderr
     assert "| points within 15 m |" in run.stdout and "ground share within 15 m" in run.stdout
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_an_interrupted_benchmark_keeps_its_finished_sequences_and_redoes_the_rest(tmp_path, monkeypatch):
+    from cad_train.sim import benchmark_set
+    from cad_train.sim.benchmark_set import BenchmarkSet, generate_benchmark_set
+
+    entries = [{"sequence": name, "scenario": "street", "seed": seed, "frames": 2, "split": "train"}
+               for name, seed in (("first", 1), ("second", 2))]  # fmt: skip
+    spec = BenchmarkSet(name="resume", sequences=entries)
+    real = benchmark_set.generate_sequence
+
+    def killed_on_the_second(config, out, bag=None):
+        if config.sequence == "second":
+            (tmp_path / "sequences" / "second" / "velodyne").mkdir(parents=True)
+            (tmp_path / "sequences" / "second" / "velodyne" / "000007.bin").write_bytes(b"half")
+            raise KeyboardInterrupt  # the process stopped half way through this sequence
+        return real(config, out, bag)
+
+    monkeypatch.setattr(benchmark_set, "generate_sequence", killed_on_the_second)
+    with pytest.raises(KeyboardInterrupt):
+        generate_benchmark_set(spec, tmp_path)
+    finished = tmp_path / "sequences" / "first" / "cad" / "meta.json"
+    stamp = finished.stat().st_mtime_ns
+    monkeypatch.setattr(benchmark_set, "generate_sequence", real)
+    generate_benchmark_set(spec, tmp_path)
+    assert finished.stat().st_mtime_ns == stamp  # kept, not generated again
+    second = tmp_path / "sequences" / "second"
+    assert sorted(p.name for p in (second / "velodyne").iterdir()) == ["000000.bin", "000001.bin"]  # no stale file
+    assert (second / "cad" / "meta.json").exists() and (tmp_path / "benchmark.yaml").exists()
+    changed = BenchmarkSet(name="resume", sequences=[{**entries[0], "frames": 3}, entries[1]])
+    generate_benchmark_set(changed, tmp_path)  # another config for "first": generated again
+    assert len(list((tmp_path / "sequences" / "first" / "velodyne").iterdir())) == 3

@@ -411,3 +411,48 @@ def test_a_blend_is_the_weighted_mean_of_the_fine_tune_and_its_init(trained, tmp
                             capture_output=True, text=True)  # fmt: skip
     assert result.returncode != 0 and "no checkpoint or model at" in result.stderr + result.stdout
     assert not (tmp_path / "c.pt").exists()
+
+
+def test_training_killed_mid_epoch_resumes_from_an_intact_checkpoint(data, tmp_path):
+    """kill -9 while it trains: the checkpoint it left loads, --resume goes on from the next epoch."""
+    import signal
+    import time
+
+    config = write_config(tmp_path / "tiny.yaml", tiny_config(train={"epochs": 40, "workers": 0}))
+    command = [*CLI, "fit", "--data", str(data), "--config", str(config), "--out", str(tmp_path / "run")]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    metrics = tmp_path / "run" / "metrics.csv"
+    deadline = time.monotonic() + 120
+    while (not metrics.exists() or len(read_metrics(tmp_path / "run")) < 2) and time.monotonic() < deadline:
+        assert process.poll() is None, "training ended before it could be killed"
+        time.sleep(0.05)
+    process.send_signal(signal.SIGKILL)
+    process.wait(timeout=30)
+    done = len(read_metrics(tmp_path / "run"))
+    assert 2 <= done < 40
+    state = torch.load(tmp_path / "run" / "checkpoints" / "last.pt", weights_only=False)  # whole, loadable
+    assert state["epoch"] in (done - 2, done - 1)  # an epoch's row is logged just before its checkpoint
+    assert not list((tmp_path / "run" / "checkpoints").glob(".*.tmp"))
+    more = [*command, "--resume", "--epochs", str(state["epoch"] + 2)]
+    resumed = subprocess.run(more, capture_output=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr.decode()[-2000:]
+    epochs = [int(r["epoch"]) for r in read_metrics(tmp_path / "run")]
+    assert epochs == list(range(state["epoch"] + 2))  # one more epoch after the checkpoint, none twice
+
+
+def test_a_full_disk_at_a_checkpoint_keeps_the_last_one_and_says_so(trained, tmp_path, monkeypatch):
+    import errno
+
+    from cad_train.train import write_checkpoint
+
+    path = tmp_path / "last.pt"
+    write_checkpoint({"epoch": 1}, path)
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", full)
+    with pytest.raises(OSError, match="No space left"):
+        write_checkpoint({"epoch": 2}, path)
+    assert torch.load(path, weights_only=False) == {"epoch": 1}
+    assert not list(tmp_path.glob(".*.tmp"))

@@ -3,6 +3,9 @@ split and group), so evaluation and the paper-style tables all use the same data
 
 from __future__ import annotations
 
+import json
+import logging
+import shutil
 from pathlib import Path
 
 import yaml
@@ -10,6 +13,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from cad_train.sim.randomise import randomised
+
+log = logging.getLogger(__name__)
 
 
 class BenchmarkEntry(SequenceConfig):
@@ -40,12 +45,33 @@ def load_benchmark_set(path: str | Path) -> BenchmarkSet:
     return BenchmarkSet(**data)
 
 
+def _finished(folder: Path, config: SequenceConfig) -> bool:
+    meta = folder / "cad" / "meta.json"
+    if not meta.exists():
+        return False
+    try:
+        written = json.loads(meta.read_text()).get("config")
+    except json.JSONDecodeError:
+        return False
+    return written == json.loads(json.dumps(config.model_dump()))
+
+
 def generate_benchmark_set(spec: BenchmarkSet, out: str | Path, bags: bool = False) -> list[Path]:
+    """Generates every sequence of the set; a call after an interrupted one keeps the sequences that
+    were finished with the same config (their meta.json, written last, says so) and generates the
+    rest again from scratch."""
     out = Path(out)
     paths = []
     for entry in spec.sequences:
         config = SequenceConfig(**entry.model_dump(exclude={"split", "group", "labeled"}))
+        folder = out / "sequences" / entry.sequence
         bag = out / "bags" / f"{entry.sequence}.bag" if bags else None
+        if _finished(folder, config) and (bag is None or bag.exists()):
+            log.info("%s: finished before with this config, kept", entry.sequence)
+            paths.append(folder)
+            continue
+        if folder.exists():  # interrupted, or another config: nothing of it may stay
+            shutil.rmtree(folder)
         if bag:
             bag.parent.mkdir(parents=True, exist_ok=True)
         paths.append(generate_sequence(config, out, bag))

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cad_layer.labels import write_categories, write_depths
+from cad_layer.labels import write_atomic, write_categories, write_depths
 
 CALIB = (
     "".join(f"P{k}: 7.0e+02 0 6.0e+02 0 0 7.0e+02 1.8e+02 0 0 0 1 0\n" for k in range(4))
@@ -61,5 +61,6 @@ class SequenceWriter:
                 f.write(" ".join(f"{v:.9e}" for v in pose[:3].reshape(-1)) + "\n")
         (self.dir / "times.txt").write_text("".join(f"{t:.6e}\n" for t in self.times))
         (self.dir / "calib.txt").write_text(CALIB)
-        (self.dir / "cad" / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n")
+        # written last and whole: a sequence with a meta.json is complete (cad-sim benchmark resumes on it)
+        write_atomic(self.dir / "cad" / "meta.json", (json.dumps(meta, indent=1, sort_keys=True) + "\n").encode())
         return self.dir
