@@ -1,7 +1,7 @@
 # Entry points; the work is in tools/ so each step also runs by hand.
 PY := build/venv/bin/python
 
-.PHONY: setup demo test lint test-python test-native bench sanitize clean
+.PHONY: setup demo test lint test-python test-native test-fuzz bench sanitize clean
 
 setup:  ## Debian packages, venv, torch, the project with its native module
 	bash tools/setup.sh
@@ -9,7 +9,7 @@ setup:  ## Debian packages, venv, torch, the project with its native module
 demo: setup  ## the main job: simulate a street, run the shipped model, score and draw it (out/demo)
 	$(PY) -m cad_train.demo --out out/demo
 
-test: setup lint test-native test-python  ## everything CI runs; pytest last, so its summary closes the log
+test: setup lint test-native test-fuzz test-python  ## everything CI runs; pytest last, so its summary closes the log
 
 lint:
 	$(PY) -m ruff check .
@@ -17,6 +17,9 @@ lint:
 
 test-python:
 	$(PY) -m pytest
+
+test-fuzz:  ## a short libFuzzer run of the PointCloud2 decoder and the pillarizer (ASan + UBSan); longer: bash tools/fuzz.sh 600
+	bash tools/fuzz.sh 10
 
 test-native:  ## the C++ tests (PCL adapter, core error paths) through ctest
 	cmake -S . -B build/ctest -DCAD_BUILD_TESTS=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
@@ -35,4 +38,4 @@ sanitize: setup  ## the native tests and the Python tests of the native code und
 	bash tools/sanitize.sh
 
 clean:
-	rm -rf build/cp* build/ctest build/asan
+	rm -rf build/cp* build/ctest build/asan build/fuzz

@@ -14,6 +14,7 @@ APT_PACKAGES=(
   libsensor-msgs-dev libnav-msgs-dev libpcl-dev libeigen3-dev
   python3-venv python3-dev cmake make g++ git
   chromium chromium-driver  # cad-label's browser test (tests/test_label_browser.py)
+  clang libclang-rt-dev  # libFuzzer for the native code's fuzz harnesses (tools/fuzz.sh)
 )
 
 say() { printf '\033[1m[setup]\033[0m %s\n' "$*"; }
