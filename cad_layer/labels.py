@@ -49,22 +49,31 @@ def write_categories(path: str | Path, categories: np.ndarray) -> None:
 
 
 def read_categories(path: str | Path, num_directions: int | None = None) -> np.ndarray:
-    codes = np.frombuffer(Path(path).read_bytes(), dtype=np.uint8).copy()
+    return parse_categories(Path(path).read_bytes(), num_directions, path)
+
+
+def parse_categories(raw: bytes, num_directions: int | None = None, where: str | Path = "categories") -> np.ndarray:
+    """A category sidecar's bytes; `where` names it in errors."""
+    codes = np.frombuffer(raw, dtype=np.uint8).copy()
     if num_directions is not None and len(codes) != num_directions:
-        raise ValueError(f"{path}: holds {len(codes)} categories, expected {num_directions}")
+        raise ValueError(f"{where}: holds {len(codes)} categories, expected {num_directions}")
     if codes.size and codes.max() >= len(CATEGORY_NAMES):
-        raise ValueError(f"{path}: category codes must be 0..{len(CATEGORY_NAMES) - 1}")
+        raise ValueError(f"{where}: category codes must be 0..{len(CATEGORY_NAMES) - 1}")
     return codes
 
 
 def read_depths(path: str | Path, num_directions: int | None = None) -> np.ndarray:
     """Reads a label file; checks its size against ``num_directions`` when given."""
-    raw = Path(path).read_bytes()
+    return parse_depths(Path(path).read_bytes(), num_directions, path)
+
+
+def parse_depths(raw: bytes, num_directions: int | None = None, where: str | Path = "depths") -> np.ndarray:
+    """A label file's bytes; `where` names it in errors."""
     if len(raw) % 8:
-        raise ValueError(f"{path}: {len(raw)} bytes is not a whole number of float64 depths")
+        raise ValueError(f"{where}: {len(raw)} bytes is not a whole number of float64 depths")
     depths = np.frombuffer(raw, dtype="<f8").astype(np.float64)
     if num_directions is not None and len(depths) != num_directions:
-        raise ValueError(f"{path}: holds {len(depths)} directions, expected {num_directions}")
+        raise ValueError(f"{where}: holds {len(depths)} directions, expected {num_directions}")
     if not np.isfinite(depths).all() or (depths < 0).any():
-        raise ValueError(f"{path}: depths must be finite and non-negative")
+        raise ValueError(f"{where}: depths must be finite and non-negative")
     return depths

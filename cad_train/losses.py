@@ -107,7 +107,6 @@ def semi_supervised_loss(
     """mean L_l over labelled samples + lambda * mean L_u over unlabelled ones (B in one batch). L_u
     is the paper's (entropy, variance) or, in teacher mode, the teacher's confident borders."""
     total = (output * 0).sum()  # zero, but in the graph: a batch with nothing to learn still steps
-
     if labeled.any():
         total = total + supervised_loss(output[labeled], labels[labeled], epoch, cfg, head).mean()
     unlabeled = ~labeled

@@ -20,14 +20,15 @@ from cad_layer.labels import (
     CATEGORY_NAMES,
     FREE,
     OTHER,
-    read_categories,
-    read_depths,
+    parse_categories,
+    parse_depths,
     write_atomic,
     write_categories,
     write_depths,
 )
+from cad_layer.outputs import polar, ray_angles
 from cad_layer.profiles import UGV, VehicleProfile
-from cad_train.data.kitti import Sequence
+from cad_train.data.kitti import Sequence, resample_directions
 from cad_train.evaluation.runner import sequence_vehicle
 
 NO_REVISION = "none"  # the revision of a frame that has no label file yet
@@ -100,7 +101,7 @@ class LabelSession:
         height = sequence.mount["sensor_height"]
         self.vehicle = (vehicle or known or UGV).model_copy(update={"sensor_height": height})
         self.poses = sequence.poses
-        self.angles = -np.pi + (np.arange(self.num_directions) + 0.5) * 2 * np.pi / self.num_directions
+        self.angles = ray_angles(self.num_directions)
         self.cad_dir = sequence.path / "cad"
         self._lock = threading.Lock()
         self._clouds: OrderedDict[int, np.ndarray] = OrderedDict()
@@ -192,17 +193,18 @@ class LabelSession:
         self.check_index(index)
         with self._lock:
             raw = self._on_disk(index)
-        if raw is not None:
-            n = self.num_directions
-            depths = read_depths(self._data_path(index), n)
-            if raw[1]:
-                categories = read_categories(self._category_path(index), n)
-            else:
-                categories = np.where(depths >= self.radius, FREE, OTHER).astype(np.uint8)
-            return Label(np.minimum(depths, self.radius), categories, "labels", _revision(*raw))
-        depths = self._prefilled(index)
-        categories = np.where(depths >= self.radius - 1e-6, FREE, OTHER).astype(np.uint8)
-        return Label(depths, categories, self.prefill_name, NO_REVISION)
+        if raw is None:
+            depths = self._prefilled(index)
+            return Label(depths, self._free_or_other(depths), self.prefill_name, NO_REVISION)
+        # parsed from the bytes the revision is of: one read, and a file saved meanwhile cannot mix in
+        n = self.num_directions
+        depths = np.minimum(parse_depths(raw[0], n, self._data_path(index)), self.radius)
+        categories = parse_categories(raw[1], n, self._category_path(index)) if raw[1] else self._free_or_other(depths)
+        return Label(depths, categories, "labels", _revision(*raw))
+
+    def _free_or_other(self, depths: np.ndarray) -> np.ndarray:
+        """Categories where a border has none: free at the radius, other before it."""
+        return np.where(depths >= self.radius - 1e-6, FREE, OTHER).astype(np.uint8)
 
     def _prefilled(self, index: int) -> np.ndarray:
         if index not in self._prefills:
@@ -313,11 +315,11 @@ def heights_over_the_way(xy: np.ndarray, height: np.ndarray) -> np.ndarray:
     A slope, a road's camber or a tilted mount stays ground; a curb, a step or an object stands out
     by its height, a drop by its depth, as CAD's vehicle sees them (heights over the local ground)."""
     n, bins = WAY_DIRECTIONS, WAY_BINS
-    a = ((np.arctan2(xy[:, 1], xy[:, 0]) + np.pi) / (2 * np.pi) * n).astype(np.int64) % n
-    r = np.minimum((np.hypot(xy[:, 0], xy[:, 1]) / WAY_STEP).astype(np.int64), bins - 1)
+    a, distance = polar(xy, n)
+    r = np.minimum((distance / WAY_STEP).astype(np.int64), bins - 1)
     lowest = np.full((n, bins), np.inf)
     np.minimum.at(lowest, (a, r), height)
-    theta = -np.pi + (np.arange(n) + 0.5) * 2 * np.pi / n
+    theta = ray_angles(n)
     centre = (np.arange(bins) + 0.5) * WAY_STEP
     coefficients = ground_plane(xy, height)
     plane = coefficients[0] + centre[None] * (
@@ -363,7 +365,7 @@ def _resampled(depths: np.ndarray, num_directions: int) -> np.ndarray:
     if num_directions % n == 0:
         return np.repeat(depths, num_directions // n)
     if n % num_directions == 0:
-        return depths.reshape(num_directions, -1).min(axis=1)
+        return resample_directions(depths, num_directions)[0]
     raise ValueError(f"the pre-fill gives {n} directions, which do not map onto {num_directions}")
 
 
