@@ -2,6 +2,9 @@
 on the same machine, for a VLP-16 bag and an HDL-64E bag (cad-sim street scenes).
 
     python -m benchmarks.bench_node_realtime [--frames 300] [--model models/cad_cpu_sim.pt]
+        [--threads N] [--busy N] [--sensors VLP-16,HDL-64E]
+
+--busy N keeps N processes spinning on the CPU during the runs, as a robot's other software would.
 
 The bag plays at its own rate (10 Hz, --clock) into `rosrun cad_layer cad_costmap_node`, which
 publishes cad/scan, cad/grid and cad/border; `rosbag record` records those and /diagnostics. From
@@ -15,8 +18,10 @@ same clouds (median ms), so the node's overhead shows as the ratio.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -56,11 +61,23 @@ def children(pid: int) -> list[int]:
     return found
 
 
-def run_node(model: Path, bag: Path, folder: Path, frames: int) -> dict:
+@contextlib.contextmanager
+def busy_cores(count: int):
+    """`count` processes spinning on the CPU: the other software of a robot, at its worst."""
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
+    try:
+        yield
+    finally:
+        for p in spinners:
+            p.kill()
+            p.wait()
+
+
+def run_node(model: Path, bag: Path, folder: Path, frames: int, threads: int = 0) -> dict:
     recorded = folder / f"{bag.stem}_out.bag"
     with roscore() as env:
         subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
-        params = {"model_path": model, "diagnostics_period": 0.5}
+        params = {"model_path": model, "diagnostics_period": 0.5, **({"threads": threads} if threads else {})}
         with node(env, folder / f"{bag.stem}.log", params) as process, record(env, recorded, OUTPUTS):
             play(env, bag, 1.0, timeout=frames / 10 + 120)
             time.sleep(2.0)
@@ -75,9 +92,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", type=int, default=300)
     parser.add_argument("--model", type=Path, default=SHIPPED_MODEL)
+    parser.add_argument("--threads", type=int, default=0, help="the node's ~threads (0: its default)")
+    parser.add_argument("--busy", type=int, default=0, help="processes spinning on the CPU meanwhile")
+    parser.add_argument("--sensors", default=",".join(SENSORS), help="of " + ", ".join(SENSORS))
     args = parser.parse_args()
     model = CADModel.load(args.model)
-    print(f"{args.model.name}: backend {model.backend_name}; {args.frames} clouds at 10 Hz per bag")
+    print(f"{args.model.name}: backend {model.backend_name}; {args.frames} clouds at 10 Hz per bag; node threads "
+          f"{args.threads or 'default'}; {args.busy} busy processes")  # fmt: skip
     print(
         "| bag | points/cloud | offline infer median ms | received | published | dropped | "
         "latency median ms | p95 ms | median / offline | node RSS MiB (peak) |"
@@ -85,14 +106,16 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        for label, sensor in SENSORS.items():
+        for label in args.sensors.split(","):
+            sensor = SENSORS[label]
             bag = folder / f"{sensor}.bag"
             config = SequenceConfig(scenario="street", seed=77, frames=args.frames, sensor=sensor, sequence=sensor)
             generate_sequence(config, folder, bag)
             seq = Sequence(folder / "sequences" / sensor)
             points = statistics.mean(len(seq.scan(i)) for i in range(3))
             offline = statistics.median(offline_ms(model, seq, 20))
-            r = run_node(args.model, bag, folder, args.frames)
+            with busy_cores(args.busy):
+                r = run_node(args.model, bag, folder, args.frames, args.threads)
             print(
                 f"| {label} | {points:.0f} | {offline:.1f} | {r['received']:.0f} | {r['published']:.0f} "
                 f"({r['scans_recorded']} recorded) | {r['dropped_while_busy']:.0f} | {r['latency_ms_median']:.1f} | "

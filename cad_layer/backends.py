@@ -33,6 +33,14 @@ def default_threads() -> int:
     return max(1, min(len(os.sched_getaffinity(0)), 4))
 
 
+def shared_threads() -> int:
+    """Intra-op threads for a process that shares the CPU (the ROS node on a robot): half the cores,
+    at least 1, at most 4. A pool as wide as the machine waits at every parallel step for a thread
+    that another process has pushed off its core: with one core of two busy, the node's median
+    latency went from 74 ms on one thread to 1037 ms on two (docs/benchmarks.md)."""
+    return max(1, min(len(os.sched_getaffinity(0)) // 2, 4))
+
+
 def torchscript_backend(module: torch.jit.ScriptModule, device: torch.device) -> Backend:
     frozen = torch.jit.freeze(module.eval())  # constants folded, BatchNorm into the convolutions
 

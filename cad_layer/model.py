@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import warnings
+import zipfile
+import zlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -39,6 +41,18 @@ def jit_load(path: Path, extra: dict, device: torch.device):
         return torch.jit.load(str(path), map_location=device, _extra_files=extra)
 
 
+def check_archive(path: Path) -> None:
+    """A model file is a zip whose entries carry CRC-32s; torch.jit.load does not check them, and a
+    file damaged in the weights (a partial copy, a bad disk) would load and predict garbage."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            damaged = archive.testzip()
+    except (zipfile.BadZipFile, zlib.error, EOFError, ValueError) as error:
+        raise ValueError(f"{path} is not a TorchScript CAD model: {error} (truncated or not a model?)") from None
+    if damaged is not None:
+        raise ValueError(f"{path} is corrupt: {damaged} fails its CRC-32 check (a partial copy or a damaged disk?)")
+
+
 class CADModel:
     """An exported CAD model ready to run: `infer(frames, poses)` -> (depths m, confidence) per direction.
 
@@ -61,8 +75,11 @@ class CADModel:
         self.input_kind = meta.get("input", "points")
         self.backend_timings: dict[str, float] = {}
         self.backend: Backend | None = None
+        threads = threads or default_threads()
+        if self.device.type == "cpu":
+            torch.set_num_threads(threads)  # TorchScript's intra-op pool (process-wide), as the others get
         if self.input_kind == "pillar_stats":
-            self.backend = self._choose_backend(backend, onnx, threads or default_threads())
+            self.backend = self._choose_backend(backend, onnx, threads)
         elif backend not in ("auto", "torchscript"):
             raise ValueError(f"backend {backend!r}: this model reads points and runs on TorchScript only")
 
@@ -93,6 +110,7 @@ class CADModel:
             raise FileNotFoundError(f"no model file at {path}")
         if device == "cuda" and not torch.cuda.is_available():
             raise ValueError("device cuda requested but no CUDA device is available")
+        check_archive(path)
         extra = {METADATA_FILE: "", ONNX_FILE: ""}
         try:
             module = jit_load(path, extra, torch.device(device))

@@ -36,9 +36,11 @@ def pointcloud2_to_array(msg: object) -> np.ndarray:
         data = msg.data
     except AttributeError as error:
         raise ValueError(f"PointCloud2: message lacks an attribute: {error}") from error
-    for name, _, datatype, _ in fields:
+    for name, offset, datatype, count in fields:
         if datatype not in POINT_FIELD_DATATYPES:
             raise ValueError(f"PointCloud2: field '{name}' has unknown datatype {datatype}")
+        if not (0 <= offset < 2**32 and 0 <= count < 2**32):  # uint32 in the message definition
+            raise ValueError(f"PointCloud2: field '{name}' has offset {offset} and count {count}, out of range")
     for name, value in header.items():
         if not 0 <= value < 2**32:
             raise ValueError(f"PointCloud2: {name} = {value} is out of range")

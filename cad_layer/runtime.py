@@ -58,6 +58,8 @@ class CADRuntime:
         num_history: int | None = None,
         model_frame: np.ndarray | None = None,
         ego_box: tuple[float, float, float, float] | None = None,
+        max_speed: float = 20.0,
+        max_yaw_rate: float = 3.0,
     ):
         available = model.num_frames - 1
         if num_history is not None and not 0 <= num_history <= available:
@@ -66,6 +68,8 @@ class CADRuntime:
         self.num_history = available if num_history is None else num_history
         self.frames: deque[_Frame] = deque(maxlen=self.num_history + 1)  # newest first
         self.time_jumps = 0
+        self.pose_jumps = 0
+        self.max_speed, self.max_yaw_rate = max_speed, max_yaw_rate
         self.model_frame = model_frame
         self.ego_box = ego_box  # the robot's own body, cropped from each cloud once, on arrival
 
@@ -75,11 +79,34 @@ class CADRuntime:
     def push(
         self, stamp: float, points: np.ndarray, pose: np.ndarray | None, model_frame: np.ndarray | None = None
     ) -> None:
-        if self.frames and stamp < self.frames[0].stamp:
+        if self.jumped_back(stamp):
             log.warning("time jumped back %.3f s (bag loop?): history cleared", self.frames[0].stamp - stamp)
             self.frames.clear()
             self.time_jumps += 1
+        elif pose is not None and self.frames and self.frames[0].pose is not None:
+            jump = self._pose_jump(self.frames[0], stamp, pose)
+            if jump:
+                log.warning("odom jumped %s: history cleared", jump)
+                self.frames.clear()
+                self.pose_jumps += 1
         self.frames.appendleft(_Frame(stamp, crop_ego_body(points, self.ego_box), pose, model_frame))
+
+    def jumped_back(self, stamp: float) -> bool:
+        """Whether `stamp` is earlier than the newest cloud's: time went back (a bag started again)."""
+        return bool(self.frames) and stamp < self.frames[0].stamp
+
+    def _pose_jump(self, last: _Frame, stamp: float, pose: np.ndarray) -> str:
+        """Why `pose` at `stamp` cannot follow `last` by motion ('' when it can). The slack covers tf's
+        jitter between clouds with (nearly) the same stamp."""
+        dt = stamp - last.stamp
+        moved = pose[:3, :3].T @ last.pose[:3, :3]  # the relative rotation
+        turn = float(np.arccos(np.clip((np.trace(moved) - 1) / 2, -1.0, 1.0)))
+        shift = float(np.linalg.norm(pose[:3, 3] - last.pose[:3, 3]))
+        if shift > self.max_speed * dt + 0.1:
+            return f"{shift:.2f} m in {dt:.3f} s (max_speed {self.max_speed:g} m/s)"
+        if turn > self.max_yaw_rate * dt + 0.05:
+            return f"{turn:.2f} rad in {dt:.3f} s (max_yaw_rate {self.max_yaw_rate:g} rad/s)"
+        return ""
 
     def inputs(self) -> Inputs:
         """The newest cloud with its history frames that are placed, and its model frame."""

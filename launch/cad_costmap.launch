@@ -23,7 +23,8 @@
     <!-- Inference backend of models on pillar statistics: auto times TorchScript, ONNX Runtime and
          OpenVINO (those installed) at start and keeps the fastest; or name one. -->
     <param name="backend" value="auto"/>
-    <!-- Inference threads; 0: the cores this process may use, at most 4. -->
+    <!-- Inference threads; 0: half the cores this process may use, at least 1, at most 4 (the node
+         shares the CPU: a pool as wide as the machine stalls when another process holds a core). -->
     <param name="threads" value="0"/>
     <!-- History clouds fused with the current one; -1: as many as the model was trained with (f).
          Fewer is allowed (less latency, less memory of occluded things); more is refused. -->
@@ -48,6 +49,10 @@
     <param name="sensor_frame" value=""/>
     <!-- Seconds to wait for tf at a cloud's stamp before falling back. -->
     <param name="transform_tolerance" value="0.1"/>
+    <!-- Odom moving faster than this (m/s) or turning faster (rad/s) between two clouds is a jump
+         (a reset, a relocalisation), not motion: the history is cleared instead of fused. -->
+    <param name="max_speed" value="20.0"/>
+    <param name="max_yaw_rate" value="3.0"/>
     <!-- REP 117: directions free out to R are +inf (true) or range_max (false). costmap_2d clears
          along +inf rays only with inf_is_valid: true. -->
     <param name="use_inf" value="true"/>

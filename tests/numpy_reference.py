@@ -42,13 +42,15 @@ def reference_pillarize(frames, poses, grid, model_frame=None):
         else:
             t = (np.asarray(model_frame) @ np.linalg.inv(poses[0]) @ pose)[:3].astype(f32)
         p = frame[np.isfinite(frame).all(axis=1)]
-        x, y, z = (t[r, 0] * p[:, 0] + t[r, 1] * p[:, 1] + t[r, 2] * p[:, 2] + t[r, 3] for r in range(3))
-        r = np.sqrt(x * x + y * y)
+        with np.errstate(over="ignore", invalid="ignore"):  # huge coordinates overflow to inf: cropped
+            x, y, z = (t[r, 0] * p[:, 0] + t[r, 1] * p[:, 1] + t[r, 2] * p[:, 2] + t[r, 3] for r in range(3))
+            r = np.sqrt(x * x + y * y)
         keep = (z >= f32(grid.z_min)) & (z < f32(grid.z_max)) & (r >= f32(grid.min_radius)) & (r < f32(grid.radius))
         x, y, z, r, intensity = x[keep], y[keep], z[keep], r[keep], p[keep, 3]
         i = np.minimum(np.floor(r / f32(dr)).astype(np.int64), grid.num_radial - 1)
         x64, y64 = x.astype(np.float64), y.astype(np.float64)
         j = np.floor((np.arctan2(y64, x64) + np.pi) / dphi).astype(np.int64) % grid.num_directions
+        j = np.where(r == 0, grid.num_directions // 2, j)  # on the axis: the bin of angle 0, by definition
         r_centre = (i + 0.5) * dr
         phi_centre = -np.pi + (j + 0.5) * dphi
         offsets = [x64 - r_centre * np.cos(phi_centre), y64 - r_centre * np.sin(phi_centre), r - r_centre]

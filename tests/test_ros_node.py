@@ -18,6 +18,7 @@ from cad_layer.ros.processes import node, play, record, roscore
 from cad_train.data.bags import read_messages, stamp_ns
 from cad_train.sim.bag import typestore
 from cad_train.sim.generate import SequenceConfig, generate_sequence
+from tests.damaged import damaged_copy
 
 pytestmark = pytest.mark.ros
 FRAMES = 16
@@ -191,9 +192,17 @@ def test_without_a_mount_in_tf_the_sensor_height_parameter_places_the_ground(wor
 
 
 @pytest.mark.parametrize(
-    "bad, message", [("/nonexistent/model.pt", "no model file at"), ("package.xml", "is not a TorchScript CAD model")]
+    "bad, message",
+    [
+        ("/nonexistent/model.pt", "no model file at"),
+        ("package.xml", "is not a TorchScript CAD model"),
+        ("truncated", "is not a TorchScript CAD model"),
+        ("damaged", "fails its CRC-32 check"),
+    ],
 )
-def test_a_missing_or_foreign_model_refuses_to_start(tmp_path, bad, message):
+def test_a_missing_foreign_or_damaged_model_refuses_to_start(tmp_path, bad, message):
+    if bad in ("truncated", "damaged"):
+        bad = str(damaged_copy(SHIPPED_MODEL, tmp_path / f"{bad}.pt", bad)[0])
     with roscore() as env:
         run = subprocess.run(
             ["rosrun", "cad_layer", "cad_costmap_node", f"_model_path:={bad}"],

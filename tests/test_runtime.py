@@ -20,6 +20,7 @@ from cad_layer.ros.params import NodeParams
 from cad_layer.ros.slot import LatestSlot
 from cad_layer.runtime import CADRuntime
 from cad_train.sim.generate import SequenceConfig, frame_stream
+from tests.damaged import damaged_copy
 
 MOUNT = ground_transform(0.8)  # cad-sim's UGV: the LiDAR 0.8 m above the ground, level
 
@@ -65,6 +66,28 @@ def test_a_time_jump_back_clears_the_history(model, clouds):
         runtime.push(10.0 + k, *clouds[k])
     runtime.push(1.0, *clouds[3])
     assert len(runtime.inputs()[0]) == 1 and runtime.time_jumps == 1
+
+
+def moved(pose: np.ndarray, dx: float = 0.0, yaw: float = 0.0) -> np.ndarray:
+    step = np.eye(4)
+    step[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+    step[0, 3] = dx
+    return pose @ step
+
+
+@pytest.mark.parametrize(
+    "dx, yaw, cleared",
+    [(1.5, 0.0, False), (2.5, 0.0, True), (0.0, 0.3, False), (0.0, np.pi / 2, True), (50.0, 0.0, True)],
+)
+def test_a_jump_of_odom_clears_the_history_and_motion_does_not(model, clouds, dx, yaw, cleared):
+    runtime = CADRuntime(model)  # max_speed 20 m/s, max_yaw_rate 3 rad/s: 2.1 m or 0.35 rad in 0.1 s
+    for k in range(3):
+        runtime.push(0.1 * k, *clouds[k])
+    runtime.push(0.3, clouds[3][0], moved(clouds[2][1], dx, yaw))
+    assert len(runtime.inputs()[0]) == (1 if cleared else 4)
+    assert runtime.pose_jumps == int(cleared) and runtime.time_jumps == 0
+    runtime.push(0.4, clouds[4][0], moved(clouds[2][1], dx, yaw))  # standing still after it: history again
+    assert len(runtime.inputs()[0]) == (2 if cleared else 5)
 
 
 def test_each_cloud_may_bring_its_own_mount_and_none_is_refused(model, clouds):
@@ -168,3 +191,12 @@ def test_the_runtime_crops_the_robots_own_returns_once_on_arrival(model, clouds)
     )
     expected, _ = model.infer([clouds[0][0]], [clouds[0][1]], sensor_height=0.8, ego_box=box)
     np.testing.assert_array_equal(runtime.predict().depths, expected)
+
+
+def test_a_damaged_model_file_refuses_to_load_with_the_reason(tmp_path):
+    path, entry = damaged_copy(SHIPPED_MODEL, tmp_path / "damaged.pt", "damaged")
+    with pytest.raises(ValueError, match=rf"{entry} fails its CRC-32 check"):
+        CADModel.load(path)
+    for how in ("truncated", "empty"):
+        with pytest.raises(ValueError, match="not a TorchScript CAD model"):
+            CADModel.load(damaged_copy(SHIPPED_MODEL, tmp_path / f"{how}.pt", how)[0])

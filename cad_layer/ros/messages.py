@@ -53,6 +53,3 @@ def diagnostics(header: Header, name: str, level: int, message: str, values: dic
     status = DiagnosticStatus(level=level, name=name, message=message, hardware_id="cad_layer")
     status.values = [KeyValue(str(k), f"{v:.3f}" if isinstance(v, float) else str(v)) for k, v in values.items()]
     return DiagnosticArray(header=header, status=[status])
-
-
-OK, WARN, STALE = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.STALE

@@ -7,6 +7,7 @@ publish. Clouds wait in a one-slot mailbox, so a slow model drops old clouds ins
 from __future__ import annotations
 
 import collections
+import logging
 import threading
 import time
 from pathlib import Path
@@ -18,10 +19,13 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
 from cad_layer import outputs
+from cad_layer.backends import shared_threads
 from cad_layer.ground import ground_transform, mount_of
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.pointcloud2 import pointcloud2_to_array
 from cad_layer.ros import messages
+from cad_layer.ros.health import diagnosis
+from cad_layer.ros.master import MasterWatch
 from cad_layer.ros.params import NodeParams
 from cad_layer.ros.slot import LatestSlot
 from cad_layer.runtime import CADRuntime
@@ -40,10 +44,13 @@ class CADCostmapNode:
     def __init__(self, params: NodeParams):
         self.p = params
         model = CADModel.load(  # raises with the reason
-            resolve_model_path(params.model_path), params.device, params.backend, params.threads or None
+            resolve_model_path(params.model_path), params.device, params.backend, params.threads or shared_threads()
         )
         ego_box = tuple(params.ego_box) if params.ego_box else None
-        self.runtime = CADRuntime(model, None if params.num_history < 0 else params.num_history, ego_box=ego_box)
+        self.runtime = CADRuntime(
+            model, None if params.num_history < 0 else params.num_history, ego_box=ego_box,
+            max_speed=params.max_speed, max_yaw_rate=params.max_yaw_rate,
+        )  # fmt: skip
         self.grid = model.grid
         self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf)
@@ -61,12 +68,15 @@ class CADCostmapNode:
         self.slot = LatestSlot()
         self.latency_ms: collections.deque[float] = collections.deque(maxlen=LATENCY_WINDOW)
         self.counts = collections.Counter()
+        self.reported: dict[str, int] = {}  # the totals of the last /diagnostics summary
+        self.last_arrival: float | None = None  # time.monotonic() of the last cloud, used or not
         self.last_stamp: float | None = None
         self.model_frames: dict[str, np.ndarray] = {}  # cloud frame -> sensor -> ground, while tf is static
         self.mount_asked: set[str] = set()  # cloud frames whose mount was looked up once (with a wait)
         self.stale_reported = False
         self.lock = threading.Lock()
         self.sub = rospy.Subscriber("points", PointCloud2, self.on_cloud, queue_size=1, buff_size=1 << 25)
+        self.master_watch = MasterWatch(NAME)
         self.log_start(model)
 
     def log_start(self, model: CADModel) -> None:
@@ -87,7 +97,6 @@ class CADCostmapNode:
 
     # -- the loop ---------------------------------------------------------------------------
     def spin(self) -> None:
-        next_diag = time.monotonic() + self.p.diagnostics_period
         while not rospy.is_shutdown():
             item = self.slot.take(timeout=0.05)
             if item is not None:
@@ -99,9 +108,16 @@ class CADCostmapNode:
                     rospy.logerr_throttle(5.0, "%s: inference failed, frame dropped: %r", NAME, error)
             elif self._input_stopped():
                 self._report_stale()
-            if time.monotonic() >= next_diag:
+
+    def report(self) -> None:
+        """/diagnostics every diagnostics_period of wall time, on its own thread: a long inference (a
+        2-million-point cloud) or a paused bag clock must not silence it."""
+        while not rospy.core.is_shutdown_requested():
+            rospy.rostime.wallsleep(self.p.diagnostics_period)
+            try:
                 self.publish_diagnostics()
-                next_diag = time.monotonic() + self.p.diagnostics_period
+            except rospy.ROSException:  # shutting down: the publisher is closed
+                return
 
     def _input_stopped(self) -> bool:
         last = self.slot.last_receipt
@@ -117,7 +133,8 @@ class CADCostmapNode:
 
     # -- one cloud: converted and placed on arrival, inferred when the worker is free ---------------
     def on_cloud(self, msg: PointCloud2) -> None:
-        received = time.monotonic()
+        received = self.last_arrival = time.monotonic()
+        self.counts["arrived"] += 1
         frame = msg.header.frame_id.lstrip("/")
         if not frame or (self.p.sensor_frame and frame != self.p.sensor_frame):
             self.counts["wrong_frame"] += 1
@@ -140,13 +157,11 @@ class CADCostmapNode:
             rospy.logwarn_throttle(5.0, "%s: empty or all-NaN cloud (%d points): nothing published", NAME, len(points))
             return
         stamp = msg.header.stamp.to_sec()
-        if self.last_stamp is not None and stamp < self.last_stamp:
+        if self.runtime.jumped_back(stamp):  # the runtime clears its history (and logs it) in push
             self.tf.clear()  # a bag started again: its transforms start again too
             self.model_frames.clear()
             self.mount_asked.clear()
-            rospy.logwarn(
-                "%s: time jumped back %.2f s (bag loop?): history and tf cleared", NAME, self.last_stamp - stamp
-            )
+            rospy.logwarn("%s: time jumped back: tf buffer and mounts cleared", NAME)
         period = stamp - self.last_stamp if self.last_stamp is not None and stamp > self.last_stamp else 0.0
         self.last_stamp = stamp
         model_frame = self.model_frame(frame)
@@ -257,25 +272,42 @@ class CADCostmapNode:
 
     def publish_diagnostics(self) -> None:
         lat = np.asarray(self.latency_ms)
-        stale = self._input_stopped()
-        level = messages.STALE if stale or self.slot.received == 0 else messages.OK
-        if not stale and (self.counts["no_pose"] or self.counts["malformed"]):
-            level = messages.WARN if level == messages.OK else level
-        message = "waiting for clouds" if self.slot.received == 0 else ("input stopped" if stale else "running")
-        values = {
-            "latency_ms_median": float(np.median(lat)) if lat.size else float("nan"),
-            "latency_ms_p95": float(np.percentile(lat, 95)) if lat.size else float("nan"),
+        totals = {
             "received": self.slot.received,
             "dropped_while_busy": self.slot.dropped,
             "time_jumps": self.runtime.time_jumps,
+            "pose_jumps": self.runtime.pose_jumps,
+            "roscore_restarts": self.master_watch.restarts,
             **dict(self.counts),
+        }
+        period = {k: v - self.reported.get(k, 0) for k, v in totals.items()}  # since the last summary
+        self.reported = totals
+        stopped = self.last_arrival is not None and time.monotonic() - self.last_arrival > self.p.input_timeout
+        level, message = diagnosis(self.counts["arrived"], stopped, period)
+        values = {
+            "latency_ms_median": float(np.median(lat)) if lat.size else float("nan"),
+            "latency_ms_p95": float(np.percentile(lat, 95)) if lat.size else float("nan"),
+            **totals,
         }
         header = Header(stamp=rospy.Time.now())
         self.diag_pub.publish(messages.diagnostics(header, f"{NAME}: {rospy.get_name()}", level, message, values))
 
 
+class ToRosout(logging.Handler):
+    """The runtime's log records (history cleared, backend fallbacks) into rospy's log and /rosout."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        log = rospy.logerr if record.levelno >= logging.ERROR else (
+            rospy.logwarn if record.levelno >= logging.WARNING else rospy.loginfo)  # fmt: skip
+        log("%s: %s", NAME, record.getMessage())
+
+
 def main() -> None:
     rospy.init_node(NAME)
+    runtime_log = logging.getLogger("cad_layer")
+    runtime_log.addHandler(ToRosout())
+    runtime_log.setLevel(logging.INFO)
+    runtime_log.propagate = False  # rospy's own handlers would print it a second time
     try:
         params = NodeParams.read(rospy.get_param)
         node = CADCostmapNode(params)
@@ -284,5 +316,8 @@ def main() -> None:
         raise SystemExit(1) from None
     worker = threading.Thread(target=node.spin, name="cad_inference", daemon=True)
     worker.start()
-    rospy.spin()
-    worker.join(timeout=2.0)
+    threading.Thread(target=node.report, name="cad_diagnostics", daemon=True).start()
+    rospy.spin()  # until SIGINT, SIGTERM or rosnode kill
+    worker.join(timeout=2.0)  # the frame being inferred finishes; nothing new starts
+    rospy.loginfo("%s: stopped (%s); %d clouds published", NAME, "clean" if not worker.is_alive() else
+                  "inference still running", node.counts["published"])  # fmt: skip

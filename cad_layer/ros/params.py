@@ -17,7 +17,7 @@ class NodeParams(BaseModel):
     backend: Literal["auto", "torchscript", "onnxruntime", "openvino"] = Field(
         "auto", description="inference backend; auto: the fastest installed one, timed at start"
     )
-    threads: int = Field(0, ge=0, le=64, description="inference threads; 0: the cores available, at most 4")
+    threads: int = Field(0, ge=0, le=64, description="inference threads; 0: half the cores, at least 1, at most 4")
     num_history: int = Field(-1, ge=-1, description="history clouds fused; -1: the model's f")
     odom_frame: str = Field("odom", min_length=1, description="fixed frame that places history clouds")
     base_frame: str = Field("base_link", description="frame of cad/grid; empty: the cloud's frame")
@@ -36,6 +36,8 @@ class NodeParams(BaseModel):
     )
     sensor_frame: str = Field("", description="accept clouds only in this frame; empty: any frame")
     transform_tolerance: float = Field(0.1, ge=0, description="s to wait for tf at a cloud's stamp")
+    max_speed: float = Field(20.0, gt=0, description="m/s; odom moving faster between clouds is a jump")
+    max_yaw_rate: float = Field(3.0, gt=0, description="rad/s; odom turning faster between clouds is a jump")
     use_inf: bool = Field(True, description="free-to-R directions as +inf (REP 117), else range_max")
     min_confidence: float = Field(0.0, ge=0, le=1, description="below: the direction is published unknown")
     grid_size: float = Field(30.0, gt=0, description="m, side of the rolling cad/grid window")

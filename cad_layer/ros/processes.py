@@ -32,9 +32,10 @@ def package_env(base) -> dict:
 
 
 @contextlib.contextmanager
-def roscore(timeout: float = 30.0):
-    """Yields an environment (dict) whose ROS_MASTER_URI points at a fresh master; stops it after."""
-    port = free_port()
+def roscore(timeout: float = 30.0, port: int | None = None):
+    """Yields an environment (dict) whose ROS_MASTER_URI points at a fresh master (on `port`, else a
+    free one); stops it after."""
+    port = port or free_port()
     env = dict(
         package_env(os.environ),
         ROS_MASTER_URI=f"http://127.0.0.1:{port}",

@@ -120,13 +120,17 @@ template <int kStride, int kIntensityColumn>
     phi = xs < 0.0f ? kPiF - phi : phi;
     phi = ys < 0.0f ? -phi : phi;
     const float position = (phi + kPiF) * c.inv_direction_step;
-    const int j = std::min(std::max(static_cast<int>(position), 0), c.num_directions - 1);
-    const float within = position - static_cast<float>(j);
+    // A point on the axis (r == 0: no direction; drivers send (0, 0, 0) for no return) takes the
+    // bin of angle 0, as the contract says, and skips the edge test, for which it lies on every edge.
+    const int on_axis = rs == 0.0f;
+    const int guess = std::min(std::max(static_cast<int>(position), 0), c.num_directions - 1);
+    const int j = on_axis ? c.num_directions / 2 : guess;
+    const float within = position - static_cast<float>(guess);
     b.x[p] = tx, b.y[p] = ty, b.z[p] = tz, b.intensity[p] = intensity, b.range[p] = r;
     b.radial[p] = std::min(static_cast<int>(rs / c.radial_step), c.num_radial - 1);  // r < radius can round up
     b.direction[p] = j;
     b.keep[p] = keep;
-    b.near_edge[p] = keep & ((within < c.edge_margin) | (within > 1.0f - c.edge_margin));
+    b.near_edge[p] = keep & !on_axis & ((within < c.edge_margin) | (within > 1.0f - c.edge_margin));
   }
 }
 
