@@ -25,12 +25,12 @@ import numpy as np
 import torch
 
 from cad_layer.model import SHIPPED_MODEL, CADModel
-from cad_layer.ros.processes import node, play, record, roscore
 from cad_train.config import CADConfig
 from cad_train.data.bags import read_messages
 from cad_train.data.kitti import Sequence
 from cad_train.export import export
 from cad_train.model import CADNet
+from cad_train.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 
 
@@ -60,7 +60,7 @@ def node_ms(model_path: Path, bag: Path, folder: Path, rate: float) -> dict:
         params = {"model_path": model_path, "diagnostics_period": 0.5}
         with node(env, folder / f"{model_path.stem}.log", params), record(env, recorded, ["/diagnostics"]):
             play(env, bag, rate, timeout=3600)
-            time.sleep(2.0)
+            wait_for_diagnostics(env, handled_every_cloud, 60, "the node to handle every cloud")
     values = {kv.key: kv.value for kv in read_messages(recorded, "/diagnostics")[-1].status[0].values}
     return {k: float(values[k]) for k in ("latency_ms_median", "latency_ms_p95", "published", "dropped_while_busy")}
 

@@ -23,15 +23,14 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from benchmarks.bench_node_latency import offline_ms
 from benchmarks.timing import status_kib
 from cad_layer.model import SHIPPED_MODEL, CADModel
-from cad_layer.ros.processes import node, play, record, roscore
 from cad_train.data.bags import read_messages
 from cad_train.data.kitti import Sequence
+from cad_train.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 
 SENSORS = {"VLP-16": "vlp16", "HDL-64E": "hdl64"}
@@ -80,7 +79,7 @@ def run_node(model: Path, bag: Path, folder: Path, frames: int, threads: int = 0
         params = {"model_path": model, "diagnostics_period": 0.5, **({"threads": threads} if threads else {})}
         with node(env, folder / f"{bag.stem}.log", params) as process, record(env, recorded, OUTPUTS):
             play(env, bag, 1.0, timeout=frames / 10 + 120)
-            time.sleep(2.0)
+            wait_for_diagnostics(env, handled_every_cloud, 60, "the node to handle every cloud")
             memory = memory_kib(process.pid)
     values = {kv.key: kv.value for kv in read_messages(recorded, "/diagnostics")[-1].status[0].values}
     scans = len(read_messages(recorded, "/cad/scan"))

@@ -19,10 +19,10 @@ import time
 import numpy as np
 
 from benchmarks.timing import median_ms
-from cad_layer import _native
-from cad_layer.profiles import CAR
+from cad_train.profiles import CAR
 from cad_train.sim.generate import SequenceConfig, frame_stream
 from cad_train.sim.ground import Ground
+from cad_train.sim.raycast import cast_rays
 from cad_train.sim.scenarios import build_world
 from cad_train.sim.sensors import SENSORS
 from tests.numpy_reference import brute_force_cast
@@ -47,7 +47,7 @@ def main() -> None:
         d = dirs_sensor @ pose[:3, :3].T
         o = np.broadcast_to(pose[:3, 3], d.shape)
         start = time.perf_counter()
-        _native._cast_rays(ground, prims.boxes, prims.cylinders, o, d, sensor.max_range)
+        cast_rays(ground, prims.boxes, prims.cylinders, o, d, sensor.max_range)
         cast_times.append(time.perf_counter() - start)
     stream = frame_stream(config, world)
     for _ in range(args.frames):
@@ -67,11 +67,11 @@ def main() -> None:
     pose, prims = world.ego_pose(0.0, CAR.sensor_height), world.primitives_at(0.0)
     subset = (dirs_sensor @ pose[:3, :3].T)[:: max(1, len(dirs_sensor) // 20000)]
     origins = np.broadcast_to(pose[:3, 3], subset.shape)
-    native_ms = median_ms(lambda: _native._cast_rays(flat, prims.boxes, prims.cylinders, origins, subset, 120.0), 10)
+    native_ms = median_ms(lambda: cast_rays(flat, prims.boxes, prims.cylinders, origins, subset, 120.0), 10)
     reference_ms = median_ms(
         lambda: brute_force_cast(prims.boxes, prims.cylinders, pose[:3, 3], subset, 0.0, world.ground.extent, 120.0), 3
     )
-    native = _native._cast_rays(flat, prims.boxes, prims.cylinders, origins, subset, 120.0)[0]
+    native = cast_rays(flat, prims.boxes, prims.cylinders, origins, subset, 120.0)[0]
     reference = brute_force_cast(prims.boxes, prims.cylinders, pose[:3, 3], subset, 0.0, world.ground.extent, 120.0)
     both = np.isfinite(native) & np.isfinite(reference)
     agree = (np.isfinite(native) == np.isfinite(reference)).mean(), np.abs(native[both] - reference[both]).max()

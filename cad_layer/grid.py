@@ -10,6 +10,11 @@ import numpy as np
 from cad_layer import _native
 
 
+def ray_angles(num_directions: int) -> np.ndarray:
+    """Centre angle (rad) of each of `num_directions` rays, -pi + (j + 0.5) 2pi / N (design.md)."""
+    return -np.pi + (np.arange(num_directions) + 0.5) * (2 * np.pi / num_directions)
+
+
 @dataclass(frozen=True)
 class GridSpec:
     """Polar grid around the sensor axis; defaults are the paper's size.
@@ -53,4 +58,4 @@ class GridSpec:
 
     def direction_angles(self) -> np.ndarray:
         """Centre angle (rad) of every direction, as LaserScan angles: angle_min = phi_0."""
-        return -math.pi + (np.arange(self.num_directions) + 0.5) * self.direction_step
+        return ray_angles(self.num_directions)

@@ -7,6 +7,7 @@ run with the wrong settings: a mismatch refuses to load, with the reason.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import warnings
 import zipfile
@@ -34,10 +35,19 @@ ONNX_FILE = "cad_model.onnx"  # the same network as ONNX, in models on per-pilla
 SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
 
 
+@contextlib.contextmanager
+def quiet_torchscript():
+    """torch 2.13 marks torch.jit (and the TorchScript-based ONNX exporter) deprecated; TorchScript is
+    this project's artefact, so scripting, saving, loading and exporting run without the warning."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"torch\.(jit|onnx)")
+        for message in (r".*torch\.(jit|onnx).*", r".*TorchScript-based ONNX.*"):
+            warnings.filterwarnings("ignore", message=message, category=DeprecationWarning)
+        yield
+
+
 def jit_load(path: Path, extra: dict, device: torch.device):
-    with warnings.catch_warnings():  # torch 2.13 marks torch.jit deprecated; TorchScript is the artefact
-        warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"torch\.jit")
-        warnings.filterwarnings("ignore", message=r".*torch\.jit.*", category=DeprecationWarning)
+    with quiet_torchscript():
         return torch.jit.load(str(path), map_location=device, _extra_files=extra)
 
 

@@ -8,11 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from cad_layer.grid import ray_angles  # noqa: F401  (one implementation; outputs' users import it from here)
+
 FREE, OCCUPIED, UNKNOWN = 0, 100, -1
-
-
-def ray_angles(num_directions: int) -> np.ndarray:
-    return -np.pi + (np.arange(num_directions) + 0.5) * (2 * np.pi / num_directions)
 
 
 def polar(xy: np.ndarray, num_directions: int) -> tuple[np.ndarray, np.ndarray]:

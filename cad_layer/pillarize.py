@@ -93,25 +93,19 @@ def pillar_stats(
 
 
 def _native_args(frames, poses, model_frame) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
+    """What the binding can take. The checks themselves (float32, (N, 4), rigid 4x4 poses, as many
+    poses as frames) are the native side's, once, with the frame named in the error."""
     if isinstance(frames, np.ndarray):
         raise ValueError("pillarize: frames must be a sequence of (N, 4) arrays, one per frame")
     points = [_as_points(frame, k) for k, frame in enumerate(frames)]
     pose_list = [np.asarray(pose) for pose in poses]
-    for k, pose in enumerate(pose_list):
-        if pose.dtype.kind not in "fiu":
-            raise ValueError(f"frame {k}: pose must be a numeric 4x4 array, got dtype {pose.dtype}")
     target = np.eye(4) if model_frame is None else np.asarray(model_frame)
-    if target.dtype.kind not in "fiu":
-        raise ValueError(f"model_frame must be a numeric 4x4 array, got dtype {target.dtype}")
     return points, pose_list, target
 
 
 def _as_points(frame: object, k: int) -> np.ndarray:
-    """Checks dtype and shape strictly (a float64 cloud is a caller bug worth hearing about)."""
+    """A C-contiguous view of an array (no dtype conversion: a float64 cloud is a caller bug the
+    native side reports)."""
     if not isinstance(frame, np.ndarray):
         raise ValueError(f"frame {k}: points must be a numpy array, got {type(frame).__name__}")
-    if frame.dtype != np.float32:
-        raise ValueError(f"frame {k}: points must be float32, got dtype {frame.dtype}")
-    if frame.ndim != 2 or frame.shape[1] != 4:
-        raise ValueError(f"frame {k}: points must have shape (N, 4) for x, y, z, intensity, got {frame.shape}")
     return np.ascontiguousarray(frame)

@@ -33,6 +33,11 @@ class Inputs(NamedTuple):
     model_frame: np.ndarray | None
 
 
+class Refusal(NamedTuple):
+    counter: str  # the diagnostics counter it adds to
+    reason: str  # for the log
+
+
 @dataclass
 class _Frame:
     stamp: float
@@ -60,6 +65,7 @@ class CADRuntime:
         ego_box: tuple[float, float, float, float] | None = None,
         max_speed: float = 20.0,
         max_yaw_rate: float = 3.0,
+        sensor_frame: str = "",
     ):
         available = model.num_frames - 1
         if num_history is not None and not 0 <= num_history <= available:
@@ -70,15 +76,32 @@ class CADRuntime:
         self.time_jumps = 0
         self.pose_jumps = 0
         self.max_speed, self.max_yaw_rate = max_speed, max_yaw_rate
+        self.sensor_frame = sensor_frame  # clouds in any other frame are refused; "": any named frame
         self.model_frame = model_frame
         self.ego_box = ego_box  # the robot's own body, cropped from each cloud once, on arrival
 
     def clear(self) -> None:
         self.frames.clear()
 
+    def refuse_frame(self, frame: str) -> Refusal | None:
+        """Why a cloud in `frame` cannot be used (checked before it is decoded), or None."""
+        if not frame or (self.sensor_frame and frame != self.sensor_frame):
+            expected = self.sensor_frame or "a named frame"
+            return Refusal("wrong_frame", f"a cloud in frame {frame!r} (expected {expected})")
+        return None
+
+    def refuse_points(self, points: np.ndarray) -> Refusal | None:
+        """Why a decoded cloud cannot be used, or None: without one finite point there is nothing to see."""
+        if not np.isfinite(points[:, :3]).all(axis=1).any():
+            return Refusal("empty", f"an empty or all-NaN cloud ({len(points)} points): nothing published")
+        return None
+
     def push(
         self, stamp: float, points: np.ndarray, pose: np.ndarray | None, model_frame: np.ndarray | None = None
-    ) -> None:
+    ) -> float:
+        """Adds the newest cloud; returns the time since the previous one (0 for the first or after a
+        jump back: a LaserScan's scan_time)."""
+        period = stamp - self.frames[0].stamp if self.frames and stamp > self.frames[0].stamp else 0.0
         if self.jumped_back(stamp):
             log.warning("time jumped back %.3f s (bag loop?): history cleared", self.frames[0].stamp - stamp)
             self.frames.clear()
@@ -90,6 +113,7 @@ class CADRuntime:
                 self.frames.clear()
                 self.pose_jumps += 1
         self.frames.appendleft(_Frame(stamp, crop_ego_body(points, self.ego_box), pose, model_frame))
+        return period
 
     def jumped_back(self, stamp: float) -> bool:
         """Whether `stamp` is earlier than the newest cloud's: time went back (a bag started again)."""

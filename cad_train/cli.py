@@ -7,9 +7,8 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from pydantic import ValidationError
 
-from cad_train.cli_common import fail, version_option
+from cad_train.cli_common import reported_errors, version_option
 
 VersionOption = version_option("cad-train")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
@@ -67,7 +66,7 @@ def fit(
     from cad_train.data.selection import select
     from cad_train.train import fit as run_fit
 
-    try:
+    with reported_errors():
         cfg = CADConfig.load(config)
         overrides = {
             k: v
@@ -95,8 +94,6 @@ def fit(
         )
         summary = {"data": [str(p) for p in data], "unlabeled": [str(p) for p in unlabeled]}
         best = run_fit(cfg, train_refs, val_refs, out, device, resume, summary, init)
-    except (ValidationError, ValueError, OSError) as error:  # OSError: a full disk (the last checkpoint stays whole)
-        fail(error)
     typer.echo(f"best checkpoint: {best}")
 
 
@@ -108,10 +105,8 @@ def export(
     """Export a checkpoint as a TorchScript model carrying its metadata."""
     from cad_train.export import export as run_export
 
-    try:
+    with reported_errors():
         path = run_export(checkpoint, out)
-    except (ValueError, FileNotFoundError) as error:
-        fail(error)
     typer.echo(f"wrote {path}")
 
 
@@ -125,10 +120,8 @@ def blend(
     """Blend a fine-tune's weights with its init's (WiSE-FT): keep * fine-tuned + (1 - keep) * init."""
     from cad_train.blend import blend_checkpoint
 
-    try:
+    with reported_errors():
         path = blend_checkpoint(checkpoint, init, keep, out)
-    except (ValueError, FileNotFoundError) as error:
-        fail(error)
     typer.echo(f"wrote {path} ({keep:g} of {checkpoint.name}, {1 - keep:g} of {init.name})")
 
 
@@ -149,14 +142,12 @@ def evaluate(
     from cad_train.train import evaluate as run_evaluate
     from cad_train.train import make_loader
 
-    try:
+    with reported_errors():
         net, cfg, _ = load_checkpoint(checkpoint)
         match = {"split": split} | ({"group": group} if group else {})
         refs = [r for r in benchmark_refs(data, cfg.train.frame_stride, **match) if r.sequence.has_label(r.index)]
-        loader = make_loader(CADDataset(refs, cfg.grid.spec(), cfg.model.num_history), cfg, shuffle=False)
-        scores = run_evaluate(net, loader, cfg.grid.spec(), torch.device("cpu"))
-    except (ValueError, FileNotFoundError) as error:
-        fail(error)
+        loader = make_loader(CADDataset(refs, cfg.grid, cfg.model.num_history), cfg, shuffle=False)
+        scores = run_evaluate(net, loader, cfg.grid, torch.device("cpu"))
     typer.echo(f"{len(refs)} frames of split {split}" + (f", group {group}" if group else ""))
     typer.echo(markdown_table(scores))
 
@@ -171,11 +162,11 @@ def label_semantickitti(
 ) -> None:
     """CAD labels from SemanticKITTI semantic labels and poses (class mapping: docs/training.md)."""
     from cad_layer import GridSpec
-    from cad_layer.profiles import vehicle_profile
     from cad_train.data.kitti import SENSOR_FILE, find_sequences
+    from cad_train.profiles import vehicle_profile
     from cad_train.semantickitti import label_sequence
 
-    try:
+    with reported_errors():
         grid = GridSpec(radius=radius, num_directions=num_directions)
         profile = vehicle_profile(vehicle)
         for seq in find_sequences(dataset):
@@ -184,8 +175,6 @@ def label_semantickitti(
             if not mount.exists():  # the models need the LiDAR's height; KITTI's is the car profile's
                 mount.write_text(f"sensor_height: {profile.sensor_height}  # the {profile.name} profile's mount\n")
                 typer.echo(f"{mount}: wrote sensor_height {profile.sensor_height} m")
-    except (ValueError, FileNotFoundError) as error:
-        fail(error)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from typing import Annotated
 
 import typer
@@ -30,6 +31,17 @@ def parse_ego_box(text: str | None) -> tuple[float, ...] | None:
         return tuple(float(v) for v in text.split(","))
     except ValueError:
         raise ValueError(f"--ego-box: give front,back,left,right in metres, got {text!r}") from None
+
+
+@contextlib.contextmanager
+def reported_errors(*extra: type[BaseException]):
+    """Around a command's work: what the user's input or machine can get wrong (a bad config or
+    value, a missing file, a full disk, and `extra`) ends it with one line and status 2, not a
+    traceback. Each CLI command runs inside one."""
+    try:
+        yield
+    except (ValidationError, ValueError, OSError, *extra) as error:
+        fail(error)
 
 
 def fail(error: Exception) -> None:

@@ -15,25 +15,6 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class GridConfig(Strict):
-    radius: float = Field(15.0, gt=0)
-    num_radial: int = Field(128, ge=8)
-    num_directions: int = Field(384, ge=8)
-    z_min: float = -3.0
-    z_max: float = 3.0
-    min_radius: float = Field(0.0, ge=0)
-
-    @model_validator(mode="after")
-    def _divisible(self) -> GridConfig:
-        if self.num_radial % 8 or self.num_directions % 8:
-            raise ValueError("num_radial and num_directions must be multiples of 8 (3 down-sampling stages)")
-        self.spec()  # the native core's checks
-        return self
-
-    def spec(self) -> GridSpec:
-        return GridSpec(**self.model_dump())
-
-
 class ModelConfig(Strict):
     arch: Literal["paper", "cpu"] = Field(
         "paper", description="paper: PointNet pillars + UNet; cpu: per-pillar statistics + CPU-first net"
@@ -136,10 +117,16 @@ class TrainConfig(Strict):
 
 class CADConfig(Strict):
     name: str = "custom"
-    grid: GridConfig = GridConfig()
+    grid: GridSpec = GridSpec()  # the runtime's own grid type: its checks are the native core's
     model: ModelConfig = ModelConfig()
     loss: LossConfig = LossConfig()
     train: TrainConfig = TrainConfig()
+
+    @model_validator(mode="after")
+    def _divisible(self) -> CADConfig:
+        if self.grid.num_radial % 8 or self.grid.num_directions % 8:
+            raise ValueError("grid: num_radial and num_directions must be multiples of 8 (3 down-sampling stages)")
+        return self
 
     @classmethod
     def load(cls, path: str | Path) -> CADConfig:

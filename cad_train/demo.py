@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import subprocess
-import time
 from pathlib import Path
 
 import matplotlib
@@ -26,7 +25,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from cad_layer.model import SHIPPED_MODEL, CADModel  # noqa: E402
-from cad_layer.ros.processes import node, play, record, roscore  # noqa: E402
 from cad_train.data.bags import read_messages, stamp_ns  # noqa: E402
 from cad_train.data.kitti import resample_directions  # noqa: E402
 from cad_train.evaluation.methods import make_method  # noqa: E402
@@ -34,6 +32,7 @@ from cad_train.evaluation.runner import evaluate  # noqa: E402
 from cad_train.evaluation.session import bag_selection  # noqa: E402
 from cad_train.evaluation.tables import comparison_table  # noqa: E402
 from cad_train.metrics import MetricAccumulator  # noqa: E402
+from cad_train.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics  # noqa: E402
 from cad_train.sim.generate import SequenceConfig, generate_sequence  # noqa: E402
 from cad_train.sim.preview import draw_frame  # noqa: E402
 
@@ -46,7 +45,7 @@ def play_through_node(bag: Path, out: Path, model_path: Path, rate: float) -> Pa
         subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
         with node(env, out / "node.log", {"model_path": model_path}), record(env, recorded, OUTPUT_TOPICS):
             play(env, bag, rate)
-            time.sleep(1.5)  # the last cloud's scan, and a /diagnostics summary after it
+            wait_for_diagnostics(env, handled_every_cloud, 60, "the node to handle every cloud")
     return recorded
 
 

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import io
 import json
-import warnings
 from pathlib import Path
 
 import torch
 
 from cad_layer import FEATURE_NAMES, STAT_NAMES, __version__
 from cad_layer.ground import INPUT_FRAME
-from cad_layer.model import METADATA_FILE, MODEL_FORMAT, ONNX_FILE, check_metadata
+from cad_layer.model import METADATA_FILE, MODEL_FORMAT, ONNX_FILE, check_metadata, quiet_torchscript
 from cad_train.config import CADConfig
 from cad_train.model import build_model, input_kind
 
@@ -39,7 +38,7 @@ def metadata(cfg: CADConfig, state: dict) -> dict:
         "format": MODEL_FORMAT,
         "version": __version__,
         "preset": cfg.name,
-        "grid": cfg.grid.model_dump(),
+        "grid": cfg.grid.as_native_kwargs(),
         "num_history": cfg.model.num_history,
         "input": input_kind(cfg.model),
         "feature_names": list(FEATURE_NAMES),
@@ -59,8 +58,7 @@ def metadata(cfg: CADConfig, state: dict) -> dict:
 
 
 def script(net: torch.nn.Module) -> torch.jit.ScriptModule:
-    with warnings.catch_warnings():  # torch 2.13 marks torch.jit deprecated; TorchScript is the artefact
-        warnings.filterwarnings("ignore", category=DeprecationWarning)
+    with quiet_torchscript():
         return torch.jit.script(net)
 
 
@@ -73,8 +71,7 @@ def stats_example(cfg: CADConfig) -> torch.Tensor:
 def to_onnx(net: torch.nn.Module, cfg: CADConfig) -> bytes:
     """The network as ONNX with static shapes (batch 1: what the runtime runs), weights inside."""
     buffer = io.BytesIO()
-    with warnings.catch_warnings():  # the TorchScript-based exporter warns of its own deprecation
-        warnings.simplefilter("ignore")
+    with quiet_torchscript():
         torch.onnx.export(
             net,
             (stats_example(cfg),),
@@ -95,7 +92,6 @@ def export(checkpoint: str | Path, out: str | Path) -> Path:
         extra[ONNX_FILE] = to_onnx(net, cfg)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=DeprecationWarning)
+    with quiet_torchscript():
         torch.jit.save(scripted, str(out), _extra_files=extra)
     return out

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cad_layer.labels import CATEGORY_NAMES
+from cad_train.labels import CATEGORY_NAMES
 
 CORRECT_WITHIN = 0.5  # m: a direction is correct when |prediction - truth| <= 0.5 m
 WORST_K = (5, 20)

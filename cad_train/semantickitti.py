@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from cad_layer import GridSpec
-from cad_layer.labels import DYNAMIC, FREE, OTHER, THIN, write_categories, write_depths
-from cad_layer.profiles import VehicleProfile
+from cad_train.labels import DYNAMIC, FREE, OTHER, THIN, write_categories, write_depths
+from cad_train.profiles import VehicleProfile
 
 DRIVABLE = (40, 44, 49, 60)
 BORDER = (48, 72)

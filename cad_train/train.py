@@ -20,10 +20,10 @@ from torch.utils.data import DataLoader, DistributedSampler, WeightedRandomSampl
 
 from cad_layer import __version__
 from cad_layer.decode import decode_output
-from cad_layer.labels import write_atomic
 from cad_layer.model import jit_load
 from cad_train.config import CADConfig
 from cad_train.data.samples import CADDataset, Collate, SampleRef
+from cad_train.labels import write_atomic
 from cad_train.losses import semi_supervised_loss
 from cad_train.metrics import MetricAccumulator
 from cad_train.model import build_model, input_kind, run_model
@@ -90,7 +90,7 @@ def predict_depths(net: torch.nn.Module, batch: dict, grid) -> tuple[torch.Tenso
 def training_set(refs: list[SampleRef], cfg: CADConfig) -> CADDataset:
     """The training samples as the config asks: the network's input kind, its augmentation."""
     return CADDataset(
-        refs, cfg.grid.spec(), cfg.model.num_history, input_kind(cfg.model), cfg.train.augment, cfg.train.thin_points
+        refs, cfg.grid, cfg.model.num_history, input_kind(cfg.model), cfg.train.augment, cfg.train.thin_points
     )
 
 
@@ -249,7 +249,7 @@ def fit(
     weights of another checkpoint of the same architecture (fine-tuning), with a fresh schedule."""
     rank, world, device = _init_distributed(device_name)
     torch.manual_seed(cfg.train.seed)
-    grid = cfg.grid.spec()
+    grid = cfg.grid
     if cfg.train.max_samples_per_epoch:
         rng = np.random.default_rng(cfg.train.seed)
         train_refs = [

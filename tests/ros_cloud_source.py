@@ -88,6 +88,19 @@ class Source:
                 sys.exit("cad_costmap_node did not subscribe to points or publish /diagnostics")
             time.sleep(0.05)
 
+    def wait_until_handled(self, timeout: float = 15.0) -> None:
+        """Until a summary sent well after the last cloud (0.3 s: it has arrived) says nothing is in
+        flight: every cloud the node took is published or dropped. At most `timeout` s."""
+        after, deadline = time.time() + 0.3, time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self.lock:
+                last = self.diagnostics[-1] if self.diagnostics else {"time": 0.0}
+            done = sum(int(last.get(k, 0)) for k in ("published", "dropped_while_busy", "expired", "failed"))
+            if last["time"] > after and int(last["received"]) == done:
+                time.sleep(0.1)  # the last scan, sent before that summary, arrives
+                return
+            time.sleep(0.05)
+
     def _on_scan(self, msg: LaserScan) -> None:
         with self.lock:
             finite = int(np.isfinite(np.asarray(msg.ranges)).sum())
@@ -225,7 +238,7 @@ def run_soak(source: Source, out: str, seconds: float, rate: float) -> None:
         time.sleep(max(0.0, start + k / rate - time.monotonic()))
         source.publish()
         k += 1
-    time.sleep(1.0)
+    source.wait_until_handled()
     with open(out, "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["receipt", "latency_ms"])

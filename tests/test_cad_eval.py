@@ -8,13 +8,13 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from cad_layer.labels import read_depths
 from cad_layer.model import CADModel
 from cad_train.data.kitti import Sequence
 from cad_train.evaluation.baselines import HeightBand
 from cad_train.evaluation.cli import app
 from cad_train.evaluation.methods import DEFAULT_BASELINES
 from cad_train.evaluation.runner import sequence_vehicle
+from cad_train.labels import read_depths
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from tests.test_shipped_model import SHIPPED
 from tests.tiny import tiny_dataset

@@ -108,10 +108,10 @@ def test_every_backend_gives_the_eager_networks_depths(cpu_run, backend):
     assert model.input_kind == "pillar_stats" and model.backend_name.startswith(backend)
     seq = find_sequences(root)[0]
     frames, poses = [seq.scan(i) for i in (4, 3, 2)], [seq.poses[i] for i in (4, 3, 2)]
-    stats = pillar_stats(frames, poses, cfg.grid.spec(), seq.model_frame)
+    stats = pillar_stats(frames, poses, cfg.grid, seq.model_frame)
     with torch.no_grad():
         logits = net(torch.from_numpy(stats[None]))
-    expected_depth, _ = decode(logits, cfg.grid.spec())
+    expected_depth, _ = decode(logits, cfg.grid)
     depth, confidence = model.infer(frames, poses, model_frame=seq.model_frame)
     if model.backend_name in BACKENDS:  # float32: the same classes
         np.testing.assert_allclose(depth, expected_depth[0].numpy(), atol=1e-6)
@@ -119,7 +119,7 @@ def test_every_backend_gives_the_eager_networks_depths(cpu_run, backend):
         # Reduced precision (OpenVINO's bf16) may only swap classes that were nearly tied: the class
         # it picks has, under the float32 network, a probability within 0.05 of the best one.
         probabilities = torch.softmax(logits[0], dim=-1).numpy()
-        picked = depth_to_class(torch.from_numpy(depth), cfg.grid.spec()).numpy()
+        picked = depth_to_class(torch.from_numpy(depth), cfg.grid).numpy()
         chosen = probabilities[np.arange(len(picked)), picked]
         assert np.all(chosen >= probabilities.max(axis=1) - 0.05)
     assert np.all((confidence > 0) & (confidence <= 1))
@@ -182,8 +182,8 @@ def test_an_augmented_training_sample_moves_its_statistics_and_labels_together(c
     root, best, _ = cpu_run
     _, cfg, _ = load_checkpoint(best)
     refs, _ = select([root], [])
-    plain = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, "pillar_stats")[3]
-    augmented_set = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, "pillar_stats", augment=True)
+    plain = CADDataset(refs, cfg.grid, cfg.model.num_history, "pillar_stats")[3]
+    augmented_set = CADDataset(refs, cfg.grid, cfg.model.num_history, "pillar_stats", augment=True)
     torch.manual_seed(1)
     mirror, shift = bool(torch.randint(2, ()).item()), int(torch.randint(cfg.grid.num_directions, ()).item())
     torch.manual_seed(1)
@@ -213,9 +213,9 @@ def test_a_thinned_training_sample_has_fewer_points_and_the_same_labels(cpu_run)
     root, best, _ = cpu_run
     _, cfg, _ = load_checkpoint(best)
     refs, _ = select([root], [])
-    plain = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, "pillar_stats")[3]
+    plain = CADDataset(refs, cfg.grid, cfg.model.num_history, "pillar_stats")[3]
     torch.manual_seed(2)
-    thin = CADDataset(refs, cfg.grid.spec(), cfg.model.num_history, "pillar_stats", thin_points=0.9)[3]
+    thin = CADDataset(refs, cfg.grid, cfg.model.num_history, "pillar_stats", thin_points=0.9)[3]
     count = STAT_NAMES.index("log_count")
     points = [np.expm1(s["stats"][..., count].numpy()).sum() for s in (plain, thin)]
     assert points[1] < points[0]

@@ -155,7 +155,7 @@ GOOD = np.zeros((3, 4), np.float32)
         ([GOOD], [np.diag([0.0, 0.0, 0.0, 1.0])], "not rigid"),
         ([GOOD], [np.diag([2.0, 2.0, 2.0, 1.0])], "not rigid"),
         ([GOOD], [np.diag([1.0, 1.0, -1.0, 1.0])], "not rigid"),
-        ([GOOD], [np.array([["a"] * 4] * 4)], "numeric"),
+        ([GOOD], [np.array([["a"] * 4] * 4)], "pose must be a 4x4 float array"),
     ],
 )
 def test_bad_input_raises_value_error_naming_the_problem(frames, poses, message):

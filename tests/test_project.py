@@ -40,7 +40,71 @@ def test_env_sh_is_idempotent_and_puts_the_venv_first():
     assert Path(out[1]) == ROOT / "build" / "venv" / "bin" / "python"
 
 
-def test_rospy_and_torch_import_together_in_the_venv():
-    code = "import rospy, rosbag, tf2_ros, torch, numpy, cad_layer; print(torch.__version__)"
-    out = subprocess.run([str(ROOT / "build/venv/bin/python"), "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.startswith("2.")
+# Packages only the tools' extras bring (pyproject.toml); onnxruntime and openvino ([fast]) are
+# optional for the runtime: a missing one is skipped when backends are timed.
+EXTRAS_ONLY = {"typer", "tqdm", "matplotlib", "scipy", "rosbags", "onnx", "selenium", "cad_train"}
+BLOCK = """
+import importlib.abc, sys
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in {blocked!r}:
+            raise ImportError(f"{{name}} is not installed (blocked: not in this install)")
+sys.meta_path.insert(0, Block())
+"""
+
+
+def run_without(blocked: set[str], code: str) -> str:
+    out = subprocess.run([str(ROOT / "build/venv/bin/python"), "-c", BLOCK.format(blocked=blocked) + code],
+                         capture_output=True, text=True, cwd=ROOT)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout
+
+
+def test_the_runtime_runs_without_the_tools_extras():
+    """`pip install .` alone: the node's modules import, and the shipped model predicts."""
+    code = (
+        "import numpy as np, rospy, tf2_ros, cad_layer.ros.node\n"
+        "from cad_layer.model import CADModel, SHIPPED_MODEL\n"
+        "m = CADModel.load(SHIPPED_MODEL, backend='torchscript')\n"
+        "points = np.array([[5, 0, -0.8, 0], [5, 0.1, 0.2, 0]], np.float32)\n"
+        "print(m.infer([points], [np.eye(4)], sensor_height=0.8)[0].shape)"
+    )
+    assert run_without(EXTRAS_ONLY, code).strip() == "(192,)"
+
+
+TOOL_EXTRA = EXTRAS_ONLY - {"typer", "tqdm", "matplotlib", "rosbags", "cad_train"}  # [sim] and [label] bring these
+
+
+def test_cad_sim_runs_with_its_extra_alone(tmp_path):
+    code = (
+        "import sys\nfrom cad_train.sim.cli import app\n"
+        f"sys.argv = ['cad-sim', 'generate', '--scenario', 'street', '--frames', '2', '--out', {str(tmp_path)!r}]\n"
+        "app()"
+    )
+    assert "wrote 2 frames" in run_without(TOOL_EXTRA, code)
+
+
+def test_cad_label_imports_with_its_extra_alone():
+    code = "import cad_train.label.cli, cad_train.label.frames, cad_train.label.server\nprint('ok')"
+    assert run_without(TOOL_EXTRA, code).strip() == "ok"
+
+
+# Every native function has one typed wrapper, and only it calls the function.
+NATIVE_WRAPPERS = {
+    "_pillarize": "cad_layer/pillarize.py",
+    "_pillar_stats": "cad_layer/pillarize.py",
+    "_parse_pointcloud2": "cad_layer/pointcloud2.py",
+    "_validate_grid": "cad_layer/grid.py",
+    "_cast_rays": "cad_train/sim/raycast.py",
+    "_HeightField": "cad_train/sim/raycast.py",
+}
+
+
+def test_native_functions_are_called_only_from_their_wrappers():
+    import cad_layer._native as native
+
+    assert {n for n in dir(native) if n.startswith("_") and not n.startswith("__")} == set(NATIVE_WRAPPERS)
+    for folder in ("cad_layer", "cad_train", "tests", "benchmarks", "tools"):
+        for path in (ROOT / folder).rglob("*.py"):
+            for name in re.findall(r"_native\.(_\w+)", path.read_text()):
+                assert str(path.relative_to(ROOT)) == NATIVE_WRAPPERS[name], f"{path}: calls _native.{name}"

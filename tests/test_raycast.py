@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from cad_layer import _native
+from cad_train.sim.raycast import cast_rays, height_field
 
 NO_BOXES, NO_CYLINDERS = np.zeros((0, 8)), np.zeros((0, 6))
 GROUND, OBJECT, ABSORBED = 1, 2, 3
@@ -28,10 +28,10 @@ def cast(
     max_range=100.0,
     resolution=0.05,
 ):
-    field = _native._HeightField(x0, x0, resolution, surface, void_floor)
+    field = height_field(x0, x0, resolution, surface, void_floor)
     d = np.asarray(dirs, np.float64)
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    return _native._cast_rays(
+    return cast_rays(
         field,
         np.asarray(boxes, np.float64).reshape(-1, 8),
         np.asarray(cylinders, np.float64).reshape(-1, 6),
@@ -136,10 +136,10 @@ def test_nearest_of_many_objects_wins_in_every_direction():
 )
 def test_bad_input_raises_value_error(kwargs, message):
     surface, void_floor, x0 = flat_field(0.0, size=4)
-    field = _native._HeightField(x0, x0, 0.05, surface, void_floor)
+    field = height_field(x0, x0, 0.05, surface, void_floor)
     dirs = np.asarray(kwargs.get("dirs", [(1, 0, 0)]), np.float64)
     with pytest.raises(ValueError, match=message):
-        _native._cast_rays(
+        cast_rays(
             field,
             np.asarray(kwargs.get("boxes", NO_BOXES), np.float64).reshape(-1, 8),
             np.asarray(kwargs.get("cylinders", NO_CYLINDERS), np.float64).reshape(-1, 6),
@@ -152,15 +152,15 @@ def test_bad_input_raises_value_error(kwargs, message):
 def test_bad_height_fields_raise_value_error():
     ok = np.zeros((4, 4), np.float32)
     with pytest.raises(ValueError, match="one shape"):
-        _native._HeightField(0, 0, 0.1, ok, np.zeros((4, 5), np.float32))
+        height_field(0, 0, 0.1, ok, np.zeros((4, 5), np.float32))
     with pytest.raises(ValueError, match="finite or NaN"):
-        _native._HeightField(0, 0, 0.1, np.full((4, 4), np.inf, np.float32), ok)
+        height_field(0, 0, 0.1, np.full((4, 4), np.inf, np.float32), ok)
     with pytest.raises(ValueError, match="resolution"):
-        _native._HeightField(0, 0, 0.0, ok, ok)
+        height_field(0, 0, 0.0, ok, ok)
 
 
 def test_street_primitives_agree_with_a_numpy_brute_force():
-    from cad_layer.profiles import CAR
+    from cad_train.profiles import CAR
     from cad_train.sim.ground import Ground
     from cad_train.sim.scenarios import build_world
     from cad_train.sim.sensors import SENSORS
@@ -170,9 +170,7 @@ def test_street_primitives_agree_with_a_numpy_brute_force():
     flat = Ground.flat(*world.ground.extent).native()
     pose, prims = world.ego_pose(1.0, CAR.sensor_height), world.primitives_at(1.0)
     dirs = (SENSORS["hdl64"].directions() @ pose[:3, :3].T)[::13]
-    native = _native._cast_rays(
-        flat, prims.boxes, prims.cylinders, np.broadcast_to(pose[:3, 3], dirs.shape), dirs, 120.0
-    )[0]
+    native = cast_rays(flat, prims.boxes, prims.cylinders, np.broadcast_to(pose[:3, 3], dirs.shape), dirs, 120.0)[0]
     reference = brute_force_cast(prims.boxes, prims.cylinders, pose[:3, 3], dirs, 0.0, world.ground.extent, 120.0)
     np.testing.assert_array_equal(np.isfinite(native), np.isfinite(reference))
     hit = np.isfinite(native)

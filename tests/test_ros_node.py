@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from rosbags.rosbag1 import Reader, Writer
 
-from cad_layer.labels import read_depths
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.outputs import FREE, OCCUPIED, UNKNOWN
-from cad_layer.ros.processes import node, play, record, roscore
 from cad_train.data.bags import read_messages, stamp_ns
+from cad_train.labels import read_depths
+from cad_train.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.sim.bag import typestore
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from tests.damaged import damaged_copy
@@ -23,6 +23,17 @@ from tests.damaged import damaged_copy
 pytestmark = pytest.mark.ros
 FRAMES = 16
 TOPICS = ["/cad/scan", "/cad/grid", "/cad/border", "/diagnostics", "/points"]
+
+
+def assert_every_cloud_accounted_for(recorded, clouds: int, scans) -> None:
+    """Every cloud the node took it published or dropped, and what it published was recorded. The
+    newest cloud wins while the node is busy (and rospy's one-message queue while a callback waits
+    for tf): how many of each depends on the machine, that none is unaccounted for does not."""
+    last = {kv.key: int(float(kv.value)) for kv in read_messages(recorded, "/diagnostics")[-1].status[0].values
+            if "latency" not in kv.key}  # fmt: skip
+    assert 1 <= last["received"] <= clouds
+    assert last["published"] + last["dropped_while_busy"] + last.get("expired", 0) == last["received"]
+    assert len(scans) == last["published"] >= 1
 
 
 def drop_tf(src, dst, topics=("/tf",)):
@@ -58,7 +69,7 @@ def played(world):
             )
             assert bad.returncode == 0, bad.stderr
             play(env, bag, rate=0.5)
-            subprocess.run(["sleep", "2.5"], check=True)  # longer than input_timeout: outputs must stop
+            wait_for_diagnostics(env, lambda message, _: message == "input stopped", 30, "input stopped")
     return root, bag, root / "out.bag", (root / "node.log").read_text()
 
 
@@ -74,7 +85,7 @@ def test_scans_match_offline_predictions_for_the_same_frames(played, tmp_path):
     scans = read_messages(out, "/cad/scan")
     model = CADModel.load(SHIPPED_MODEL)
     n, radius = model.grid.num_directions, model.grid.radius
-    assert len(scans) >= 3  # how many depends on this machine: the newest cloud wins, others drop
+    assert_every_cloud_accounted_for(out, len(clouds), scans)
     for scan in scans:
         assert len(scan.ranges) == n and scan.header.frame_id == "lidar"
         assert scan.angle_min == pytest.approx(-np.pi + np.pi / n, abs=1e-6)
@@ -152,10 +163,11 @@ def test_missing_transforms_degrade_to_single_frame_without_stopping(world, tmp_
         subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
         with node(env, tmp_path / "node.log", {"transform_tolerance": 0.05}), record(env, tmp_path / "o.bag", TOPICS):
             play(env, no_tf, rate=0.5)
+            wait_for_diagnostics(env, handled_every_cloud, 60, "every cloud handled")
     log = (tmp_path / "node.log").read_text()
     assert "no tf odom <- lidar" in log and "single-frame prediction" in log
     scans = read_messages(tmp_path / "o.bag", "/cad/scan")
-    assert len(scans) >= 3
+    assert_every_cloud_accounted_for(tmp_path / "o.bag", len(read_messages(no_tf, "/points")), scans)
     model = CADModel.load(SHIPPED_MODEL)
     from cad_layer import pointcloud2_to_array
 
@@ -176,10 +188,11 @@ def test_without_a_mount_in_tf_the_sensor_height_parameter_places_the_ground(wor
             subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
             with node(env, tmp_path / f"{name}.log", params), record(env, tmp_path / f"{name}.bag", TOPICS):
                 play(env, bare, rate=0.5)
+                wait_for_diagnostics(env, handled_every_cloud, 60, "every cloud handled")
         logs[name] = (tmp_path / f"{name}.log").read_text()
     assert "using ~sensor_height 0.80 m" in logs["fallback"]
     scans = read_messages(tmp_path / "fallback.bag", "/cad/scan")
-    assert len(scans) >= 3
+    assert_every_cloud_accounted_for(tmp_path / "fallback.bag", len(read_messages(bare, "/points")), scans)
     from cad_layer import pointcloud2_to_array
 
     clouds = {stamp_ns(m): m for m in read_messages(bare, "/points")}

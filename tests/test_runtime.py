@@ -200,3 +200,24 @@ def test_a_damaged_model_file_refuses_to_load_with_the_reason(tmp_path):
     for how in ("truncated", "empty"):
         with pytest.raises(ValueError, match="not a TorchScript CAD model"):
             CADModel.load(damaged_copy(SHIPPED_MODEL, tmp_path / f"{how}.pt", how)[0])
+
+
+def test_clouds_in_another_frame_or_without_a_finite_point_are_refused_with_their_counter(model):
+    runtime = CADRuntime(model, sensor_frame="lidar")
+    assert runtime.refuse_frame("lidar") is None
+    assert runtime.refuse_frame("camera") == ("wrong_frame", "a cloud in frame 'camera' (expected lidar)")
+    assert CADRuntime(model).refuse_frame("") == ("wrong_frame", "a cloud in frame '' (expected a named frame)")
+    assert CADRuntime(model).refuse_frame("camera") is None
+    nan = np.full((3, 4), np.nan, np.float32)
+    assert runtime.refuse_points(nan).counter == "empty" and "(3 points)" in runtime.refuse_points(nan).reason
+    assert runtime.refuse_points(np.zeros((0, 4), np.float32)).counter == "empty"
+    nan[1, :3] = 1.0  # one finite point is a cloud
+    assert runtime.refuse_points(nan) is None
+
+
+def test_push_gives_the_period_since_the_previous_cloud(model, clouds):
+    runtime = CADRuntime(model)
+    assert runtime.push(10.0, *clouds[0]) == 0.0
+    assert runtime.push(10.1, *clouds[1]) == pytest.approx(0.1)
+    assert runtime.jumped_back(5.0) and not runtime.jumped_back(10.2)
+    assert runtime.push(5.0, *clouds[2]) == 0.0 and runtime.time_jumps == 1

@@ -3,8 +3,8 @@
 import numpy as np
 
 from cad_layer import GridSpec
-from cad_layer.labels import DYNAMIC, FREE, OTHER, THIN, read_depths
-from cad_layer.profiles import CAR
+from cad_train.labels import DYNAMIC, FREE, OTHER, THIN, read_depths
+from cad_train.profiles import CAR
 from cad_train.semantickitti import frame_labels, label_sequence
 
 GRID = GridSpec()

@@ -10,8 +10,8 @@ from pydantic import ValidationError
 from rosbags.rosbag1 import Reader
 
 from cad_layer import pointcloud2_to_array
-from cad_layer.labels import CATEGORY_NAMES, read_depths
-from cad_layer.ros.processes import roscore
+from cad_train.labels import CATEGORY_NAMES, read_depths
+from cad_train.ros_processes import roscore
 from cad_train.sim.bag import GROUND_TRUTH_TOPIC, POINTS_TOPIC, typestore
 from cad_train.sim.benchmark_set import load_benchmark_set
 from cad_train.sim.generate import SequenceConfig, generate_sequence

@@ -13,10 +13,10 @@ import torch
 from cad_layer import pillarize
 from cad_layer.decode import decode
 from cad_layer.model import METADATA_FILE, CADModel
-from cad_layer.ros.processes import free_port
 from cad_train.data.kitti import find_sequences, resample_directions
 from cad_train.data.selection import select
 from cad_train.export import export, load_checkpoint, script
+from cad_train.ros_processes import free_port
 from cad_train.train import fit
 from tests.tiny import tiny_config, tiny_dataset, write_config
 
@@ -76,18 +76,18 @@ def test_exported_model_equals_the_eager_model_and_carries_its_metadata(trained,
     path = export(best, tmp_path / "model.pt")
     net, cfg, _ = load_checkpoint(best)
     model = CADModel.load(path)
-    assert model.grid == cfg.grid.spec() and model.num_frames == 3
+    assert model.grid == cfg.grid and model.num_frames == 3
     assert model.meta["fusion"] == "sam" and model.meta["training_data"]["train_samples"] > 0
     seq = find_sequences(data)[0]
     frames, poses = [seq.scan(i) for i in (4, 3, 2)], [seq.poses[i] for i in (4, 3, 2)]
-    batch = pillarize(frames, poses, cfg.grid.spec(), seq.model_frame)
+    batch = pillarize(frames, poses, cfg.grid, seq.model_frame)
     features, index = torch.from_numpy(batch.features), torch.from_numpy(batch.pillar_index)
     with torch.no_grad():
         eager = net(features, index, 1)
         scripted = script(net)(features, index, 1)
     torch.testing.assert_close(scripted, eager, rtol=1e-5, atol=1e-5)
     depth, confidence = model.infer(frames, poses, model_frame=seq.model_frame)
-    expected_depth, expected_confidence = decode(eager, cfg.grid.spec())
+    expected_depth, expected_confidence = decode(eager, cfg.grid)
     np.testing.assert_allclose(depth, expected_depth[0].numpy(), atol=1e-6)
     np.testing.assert_allclose(confidence, expected_confidence[0].numpy(), atol=1e-5)
     depth_one, _ = model.infer(frames[:1], poses[:1], sensor_height=0.8)  # a missing history repeats the current frame
@@ -154,7 +154,7 @@ def test_the_adaptation_preset_fine_tunes_the_shipped_network():
 
     shipped = CADModel.load(SHIPPED_MODEL, backend="torchscript").meta["config"]
     adapt = CADConfig.load("config/adapt.yaml")
-    assert adapt.model.model_dump() == shipped["model"] and adapt.grid.model_dump() == shipped["grid"]
+    assert adapt.model.model_dump() == shipped["model"] and adapt.grid.as_native_kwargs() == shipped["grid"]
     assert adapt.loss.unlabeled_mode == "teacher" and adapt.train.labeled_share == 0.5
 
 

@@ -56,7 +56,7 @@ install_python_packages() {
     say "installing torch==2.13.0, build tools and dependencies into $VENV"
     "$py" -m pip install -q --upgrade pip
     "$py" -m pip install -q "torch==2.13.0" "scikit-build-core>=0.10" "pybind11>=2.12"
-    "$py" -m pip install -q --no-build-isolation -e ".[test]"
+    "$py" -m pip install -q --no-build-isolation -e ".[all,test]"
     echo "$want" > "$stamp"
   fi
   say "building the native module (incremental)"

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import collections
 import logging
+import math
 import threading
 import time
 from pathlib import Path
@@ -28,7 +29,7 @@ from cad_layer.ros.health import diagnosis
 from cad_layer.ros.master import MasterWatch
 from cad_layer.ros.params import NodeParams
 from cad_layer.ros.slot import LatestSlot
-from cad_layer.runtime import CADRuntime
+from cad_layer.runtime import CADRuntime, Refusal
 from cad_layer.transforms import transform_to_matrix
 
 NAME = "cad_costmap_node"
@@ -49,7 +50,7 @@ class CADCostmapNode:
         ego_box = tuple(params.ego_box) if params.ego_box else None
         self.runtime = CADRuntime(
             model, None if params.num_history < 0 else params.num_history, ego_box=ego_box,
-            max_speed=params.max_speed, max_yaw_rate=params.max_yaw_rate,
+            max_speed=params.max_speed, max_yaw_rate=params.max_yaw_rate, sensor_frame=params.sensor_frame,
         )  # fmt: skip
         self.grid = model.grid
         self.tf = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
@@ -68,9 +69,9 @@ class CADCostmapNode:
         self.slot = LatestSlot()
         self.latency_ms: collections.deque[float] = collections.deque(maxlen=LATENCY_WINDOW)
         self.counts = collections.Counter()
+        self.warned: dict[str, float] = {}  # refusal kind -> when it was last logged
         self.reported: dict[str, int] = {}  # the totals of the last /diagnostics summary
         self.last_arrival: float | None = None  # time.monotonic() of the last cloud, used or not
-        self.last_stamp: float | None = None
         self.model_frames: dict[str, np.ndarray] = {}  # cloud frame -> sensor -> ground, while tf is static
         self.mount_asked: set[str] = set()  # cloud frames whose mount was looked up once (with a wait)
         self.stale_reported = False
@@ -136,25 +137,14 @@ class CADCostmapNode:
         received = self.last_arrival = time.monotonic()
         self.counts["arrived"] += 1
         frame = msg.header.frame_id.lstrip("/")
-        if not frame or (self.p.sensor_frame and frame != self.p.sensor_frame):
-            self.counts["wrong_frame"] += 1
-            rospy.logwarn_throttle(
-                5.0,
-                "%s: dropped a cloud in frame %r (expected %s)",
-                NAME,
-                frame,
-                self.p.sensor_frame or "a named frame",
-            )
+        if self._refused(self.runtime.refuse_frame(frame)):
             return
         try:
             points = pointcloud2_to_array(msg)
         except ValueError as error:
-            self.counts["malformed"] += 1
-            rospy.logwarn_throttle(5.0, "%s: dropped a malformed cloud: %s", NAME, error)
+            self._refused(Refusal("malformed", f"a malformed cloud: {error}"))
             return
-        if not np.isfinite(points[:, :3]).all(axis=1).any():
-            self.counts["empty"] += 1
-            rospy.logwarn_throttle(5.0, "%s: empty or all-NaN cloud (%d points): nothing published", NAME, len(points))
+        if self._refused(self.runtime.refuse_points(points)):
             return
         stamp = msg.header.stamp.to_sec()
         if self.runtime.jumped_back(stamp):  # the runtime clears its history (and logs it) in push
@@ -162,8 +152,6 @@ class CADCostmapNode:
             self.model_frames.clear()
             self.mount_asked.clear()
             rospy.logwarn("%s: time jumped back: tf buffer and mounts cleared", NAME)
-        period = stamp - self.last_stamp if self.last_stamp is not None and stamp > self.last_stamp else 0.0
-        self.last_stamp = stamp
         model_frame = self.model_frame(frame)
         if model_frame is None:
             self.counts["no_sensor_height"] += 1
@@ -179,9 +167,21 @@ class CADCostmapNode:
                 5.0, "%s: no tf %s <- %s at %.3f: single-frame prediction", NAME, self.p.odom_frame, frame, stamp
             )
         with self.lock:
-            self.runtime.push(stamp, points, pose, model_frame)
+            period = self.runtime.push(stamp, points, pose, model_frame)
             inputs = self.runtime.inputs()
         self.slot.put((msg.header, frame, period, inputs), received)
+
+    def _refused(self, refusal: Refusal | None) -> bool:
+        """Counts and logs a refused cloud: one warning per kind every 5 s (rospy throttles per call
+        site, which would let one kind hide the others)."""
+        if refusal is None:
+            return False
+        self.counts[refusal.counter] += 1
+        now = time.monotonic()
+        if now - self.warned.get(refusal.counter, -math.inf) >= 5.0:
+            self.warned[refusal.counter] = now
+            rospy.logwarn("%s: dropped %s", NAME, refusal.reason)
+        return True
 
     def process(self, item, received: float) -> None:
         header, frame, period, inputs = item
@@ -221,13 +221,19 @@ class CADCostmapNode:
         return None
 
     def lookup(self, target: str, source: str, stamp, timeout: float | None = None) -> np.ndarray | None:
-        """The transform at `stamp`, waiting up to `timeout` s (default ~transform_tolerance)."""
-        try:
-            wait = rospy.Duration(self.p.transform_tolerance if timeout is None else timeout)
-            t = self.tf.lookup_transform(target, source, stamp, wait)
-        except tf2_ros.TransformException:  # lookup, connectivity, extrapolation, timeout
-            return None
-        return transform_to_matrix(t.transform)
+        """The transform at `stamp`, waiting up to `timeout` s (default ~transform_tolerance) of wall
+        time: tf2's own timeout runs on the ROS clock, which stops with a paused or finished bag under
+        use_sim_time and would hang the node."""
+        deadline = time.monotonic() + (self.p.transform_tolerance if timeout is None else timeout)
+        while True:
+            try:
+                t = self.tf.lookup_transform(target, source, stamp)  # no wait
+            except tf2_ros.TransformException:  # lookup, connectivity, extrapolation
+                if time.monotonic() >= deadline or rospy.is_shutdown():
+                    return None
+                time.sleep(0.002)
+                continue
+            return transform_to_matrix(t.transform)
 
     def publish(self, header: Header, frame: str, result, period: float) -> None:
         known = outputs.known_mask(result.confidence, self.p.min_confidence)

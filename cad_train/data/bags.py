@@ -18,8 +18,8 @@ from rosbags.rosbag1 import Reader
 
 from cad_layer import pointcloud2_to_array
 from cad_layer.ground import mount_of
-from cad_layer.labels import write_categories, write_depths
 from cad_layer.transforms import transform_to_matrix
+from cad_train.labels import write_categories, write_depths
 from cad_train.sim.bag import typestore
 
 log = logging.getLogger(__name__)

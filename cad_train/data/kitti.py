@@ -11,7 +11,7 @@ import numpy as np
 import yaml
 
 from cad_layer.ground import check_sensor_height, ground_transform
-from cad_layer.labels import read_categories, read_depths
+from cad_train.labels import read_categories, read_depths
 
 # Beside poses.txt in a KITTI-layout sequence: `sensor_height: 1.73` (m of the LiDAR above the
 # ground), optionally `roll_deg` and `pitch_deg` of the mount.

@@ -21,7 +21,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from cad_layer.outputs import polar
-from cad_layer.profiles import VehicleProfile
+from cad_train.profiles import VehicleProfile
 
 
 class BaselineParams(BaseModel):

@@ -9,9 +9,8 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from pydantic import ValidationError
 
-from cad_train.cli_common import fail, parse_ego_box, version_option
+from cad_train.cli_common import parse_ego_box, reported_errors, version_option
 
 VersionOption = version_option("cad-eval")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
@@ -57,11 +56,9 @@ def dataset(
     """Score methods on a dataset's frames (labelled ones are scored, all are predicted)."""
     from cad_train.evaluation.session import dataset_selection, run_methods
 
-    try:
+    with reported_errors():
         selection = dataset_selection(data, split, group, stride, sensor_height)
         run_methods(method, selection, json_out, plots, save_predictions, baseline_params, directions, device)
-    except (ValidationError, ValueError, FileNotFoundError) as error:
-        fail(error)
 
 
 @app.command()
@@ -86,18 +83,16 @@ def bag(
 ) -> None:
     """Score methods on a ROS 1 bag: clouds placed with /tf, ground truth from a LaserScan topic. The
     LiDAR's height and tilt come from tf base_footprint <- cloud frame, or --sensor-height."""
-    from cad_layer.profiles import vehicle_profile
     from cad_train.evaluation.session import bag_selection, run_methods
+    from cad_train.profiles import vehicle_profile
 
-    try:
+    with reported_errors():
         with tempfile.TemporaryDirectory(prefix="cad-eval-") as tmp:
             profile = vehicle_profile(vehicle)
             selection = bag_selection(
                 bag_file, Path(tmp), points_topic, truth_topic, labels, odom_frame, profile, radius, sensor_height
             )
             run_methods(method, selection, json_out, plots, save_predictions, baseline_params, directions, device)
-    except (ValidationError, ValueError, FileNotFoundError) as error:
-        fail(error)
 
 
 @app.command()
@@ -119,11 +114,9 @@ def real(
     the scans or --sensor-height; history frames from poses.txt."""
     from cad_train.evaluation.session import run_real
 
-    try:
+    with reported_errors():
         box = parse_ego_box(ego_box)
         run_real(scans, method, sensor_height, plots, json_out, baseline_params, box)
-    except (ValidationError, ValueError, FileNotFoundError) as error:
-        fail(error)
 
 
 @app.command("report-real")
@@ -139,10 +132,8 @@ def report_real(
     sensor and scene, and v1."""
     from cad_train.evaluation.real_report import write_real_section
 
-    try:
+    with reported_errors():
         typer.echo(f"wrote {write_real_section(model, v2, v1, out)}")
-    except (ValidationError, ValueError, FileNotFoundError) as error:
-        fail(error)
 
 
 @app.command()
@@ -157,10 +148,8 @@ def tune(
     from cad_train.evaluation.session import dataset_selection
     from cad_train.evaluation.tune import tune as run_tune
 
-    try:
+    with reported_errors():
         best, tried = run_tune(dataset_selection(data, "train", None, stride), directions, radius)
-    except (ValidationError, ValueError, FileNotFoundError) as error:
-        fail(error)
     out.write_text(json.dumps(best, indent=1) + "\n")
     out.with_suffix(".candidates.json").write_text(json.dumps(tried, indent=1) + "\n")
     typer.echo(json.dumps(best, indent=1))
@@ -184,11 +173,9 @@ def report(
     """Regenerate docs/results.md: CAD vs baselines, the ablation and the semi-supervised study."""
     from cad_train.evaluation.report import StudyBudget, write_report
 
-    try:
+    with reported_errors():
         budget = StudyBudget(config, epochs, max_samples, labeled_fraction)
         path = write_report(data, out, work, model, budget, device)
-    except (ValidationError, ValueError, FileNotFoundError) as error:
-        fail(error)
     typer.echo(f"wrote {path}")
 
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from cad_layer.model import CADModel
-from cad_layer.profiles import VehicleProfile
 from cad_train.evaluation.baselines import BaselineParams, HeightBand, PolarGroundFit, baseline_from_dict
+from cad_train.profiles import VehicleProfile
 
 # Chosen on the cad-sim benchmark's training split with `cad-eval tune` (docs/results.md); a file
 # written by that command replaces them with --baseline-params.

@@ -18,10 +18,10 @@ import numpy as np
 
 from cad_layer import GridSpec
 from cad_layer.ground import crop_ego_body, ground_transform
-from cad_layer.labels import read_depths
 from cad_layer.outputs import ray_angles
-from cad_layer.profiles import CAR
 from cad_train.data.kitti import SENSOR_FILE, read_mount_file, read_poses, resample_directions, resolve_mount
+from cad_train.labels import read_depths
+from cad_train.profiles import CAR
 from cad_train.semantickitti import frame_labels
 
 BLOCKED_WITHIN = 2.0  # m

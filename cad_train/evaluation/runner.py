@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from cad_layer.labels import write_depths
 from cad_layer.outputs import polar
-from cad_layer.profiles import UGV, VehicleProfile
 from cad_train.data.kitti import Sequence, resample_directions
 from cad_train.evaluation.baselines import to_current_frame
+from cad_train.labels import write_depths
 from cad_train.metrics import MetricAccumulator, ihd_hits
+from cad_train.profiles import UGV, VehicleProfile
 from cad_train.progress import progress
 
 # IHD looks at the same history for every method (the paper's f = 4), so single-frame methods and

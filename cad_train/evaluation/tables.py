@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-CATEGORIES = ("thin", "dynamic", "negative", "other", "free")  # cad_layer.labels, headline order
+CATEGORIES = ("thin", "dynamic", "negative", "other", "free")  # cad_train.labels, headline order
 
 
 def _pct(scores: dict, key: str) -> str:

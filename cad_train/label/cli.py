@@ -16,7 +16,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from cad_train.cli_common import fail, parse_ego_box, version_option
+from cad_train.cli_common import parse_ego_box, reported_errors, version_option
 
 VersionOption = version_option("cad-label")
 app = typer.Typer(help=__doc__, add_completion=False)
@@ -57,7 +57,7 @@ def main(
     version: VersionOption = False,
 ) -> None:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    try:
+    with reported_errors():
         box = parse_ego_box(ego_box)
         session = open_session(
             data,
@@ -76,8 +76,6 @@ def main(
         from cad_train.label.server import LabelServer
 
         server = LabelServer(session, host, port)
-    except (FileNotFoundError, ValueError, OSError) as error:
-        fail(error)
     summary = session.summary()
     typer.echo(
         f"cad-label: {session.sequence.path} - {len(session)} frames, {summary['labelled']} labelled, "
@@ -110,9 +108,9 @@ def open_session(
 ):
     """The LabelSession for the command line's arguments (raises with a message that says what to fix)."""
     from cad_layer.ground import crop_ego_body
-    from cad_layer.profiles import vehicle_profile
     from cad_train.data.kitti import find_sequences
     from cad_train.label.frames import LabelSession
+    from cad_train.profiles import vehicle_profile
 
     if not data.exists():
         raise FileNotFoundError(f"{data}: no such file or folder")

@@ -16,7 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from cad_layer.ground import crop_ego_body
-from cad_layer.labels import (
+from cad_layer.outputs import polar, ray_angles
+from cad_train.data.kitti import Sequence, resample_directions
+from cad_train.evaluation.runner import sequence_vehicle
+from cad_train.labels import (
     CATEGORY_NAMES,
     FREE,
     OTHER,
@@ -26,10 +29,7 @@ from cad_layer.labels import (
     write_categories,
     write_depths,
 )
-from cad_layer.outputs import polar, ray_angles
-from cad_layer.profiles import UGV, VehicleProfile
-from cad_train.data.kitti import Sequence, resample_directions
-from cad_train.evaluation.runner import sequence_vehicle
+from cad_train.profiles import UGV, VehicleProfile
 
 NO_REVISION = "none"  # the revision of a frame that has no label file yet
 CLOUD_MARGIN = 5.0  # m of points kept beyond the grid's radius (context for the eye)

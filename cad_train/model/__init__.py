@@ -5,14 +5,15 @@ from __future__ import annotations
 
 import torch
 
-from cad_train.config import GridConfig, ModelConfig
+from cad_layer import GridSpec
+from cad_train.config import ModelConfig
 from cad_train.model.cadnet import CADNet
 from cad_train.model.cpu_net import CADNetCPU
 
 __all__ = ["CADNet", "CADNetCPU", "build_model", "input_kind", "run_model"]
 
 
-def build_model(grid: GridConfig, model: ModelConfig) -> CADNet | CADNetCPU:
+def build_model(grid: GridSpec, model: ModelConfig) -> CADNet | CADNetCPU:
     return CADNetCPU(grid, model) if model.arch == "cpu" else CADNet(grid, model)
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from cad_layer import FEATURE_NAMES
-from cad_train.config import GridConfig, ModelConfig
+from cad_layer import FEATURE_NAMES, GridSpec
+from cad_train.config import ModelConfig
 from cad_train.model.fusion import ConcatFusion, StabilityAttention
 from cad_train.model.layers import PolarUNet
 from cad_train.model.pillars import PillarEncoder
@@ -24,7 +24,7 @@ class CADNet(nn.Module):
     sample's indices offset by b * (f+1) * N_r * N_phi (see cad_train.data.collate).
     """
 
-    def __init__(self, grid: GridConfig, model: ModelConfig):
+    def __init__(self, grid: GridSpec, model: ModelConfig):
         super().__init__()
         if model.fusion != "single" and model.num_history < 1:
             raise ValueError(f"fusion {model.fusion!r} needs num_history >= 1")

@@ -20,8 +20,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from cad_layer import STAT_NAMES
-from cad_train.config import GridConfig, ModelConfig
+from cad_layer import STAT_NAMES, GridSpec
+from cad_train.config import ModelConfig
 from cad_train.model.fusion import StabilityAttention
 from cad_train.model.layers import PointwiseConv, PolarConv, wrap_directions
 
@@ -110,7 +110,7 @@ class CADNetCPU(nn.Module):
     channels last, as the convolutions read it (a permuted view, no copy).
     """
 
-    def __init__(self, grid: GridConfig, model: ModelConfig):
+    def __init__(self, grid: GridSpec, model: ModelConfig):
         super().__init__()
         if model.head == "regression":
             raise ValueError("the cpu architecture has the cadloss and classification heads only")

@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from cad_train.cli_common import fail, version_option
+from cad_train.cli_common import fail, reported_errors, version_option
 
 VersionOption = version_option("cad-nav")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
@@ -66,11 +66,9 @@ def run_one(
     from cad_train.nav.scenarios import build_scenario
     from cad_train.nav.terrain import Terrain
 
-    try:
+    with reported_errors():
         built = build_scenario(scenario, mode, seed)
         perception = make_perception(method, model)
-    except (ValueError, FileNotFoundError) as error:
-        fail(error)
     result = run(built, perception, record=animate)
     summary = result.summary()
     stem = f"{scenario}_{mode}_{method}_{seed}"
@@ -113,14 +111,12 @@ def table(
     from cad_train.nav.terrain import Terrain
     from cad_train.progress import progress
 
-    try:
+    with reported_errors():
         seed_list = _seeds(seeds)
         scenario_list = _names(scenarios, list(LAYOUTS), "scenario")
         method_list = _names(methods, METHODS, "method")
         for m in method_list:
             make_perception(m, model)  # a missing model stops here, before any run
-    except (ValueError, FileNotFoundError) as error:
-        fail(error)
     if figures is None:  # an experiment's table never overwrites the committed figures
         figures = results.parent / "figures" / "nav" if results is not None else out / "figures"
     start = time.perf_counter()
@@ -178,7 +174,7 @@ def record(
     from cad_train.progress import progress
     from cad_train.sim.sensors import sensor_model
 
-    try:
+    with reported_errors():
         seed_list = _seeds(seeds)
         scenario_list, mode_list = _names(scenarios, list(LAYOUTS), "scenario"), _names(modes, MODES, "mode")
         driver_list = _names(methods, METHODS, "method")
@@ -187,8 +183,6 @@ def record(
             make_perception(d, model)
         if sensor != "random":
             sensor_model(sensor)
-    except (ValueError, FileNotFoundError) as error:
-        fail(error)
     summaries = []
     for scenario, mode, seed, method in progress(jobs, "cad-nav record", total=len(jobs)):
         lidar, height = drawn_mount(scenario, mode, seed, method) if sensor == "random" else (sensor, sensor_height)

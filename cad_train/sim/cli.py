@@ -8,9 +8,8 @@ from typing import Annotated
 
 import typer
 import yaml
-from pydantic import ValidationError
 
-from cad_train.cli_common import fail, version_option
+from cad_train.cli_common import fail, reported_errors, version_option
 
 VersionOption = version_option("cad-sim")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
@@ -49,7 +48,7 @@ def generate(
     """Generate one sequence in the KITTI-style layout (and optionally a ROS 1 bag)."""
     from cad_train.sim.generate import SequenceConfig, generate_sequence
 
-    try:
+    with reported_errors():
         config = SequenceConfig(
             scenario=scenario,
             frames=frames,
@@ -61,8 +60,6 @@ def generate(
             params=_parse_params(param),
         )
         path = generate_sequence(config, out, bag)
-    except (ValidationError, ValueError) as error:
-        fail(error)
     typer.echo(f"wrote {config.frames} frames to {path}" + (f" and {bag}" if bag else ""))
 
 
@@ -81,7 +78,7 @@ def preview(
     if not meta_file.exists():
         fail(FileNotFoundError(f"no {meta_file}: not a cad-sim sequence"))
     meta = json.loads(meta_file.read_text())
-    try:
+    with reported_errors():
         draw(
             folder,
             list(frame),
@@ -90,8 +87,6 @@ def preview(
             meta["grid"]["num_directions"],
             f"{meta['config']['scenario']} / {meta['sensor']['name']}",
         )
-    except (FileNotFoundError, ValueError) as error:
-        fail(error)
     typer.echo(f"wrote {out}")
 
 
@@ -104,10 +99,8 @@ def benchmark(
     """Generate the standard benchmark set described in one config file."""
     from cad_train.sim.benchmark_set import generate_benchmark_set, load_benchmark_set
 
-    try:
+    with reported_errors():
         paths = generate_benchmark_set(load_benchmark_set(config), out, bags)
-    except (ValidationError, ValueError, FileNotFoundError) as error:
-        fail(error)
     typer.echo(f"wrote {len(paths)} sequences to {out}")
 
 
@@ -124,11 +117,9 @@ def realism(
 
     if not real.exists():
         fail(FileNotFoundError(f"no scan at {real}"))
-    try:
+    with reported_errors():
         sensor_model(sensor)
         real_stats, synthetic_stats = compare(real, real.with_suffix(".label"), out, sensor, sensor_height)
-    except ValueError as error:
-        fail(error)
     typer.echo(markdown_table(real_stats, synthetic_stats))
     typer.echo(f"wrote {out}")
 
@@ -143,13 +134,11 @@ def live(
 ) -> None:
     """A ROS 1 node: the scenario's robot publishes its LiDAR, tf and /clock and obeys cmd_vel
     (needs a roscore and use_sim_time; launch/nav_sandbox.launch starts everything)."""
-    try:
+    with reported_errors(ImportError):
         from cad_train.nav.ros_world import main as serve
         from cad_train.nav.scenarios import build_scenario
 
         build_scenario(scenario, mode, seed)  # an unknown scenario fails here, before ROS
-    except (ImportError, ValueError) as error:
-        fail(error)
     summary = serve(scenario, mode, seed)
     typer.echo(json.dumps(summary))
 
@@ -157,7 +146,7 @@ def live(
 @app.command(name="list")
 def list_scenarios() -> None:
     """Scenario families with their parameters, sensors and vehicle profiles."""
-    from cad_layer.profiles import PROFILES
+    from cad_train.profiles import PROFILES
     from cad_train.sim.scenarios import FAMILIES
     from cad_train.sim.sensors import SENSORS
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cad_layer import _native
+from cad_train.sim.raycast import HeightField, height_field
 
 # Ground materials: SemanticKITTI class id and a remission range like the real scan's.
 MATERIALS = {
@@ -139,5 +139,5 @@ class Ground:
         iy = np.clip(np.floor((np.asarray(y) - self.y0) / self.resolution).astype(np.int64), 0, ny - 1)
         return self.material[iy, ix]
 
-    def native(self) -> _native._HeightField:
-        return _native._HeightField(self.x0, self.y0, self.resolution, self.surface, self.void_floor)
+    def native(self) -> HeightField:
+        return height_field(self.x0, self.y0, self.resolution, self.surface, self.void_floor)

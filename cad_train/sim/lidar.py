@@ -10,8 +10,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from cad_layer import _native
 from cad_train.sim.ground import ABSORBED, MATERIAL_IDS, MATERIALS, VEGETATION
+from cad_train.sim.raycast import HeightField, cast_rays
 from cad_train.sim.sensors import SensorModel
 from cad_train.sim.world import Primitives, World
 
@@ -56,7 +56,7 @@ class Scan:
 def simulate_scan(
     world: World,
     primitives: Primitives,
-    ground: _native._HeightField,
+    ground: HeightField,
     sensor: SensorModel,
     pose: np.ndarray,
     rng: np.random.Generator,
@@ -79,7 +79,7 @@ def simulate_scan(
     ray_poses = _ray_poses(pose, sweep_poses if effects.sweep_motion else None, sensor.azimuth_steps, len(directions))
     world_dirs = np.einsum("nij,nj->ni", ray_poses[:, :3, :3], directions)
     origins = np.ascontiguousarray(ray_poses[:, :3, 3])
-    ranges, cos_incidence, primitive_id, kind = _native._cast_rays(
+    ranges, cos_incidence, primitive_id, kind = cast_rays(
         ground, primitives.boxes, primitives.cylinders, origins, world_dirs, sensor.max_range
     )
     if effects.ego_body is not None:

@@ -11,6 +11,8 @@ import sys
 import time
 from pathlib import Path
 
+import yaml
+
 
 def free_port() -> int:
     with socket.socket() as s:
@@ -18,7 +20,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-PACKAGE_ROOT = Path(__file__).resolve().parents[2]  # the folder with package.xml
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]  # the folder with package.xml
 
 
 def package_env(base) -> dict:
@@ -57,13 +59,19 @@ def roscore(timeout: float = 30.0, port: int | None = None):
             time.sleep(0.3)
         yield env
     finally:
+        stop(process)
+
+
+def stop(process: subprocess.Popen, timeout: float = 15) -> int:
+    """SIGINT to the process group (started with start_new_session), SIGKILL after `timeout` s."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGINT)
+    try:
+        return process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
         with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGINT)
-        try:
-            process.wait(timeout=15)
-        except subprocess.TimeoutExpired:
             os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
+        return process.wait()
 
 
 def wait_for(predicate, timeout: float, what: str, poll: float = 0.2) -> None:
@@ -72,16 +80,6 @@ def wait_for(predicate, timeout: float, what: str, poll: float = 0.2) -> None:
         if time.monotonic() > deadline:
             raise RuntimeError(f"timed out after {timeout:.0f} s waiting for {what}")
         time.sleep(poll)
-
-
-def _stop(process: subprocess.Popen) -> int:
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(process.pid, signal.SIGINT)
-    try:
-        return process.wait(timeout=15)
-    except subprocess.TimeoutExpired:
-        os.killpg(process.pid, signal.SIGKILL)
-        return process.wait()
 
 
 @contextlib.contextmanager
@@ -100,7 +98,7 @@ def node(env: dict, log_path, params: dict | None = None, ready: str = "waiting 
             raise RuntimeError(f"cad_costmap_node exited ({process.returncode}): " + " | ".join(tail))
         yield process
     finally:
-        _stop(process)
+        stop(process)
 
 
 @contextlib.contextmanager
@@ -119,14 +117,39 @@ def record(env: dict, out, topics: list[str]):
         wait_for(subscribed, 30, f"rosbag record to subscribe to {topics[0]}")
         yield process
     finally:
-        _stop(process)
+        stop(process)
         wait_for(lambda: os.path.exists(out), 10, f"{out} to be written")
 
 
-def play(env: dict, bag, rate: float = 1.0, timeout: float = 120, delay: float = 2.0) -> None:
-    """`rosbag play --clock`; `delay` s after advertising, so that subscribers connect before the
-    first message (without it the first cloud is often lost)."""
+def play(env: dict, bag, rate: float = 1.0, timeout: float = 120, topics=("/points", "/tf", "/tf_static")) -> None:
+    """`rosbag play --clock` of the node's inputs, starting once each topic has a subscriber
+    connected (without waiting, the first cloud is often lost)."""
     subprocess.run(
-        ["rosbag", "play", "-q", "--clock", "-d", str(delay), "-r", str(rate), str(bag)], env=env, check=True,
-        timeout=timeout, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        ["rosbag", "play", "-q", "--clock", "--wait-for-subscribers", "-r", str(rate), str(bag), "--topics", *topics],
+        env=env, check=True, timeout=timeout, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
+
+
+def diagnostics(env: dict, timeout: float = 30) -> tuple[str, dict[str, str]]:
+    """The message and values of the next /diagnostics summary."""
+    out = subprocess.run(["rostopic", "echo", "-n", "1", "/diagnostics"], env=env, capture_output=True, text=True,
+                         timeout=timeout, check=True).stdout  # fmt: skip
+    status = yaml.safe_load(out.split("\n---")[0])["status"][0]
+    return status["message"], {kv["key"]: kv["value"] for kv in status["values"]}
+
+
+def wait_for_diagnostics(env: dict, predicate, timeout: float, what: str) -> dict[str, str]:
+    """Reads /diagnostics until predicate(message, values) holds; returns those values."""
+    deadline = time.monotonic() + timeout
+    while True:
+        message, values = diagnostics(env, timeout)
+        if predicate(message, values):
+            return values
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"timed out after {timeout:.0f} s waiting for {what}; last: {message} {values}")
+
+
+def handled_every_cloud(_: str, values: dict[str, str]) -> bool:
+    """Every cloud the node took is published or dropped: nothing is being inferred or waiting."""
+    done = sum(int(values.get(k, 0)) for k in ("published", "dropped_while_busy", "expired", "failed"))
+    return int(values.get("received", 0)) == done
