@@ -310,6 +310,8 @@ def fit(
         log.info("resumed from epoch %d", state["epoch"])
     if rank == 0:
         checkpoints.mkdir(parents=True, exist_ok=True)
+        for stale in checkpoints.glob(".*.tmp"):  # a write cut by kill -9 (this run is the folder's only writer)
+            stale.unlink()
         cfg.save(out / "config.yaml")
         (out / "data.json").write_text(json.dumps(summary, indent=1))
     writer = _tensorboard(out) if rank == 0 else None

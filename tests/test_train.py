@@ -432,10 +432,11 @@ def test_training_killed_mid_epoch_resumes_from_an_intact_checkpoint(data, tmp_p
     assert 2 <= done < 40
     state = torch.load(tmp_path / "run" / "checkpoints" / "last.pt", weights_only=False)  # whole, loadable
     assert state["epoch"] in (done - 2, done - 1)  # an epoch's row is logged just before its checkpoint
-    assert not list((tmp_path / "run" / "checkpoints").glob(".*.tmp"))
+    # a kill during a write may leave its temporary file (never a half-written last.pt); resume removes it
     more = [*command, "--resume", "--epochs", str(state["epoch"] + 2)]
     resumed = subprocess.run(more, capture_output=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr.decode()[-2000:]
+    assert not list((tmp_path / "run" / "checkpoints").glob(".*.tmp"))
     epochs = [int(r["epoch"]) for r in read_metrics(tmp_path / "run")]
     assert epochs == list(range(state["epoch"] + 2))  # one more epoch after the checkpoint, none twice
 
