@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.timing import status_kib
-from cad_train.ros_processes import node, roscore
+from cad_train.ros_processes import in_flight, node, roscore
 
 SOURCE = Path(__file__).resolve().parents[1] / "tests" / "ros_cloud_source.py"
 RSS_TOLERANCE = 0.05  # the "flat within 5%"
@@ -73,10 +73,7 @@ def verdict(samples: np.ndarray, scans: np.ndarray, diagnostics: list[dict], log
             and "latency" not in k} if diagnostics else {}  # fmt: skip
     # Clouds in flight: taken into the mailbox and neither published nor dropped yet (at most the one
     # being inferred and the one waiting). Read from every summary: a queue would show as growth.
-    in_flight = [
-        int(d["received"]) - sum(int(d.get(k, 0)) for k in ("published", "dropped_while_busy", "expired", "failed"))
-        for d in diagnostics
-    ]
+    flying = [in_flight(d) for d in diagnostics]
     exceptions = log.count("Traceback") + last.get("failed", 0)
     p95 = [w["p95"] for w in windows]
     figures = {
@@ -89,7 +86,7 @@ def verdict(samples: np.ndarray, scans: np.ndarray, diagnostics: list[dict], log
         "scans": int(len(scans)),
         "latency_windows": windows,
         "latency_p95_spread": float(max(p95) / min(p95)) if p95 else float("nan"),
-        "max_in_flight": max(in_flight) if in_flight else -1,
+        "max_in_flight": max(flying) if flying else -1,
         "exceptions": exceptions,
         "counters": last,
     }

@@ -149,7 +149,13 @@ def wait_for_diagnostics(env: dict, predicate, timeout: float, what: str) -> dic
             raise RuntimeError(f"timed out after {timeout:.0f} s waiting for {what}; last: {message} {values}")
 
 
+def in_flight(values: dict[str, str]) -> int:
+    """Clouds the node took (`received` in a /diagnostics summary) and has neither published nor
+    dropped yet: the one being inferred and the one waiting."""
+    done = sum(int(values.get(k, 0)) for k in ("published", "dropped_while_busy", "expired", "failed"))
+    return int(values.get("received", 0)) - done
+
+
 def handled_every_cloud(_: str, values: dict[str, str]) -> bool:
     """Every cloud the node took is published or dropped: nothing is being inferred or waiting."""
-    done = sum(int(values.get(k, 0)) for k in ("published", "dropped_while_busy", "expired", "failed"))
-    return int(values.get("received", 0)) == done
+    return in_flight(values) == 0

@@ -26,6 +26,7 @@ from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import LaserScan, PointCloud2, PointField
 
 from cad_layer.ground import ground_transform
+from cad_train.ros_processes import in_flight
 from cad_train.sim.generate import SequenceConfig, frame_stream
 
 FRAME = "lidar"
@@ -95,8 +96,7 @@ class Source:
         while time.monotonic() < deadline:
             with self.lock:
                 last = self.diagnostics[-1] if self.diagnostics else {"time": 0.0}
-            done = sum(int(last.get(k, 0)) for k in ("published", "dropped_while_busy", "expired", "failed"))
-            if last["time"] > after and int(last["received"]) == done:
+            if last["time"] > after and in_flight(last) == 0:
                 time.sleep(0.1)  # the last scan, sent before that summary, arrives
                 return
             time.sleep(0.05)
