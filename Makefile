@@ -1,10 +1,16 @@
 # Entry points; the work is in tools/ so each step also runs by hand.
 PY := build/venv/bin/python
 
-.PHONY: setup demo test lint test-python test-native test-fuzz bench sanitize clean
+.PHONY: setup demo test test-long lint lock check-lock test-python test-native test-fuzz bench sanitize clean
 
-setup:  ## Debian packages, venv, torch, the project with its native module
+setup:  ## Debian packages, venv, the locked Python packages (requirements/lock.txt), the project with its native module
 	bash tools/setup.sh
+
+lock:  ## rewrite requirements/lock.txt after a change of pyproject.toml or requirements/tools.in (UPGRADE=1: newest versions)
+	UPGRADE=$(UPGRADE) $(PY) tools/lock.py
+
+check-lock:  ## fails while the lock and pyproject.toml disagree (part of make test too)
+	$(PY) -m pytest -q tests/test_lock.py
 
 demo: setup  ## the main job: simulate a street, run the shipped model, score and draw it (out/demo)
 	$(PY) -m cad_train.demo --out out/demo

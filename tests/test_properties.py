@@ -99,7 +99,8 @@ def test_any_malformed_cloud_gives_the_rows_or_a_value_error(fields, height, wid
 # -- the pillarizer ------------------------------------------------------------------------------
 coordinate = st.one_of(
     st.floats(-40, 40, width=32),
-    st.sampled_from([0.0, -0.0, np.nan, np.inf, -np.inf, 1e30, -1e30, 14.999999, 15.0]),
+    # Built as float32, so each is exactly representable: hypothesis refuses a value the array's dtype rounds.
+    st.sampled_from([float(np.float32(v)) for v in (0.0, -0.0, np.nan, np.inf, -np.inf, 1e30, -1e30, 14.999999, 15.0)]),
 )
 
 

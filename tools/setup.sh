@@ -3,7 +3,8 @@
 #   1. Debian packages: ROS 1 (ros_comm), PCL, Eigen, a C++ toolchain, chromium for the label app's
 #      test  (skipped when present)
 #   2. build/venv from /usr/bin/python3 with system site packages, so rospy and torch live together
-#   3. torch==2.13.0, the build tools and this project (editable, with its native module)
+#   3. the Python packages at the versions of requirements/lock.txt (torch 2.13.0's CPU build, the build
+#      tools, every extra and the test tools), then this project (editable, with its native module)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -47,16 +48,22 @@ install_python_packages() {
   local py="$VENV/bin/python" version
   version=$("$py" -c 'import sys; print(f"{sys.version_info.major}.{sys.version_info.minor}")')
   if [ "$version" != "3.11" ]; then
-    say "NOTE: Debian's python3 is $version here; torch==2.13.0 then comes from PyPI (several GB, CUDA build)."
+    say "NOTE: Debian's python3 is $version here; the lock was resolved for 3.11 and may not install."
   fi
-  # The stamp holds what was installed last time, so a re-run skips pip unless pyproject.toml changed.
+  # Exact versions from the lock (tools/lock.sh writes it), so a new machine gets what CI tested.
+  # The stamp holds the lock's hash, so a re-run skips pip unless the lock changed.
   local stamp="$VENV/.cad-deps" want
-  want="$(sha256sum pyproject.toml | cut -d' ' -f1) torch==2.13.0 python$version"
+  want="$(sha256sum requirements/lock.txt | cut -d' ' -f1) python$version"
   if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
-    say "installing torch==2.13.0, build tools and dependencies into $VENV"
-    "$py" -m pip install -q --upgrade pip
-    "$py" -m pip install -q "torch==2.13.0" "scikit-build-core>=0.10" "pybind11>=2.12"
-    "$py" -m pip install -q --no-build-isolation -e ".[all,test]"
+    say "installing the locked Python packages (requirements/lock.txt) into $VENV"
+    "$py" -m pip install -q -c requirements/lock.txt pip
+    "$py" -m pip install -q -r requirements/lock.txt
+    # ROS 1's Python packages are Debian's: PyPI's rospkg finds no Debian ROS package (tools/lock.py)
+    for pkg in rospkg catkin-pkg; do
+      if "$py" -m pip show -f "$pkg" 2>/dev/null | grep -q "^Location: $(pwd)/$VENV"; then
+        "$py" -m pip uninstall -y -q "$pkg"
+      fi
+    done
     echo "$want" > "$stamp"
   fi
   say "building the native module (incremental)"
