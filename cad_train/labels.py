@@ -17,6 +17,15 @@ CATEGORY_NAMES = ("free", "thin", "dynamic", "negative", "other")
 FREE, THIN, DYNAMIC, NEGATIVE, OTHER = range(len(CATEGORY_NAMES))
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)  # reading it means setting it: set it back at once
+    os.umask(mask)
+    return mask
+
+
+UMASK = _umask()
+
+
 def write_atomic(path: str | Path, data: bytes) -> None:
     """Writes a file whole or not at all: a temporary file beside it, flushed to disk, then renamed
     over it. A full disk or a crash leaves the old file (or none), never a half-written one."""
@@ -26,6 +35,8 @@ def write_atomic(path: str | Path, data: bytes) -> None:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
+            # mkstemp makes the file 0600; give it the mode open() would have (the old file's, or the umask's)
+            os.fchmod(f.fileno(), path.stat().st_mode & 0o7777 if path.exists() else 0o666 & ~UMASK)
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:

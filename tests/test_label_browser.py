@@ -1,9 +1,12 @@
-"""cad-label in a real headless browser (Debian's chromium and its driver): open, drag, paint, snap,
-undo, copy to the next frame, a second writer, reload; the label files hold what was drawn."""
+"""cad-label in a real headless browser (Debian's chromium and its driver) at 1400 x 900: open, drag,
+paint, snap, undo, copy to the next frame, a second writer, reload, un-label; the label files hold
+what was drawn; a page of another origin cannot write through a refused request."""
 
+import json
 import shutil
 import threading
 import time
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import numpy as np
 import pytest
@@ -33,7 +36,7 @@ def app(tmp_path_factory):
     server = LabelServer(session, port=0)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     options = webdriver.ChromeOptions()
-    for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1300,850"):
+    for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,900"):
         options.add_argument(arg)
     browser = webdriver.Chrome(service=Service(DRIVER), options=options)
     yield session, server, browser
@@ -92,6 +95,7 @@ def test_edit_save_reload_in_a_real_browser(app):
     chain = ActionChains(browser).move_to_element_with_offset(overlay, *start).click_and_hold()
     chain.move_to_element_with_offset(overlay, *end).release().perform()
     _saved(browser)
+    assert "from labels" in browser.find_element(By.ID, "where").text  # no longer "from <the pre-fill>"
     depths, cats = _files(session, 0)
     assert depths[j] == pytest.approx(prefill[j] - 1.5, abs=2 / scale)
     assert cats[j] == OTHER
@@ -183,3 +187,75 @@ def test_a_label_file_of_another_size_is_shown_as_an_error_and_kept(app):
     ActionChains(browser).send_keys("s").perform()  # editing is off: no edit, so no save is scheduled
     assert browser.execute_script("return cadLabel.dirty === false && cadLabel.undo.length === 0")
     assert path.stat().st_size == 32 * 8
+
+
+def test_the_legend_is_in_view_and_the_status_keeps_its_height(app):
+    session, server, browser = app
+    browser.get(server.url)
+    _until(browser, "return cadLabel.ready && !cadLabel.loading")
+    view = browser.execute_script("return window.innerHeight")
+    legend = browser.execute_script("return document.querySelector('.legend').getBoundingClientRect().bottom")
+    assert legend <= view, f"the legend ends at {legend} px in a {view} px view"
+    heights = []
+    for text in ("saved", "This frame was saved from another tab or tool since it was opened. " * 3):
+        browser.execute_script("document.getElementById('status').textContent = arguments[0]", text)
+        heights.append(browser.execute_script("return document.getElementById('status').offsetHeight"))
+    assert heights[0] == heights[1]
+    keys = browser.find_element(By.ID, "keys").get_attribute("textContent")
+    assert "reload the frame" in keys and "un-label" in keys
+
+
+def test_unlabel_removes_the_file_and_undo_brings_the_border_back(app):
+    session, server, browser = app
+    browser.get(server.url)
+    _until(browser, "return cadLabel.ready")
+    browser.execute_script("cadLabel.loadFrame(1)")
+    _until(browser, "return cadLabel.index === 1 && !cadLabel.loading && cadLabel.source === 'labels'")
+    drawn = _files(session, 1)[0]
+    ActionChains(browser).send_keys("u").perform()
+    _until(browser, "return cadLabel.index === 1 && !cadLabel.loading && cadLabel.source !== 'labels'")
+    assert not session.labelled()[1]
+    ActionChains(browser).key_down(Keys.CONTROL).send_keys("z").key_up(Keys.CONTROL).perform()
+    _saved(browser)
+    np.testing.assert_allclose(_files(session, 1)[0], drawn, atol=1e-4)
+
+
+class _Attacker(BaseHTTPRequestHandler):
+    page = b""
+
+    def do_GET(self):  # noqa: N802
+        self.send_response(200)
+        self.send_header("Content-Type", "text/html")
+        self.send_header("Content-Length", str(len(self.page)))
+        self.end_headers()
+        self.wfile.write(self.page)
+
+    def log_message(self, *args):
+        pass
+
+
+def test_a_page_of_another_origin_cannot_write_through_a_refused_request(app):
+    session, server, browser = app
+    target = 2
+    assert not session.labelled()[target]
+    own = server.url.split("/")[2]
+    body = json.dumps({"base": "none", "depths": [0.5] * N, "categories": [2] * N})
+    smuggled = (
+        f"PUT /api/frames/{target}/label HTTP/1.1\\r\\nHost: {own}\\r\\nOrigin: http://{own}\\r\\n"
+        f"Content-Type: application/json\\r\\nContent-Length: {len(body)}\\r\\n\\r\\n{body}"
+    )
+    _Attacker.page = (
+        "<!doctype html><script>window.done = false;"
+        f"fetch('{server.url}api/frames/{target}/label', {{method: 'POST', mode: 'no-cors', body: `{smuggled}`}})"
+        ".finally(() => { window.done = true; });</script>"
+    ).encode()
+    attacker = ThreadingHTTPServer(("127.0.0.1", 0), _Attacker)
+    threading.Thread(target=attacker.serve_forever, daemon=True).start()
+    try:
+        browser.get(f"http://127.0.0.1:{attacker.server_address[1]}/")
+        _until(browser, "return window.done === true")
+        time.sleep(0.5)  # a smuggled request, had one got through, would be handled by now
+        assert not session.labelled()[target]
+    finally:
+        attacker.shutdown()
+        attacker.server_close()

@@ -51,7 +51,12 @@ def main(
     ] = None,
     points_topic: Annotated[str | None, typer.Option(help="A bag's PointCloud2 topic (when it has several).")] = None,
     odom_frame: Annotated[str, typer.Option(help="A bag's fixed frame for the poses.")] = "odom",
-    host: Annotated[str, typer.Option(help="Address to bind; another than 127.0.0.1 exposes your data.")] = "127.0.0.1",
+    host: Annotated[
+        str, typer.Option(help="Address to bind (IPv4 or IPv6); beyond loopback others can reach your data.")
+    ] = "127.0.0.1",
+    allow_origin: Annotated[
+        list[str], typer.Option(help="Another origin that may read and write (scheme://host:port); repeatable.")
+    ] = [],  # noqa: B006 (typer reads the default)
     port: Annotated[int, typer.Option(min=0, max=65535, help="0 picks a free port.")] = 8765,
     browser: Annotated[bool, typer.Option(help="Open the page in the default browser.")] = True,
     version: VersionOption = False,
@@ -75,12 +80,19 @@ def main(
         )
         from cad_train.label.server import LabelServer
 
-        server = LabelServer(session, host, port)
+        server = LabelServer(session, host, port, tuple(allow_origin))
     summary = session.summary()
     typer.echo(
         f"cad-label: {session.sequence.path} - {len(session)} frames, {summary['labelled']} labelled, "
         f"{session.num_directions} directions to {session.radius:g} m, pre-fill: {session.prefill_name}"
     )
+    if server.exposed:
+        typer.echo(
+            f"WARNING: bound to {host}: every machine that reaches port {server.server_address[1]} can read these "
+            "frames and write their labels. Requests must still name this machine as Host, and writes come from "
+            "its own page or an --allow-origin (docs/labelling.md, Security).",
+            err=True,
+        )
     typer.echo(f"open {server.url}  (Ctrl+C stops; every edit is already saved)")
     if browser:
         webbrowser.open(server.url)

@@ -234,6 +234,18 @@ class LabelSession:
             self._record_vehicle()
             return self.revision(index)
 
+    def unlabel(self, index: int, base: str) -> str:
+        """Removes the frame's label files if they are still `base` (the frame is pre-filled again);
+        returns the new revision (none). Conflict when another save came first."""
+        self.check_index(index)
+        with self._lock:
+            current = self.revision(index)
+            if current != base:
+                raise Conflict(current)
+            self._data_path(index).unlink(missing_ok=True)  # the depths first: without them it is unlabelled
+            self._category_path(index).unlink(missing_ok=True)
+            return self.revision(index)
+
     def _record_vehicle(self) -> None:
         """The profile the labels follow goes into cad/meta.json (where cad-train and cad-eval read it)."""
         path = self.cad_dir / "meta.json"
@@ -242,12 +254,14 @@ class LabelSession:
             write_atomic(path, json.dumps({**meta, "vehicle": self.vehicle.model_dump()}, indent=1).encode())
 
     def validate(self, depths, categories) -> tuple[np.ndarray, np.ndarray]:
+        """Depths as real numbers (no strings, no booleans), categories as integers (no 1.9)."""
         n = self.num_directions
-        try:
-            depths = np.asarray(depths, dtype=np.float64)
-            categories = np.asarray(categories, dtype=np.int64)
-        except (TypeError, ValueError):
-            raise ValueError("depths and categories must be lists of numbers") from None
+        if not _all_of(depths, (int, float), "fiu"):
+            raise ValueError("depths and categories must be lists of numbers: depths in metres")
+        if not _all_of(categories, (int,), "iu"):
+            raise ValueError("depths and categories must be lists of numbers: categories as integer codes")
+        depths = np.asarray(depths, dtype=np.float64)
+        categories = np.asarray(categories, dtype=np.int64)
         if depths.shape != (n,) or categories.shape != (n,):
             raise ValueError(f"a label holds {n} depths and {n} categories, got {depths.shape} and {categories.shape}")
         if not np.isfinite(depths).all() or (depths < 0).any() or (depths > self.radius + 1e-6).any():
@@ -264,6 +278,17 @@ class LabelSession:
         moved = np.linalg.inv(self.poses[index + 1]) @ self.poses[index]
         new_depths, new_categories = carry_border(depths, categories, self.angles, moved, self.radius)
         return {"depths": [round(float(d), 4) for d in new_depths], "categories": [int(c) for c in new_categories]}
+
+
+def _all_of(values, kinds: tuple[type, ...], dtype_kinds: str) -> bool:
+    """A list or tuple whose items are all of `kinds` (bool excluded), or an array of those dtype kinds."""
+    if isinstance(values, np.ndarray):  # from Python callers: whole-valued floats count as integers
+        return values.dtype.kind in dtype_kinds or (
+            values.dtype.kind == "f" and bool(np.all(np.isnan(values) | (values == np.round(values))))
+        )
+    if not isinstance(values, list | tuple):
+        return False
+    return all(isinstance(v, kinds) and not isinstance(v, bool) for v in values)
 
 
 def carry_border(

@@ -125,6 +125,7 @@ async function save() {
     if (!S.dirty) localStorage.removeItem(key);
     S.session.frames[index].labelled = true;
     S.session.labelled = reply.labelled;
+    if (index === S.index) S.source = "labels";
     const seconds = ((performance.now() - S.openedAt) / 1000).toFixed(0);
     if (index === S.index && !S.dirty) setStatus("saved", `saved (${seconds} s on this frame)`);
     updateSide();
@@ -132,7 +133,7 @@ async function save() {
     if (index === S.index) S.dirty = true; // kept in localStorage too; the next edit retries
     if (error.status === 409) {
       setStatus("conflict", "This frame was saved from another tab or tool since it was opened. " +
-        "Your edits are kept here (and in undo); reload the frame (L) to see the other version.");
+        "Your edits are kept here (and in undo); reload the frame (L, or the reload button) to see the other version.");
     } else {
       setStatus("error", `not saved: ${error.message}. Your edits are kept in this browser; the next edit retries.`);
     }
@@ -143,6 +144,30 @@ async function save() {
 async function flush() {
   if (S.dirty && S.state !== "conflict") await save();
   else if (S.saving) await S.saving;
+}
+
+async function reload() { S.dirty = false; clearTimeout(S.saveTimer); localStorage.removeItem(backupKey()); await loadFrame(S.index); }
+
+async function unlabel() { // the frame's label files go; its border stays one undo step away
+  if (!S.editable || !S.session.frames[S.index].labelled) return;
+  clearTimeout(S.saveTimer);
+  if (S.saving) await S.saving;
+  const before = snapshot(), index = S.index;
+  try {
+    const reply = await postJSON(`/api/frames/${index}/label`, { unlabel: true, base: S.revision }).then((r) => r.json());
+    S.session.frames[index].labelled = false;
+    S.session.labelled = reply.labelled;
+    S.dirty = false;
+    localStorage.removeItem(backupKey());
+  } catch (error) {
+    setStatus(error.status === 409 ? "conflict" : "error", `not un-labelled: ${error.message}`);
+    return;
+  }
+  await loadFrame(index);
+  if (S.index === index && S.editable) {
+    S.undo = [before];
+    setStatus("idle", `un-labelled: pre-fill ${S.source} (Ctrl+Z brings the border back)`);
+  }
 }
 
 async function carryToNext() {
@@ -388,7 +413,7 @@ document.addEventListener("keydown", (e) => {
     arrowright: () => loadFrame(S.index + 1), d: () => loadFrame(S.index + 1),
     n: carryToNext, s: () => snap(e.shiftKey), enter: accept, f: fitView, v: toggle3d,
     h: () => { S.showHistory = !S.showHistory; renderPoints(); updateSide(); },
-    l: () => { S.dirty = false; loadFrame(S.index); },
+    l: reload, u: unlabel,
   };
   if (actions[key]) { e.preventDefault(); actions[key](); }
 });
@@ -407,7 +432,7 @@ async function start() {
     return b;
   }));
   const buttons = { prev: () => loadFrame(S.index - 1), next: () => loadFrame(S.index + 1), carry: carryToNext,
-    accept, snap: () => snap(false), undo, redo, toggle3d,
+    accept, snap: () => snap(false), undo, redo, toggle3d, reload, unlabel,
     history: () => { S.showHistory = !S.showHistory; renderPoints(); updateSide(); } };
   for (const [id, fn] of Object.entries(buttons)) $(id).onclick = fn;
   try {
