@@ -98,6 +98,44 @@ def fit(
 
 
 @app.command()
+def run(
+    name: Annotated[str, typer.Argument(help="The run: its state lives in models/training/NAME/.")] = "cpu_rt_worlds",
+    config: Annotated[
+        Path | None, typer.Option(help="Run settings (config/runs/*.yaml); needed to start, checked on a resume.")
+    ] = None,
+    hours: Annotated[float, typer.Option(min=0.0, help="Train this long, then checkpoint and stop.")] = 1.0,
+    device: Annotated[str, typer.Option(help="cpu or cuda.")] = "cpu",
+    threads: Annotated[int | None, typer.Option(min=1, help="torch threads of the trainer.")] = None,
+    world_workers: Annotated[int, typer.Option(min=1, help="Processes drawing and simulating worlds.")] = 1,
+    nice: Annotated[int, typer.Option(min=0, max=19, help="Niceness of the world workers.")] = 0,
+    candidate: Annotated[
+        Path | None, typer.Option(help="Only write the run's candidate (its averaged weights) as a checkpoint here.")
+    ] = None,
+    root: Annotated[Path, typer.Option(help="Folder of the runs (scratch runs elsewhere).")] = Path("models/training"),
+) -> None:
+    """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
+    from cad_train.long_run.run import LongRun, open_run, train
+
+    with reported_errors():
+        if candidate is not None:
+            folder, settings, resuming = open_run(name, config, root)
+            if not resuming:
+                raise FileNotFoundError(f"{folder} has no state.pt yet: train it first")
+            held = LongRun(folder, settings, torch_device("cpu"))
+            held.load()
+            typer.echo(f"wrote {held.candidate(candidate)} (then cad-train export it)")
+            return
+        row = train(name, config, hours, device, threads, world_workers, nice, root)
+        typer.echo(f"{root / name}: {row}")
+
+
+def torch_device(name: str):
+    from cad_train.train import resolve_device
+
+    return resolve_device(name)
+
+
+@app.command()
 def export(
     checkpoint: Annotated[Path, typer.Argument(help="A checkpoint written by `cad-train fit`.")],
     out: Annotated[Path, typer.Option(help="TorchScript model file to write.")] = Path("model.pt"),

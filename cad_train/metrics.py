@@ -19,15 +19,26 @@ class MetricAccumulator:
     categories: list[np.ndarray] = field(default_factory=list)
     confidences: list[np.ndarray] = field(default_factory=list)
     worst: dict[int, list[float]] = field(default_factory=lambda: {k: [] for k in WORST_K})
+    observable: list[np.ndarray] = field(default_factory=list)
     ihd_count: int = 0
     ihd_directions: int = 0
 
     def add(
-        self, predicted: np.ndarray, truth: np.ndarray, categories: np.ndarray, confidence: np.ndarray | None = None
+        self,
+        predicted: np.ndarray,
+        truth: np.ndarray,
+        categories: np.ndarray,
+        confidence: np.ndarray | None = None,
+        observable: np.ndarray | None = None,
     ) -> None:
-        """One frame (or a batch of frames, (B, N_phi)) of depths in metres."""
+        """One frame (or a batch of frames, (B, N_phi)) of depths in metres; `observable`: which
+        borders the frames show (cad_train.evaluation.observability), given for every frame or none."""
         predicted, truth = np.atleast_2d(predicted), np.atleast_2d(truth)
         errors = np.abs(predicted - truth)
+        if (observable is None) != (not self.observable) and self.errors:
+            raise ValueError("observable must be given for every frame or for none")
+        if observable is not None:
+            self.observable.append(np.broadcast_to(np.atleast_2d(observable), truth.shape).reshape(-1))
         self.errors.append(errors.reshape(-1))
         ranked = -np.sort(-errors, axis=1)
         for k in self.worst:
@@ -49,6 +60,11 @@ class MetricAccumulator:
         for code, name in enumerate(CATEGORY_NAMES):
             if (categories == code).any():
                 out.update(_scores(errors[categories == code], name))
+        if self.observable:
+            observable = np.concatenate(self.observable)
+            out["observable_share"] = float(observable.mean())
+            if observable.any():
+                out.update(_scores(errors[observable], "observable"))
         if self.confidences:
             out["confidence"] = float(np.concatenate(self.confidences).mean())
         for k, values in self.worst.items():

@@ -17,6 +17,7 @@ import numpy as np
 from cad_layer.outputs import polar
 from cad_train.data.kitti import Sequence, resample_directions
 from cad_train.evaluation.baselines import to_current_frame
+from cad_train.evaluation.observability import observable_directions
 from cad_train.labels import write_depths
 from cad_train.metrics import MetricAccumulator, ihd_hits
 from cad_train.profiles import UGV, VehicleProfile
@@ -25,6 +26,7 @@ from cad_train.progress import progress
 # IHD looks at the same history for every method (the paper's f = 4), so single-frame methods and
 # SAM-9 are judged on the same historical points.
 IHD_HISTORY = 4
+OBSERVABLE_HISTORY = 4  # the paper's f: observability is judged on the frames its model gets, for every method
 
 
 @dataclass
@@ -139,9 +141,13 @@ def evaluate(
         truth, cats = resample_directions(seq.depths(i), method.num_directions, seq.categories(i))
         truth = np.minimum(truth, method.radius)
         cats = np.zeros(len(truth), np.uint8) if cats is None else cats
-        scores.add(depths, truth, cats, confidence)
+        window = [max(i - k, 0) for k in range(OBSERVABLE_HISTORY + 1)]
+        observable = observable_directions(
+            [cache.scan(j) for j in window], [seq.poses[j] for j in window], truth, method.radius, seq.model_frame
+        )
+        scores.add(depths, truth, cats, confidence, observable)
         for key in sequence_groups(seq):
-            groups.setdefault(key, MetricAccumulator()).add(depths, truth, cats, confidence)
+            groups.setdefault(key, MetricAccumulator()).add(depths, truth, cats, confidence, observable)
         dynamic = dynamic_ids(seq)
         if dynamic.size:
             window = [max(i - k, 0) for k in range(IHD_HISTORY + 1)]

@@ -19,16 +19,18 @@ def ihd_cell(scores: dict) -> str:
 
 
 def comparison_table(rows: list[dict]) -> str:
-    """One row per method (EvalResult.as_dict()): accuracy per category, MAE, Worst-K, IHD, latency."""
+    """One row per method (EvalResult.as_dict()): accuracy in total, on observable directions
+    (cad_train.evaluation.observability) and per category, MAE, Worst-K, IHD, latency."""
     head = (
-        "| method | total | " + " | ".join(CATEGORIES) + " | MAE (m) | MAE correct (m) | Worst-5 | Worst-20 "
-        "| IHD n (ratio) | conf. | ms/frame |"
+        "| method | total | observable | " + " | ".join(CATEGORIES) + " | MAE (m) | MAE correct (m) | Worst-5 "
+        "| Worst-20 | IHD n (ratio) | conf. | ms/frame |"
     )
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
         cats = " | ".join(_pct(r, f"{c}_accuracy") for c in CATEGORIES)
         lines.append(
-            f"| {r['method']} | {_pct(r, 'total_accuracy')} | {cats} | {_m(r, 'total_mae')} | "
+            f"| {r['method']} | {_pct(r, 'total_accuracy')} | {_pct(r, 'observable_accuracy')} | {cats} | "
+            f"{_m(r, 'total_mae')} | "
             f"{_m(r, 'total_mae_correct')} | {_m(r, 'worst_5', 2)} | {_m(r, 'worst_20', 2)} | {ihd_cell(r)} | "
             f"{_m(r, 'confidence')} | {_m(r, 'latency_ms_median', 1)} |"
         )
@@ -36,19 +38,24 @@ def comparison_table(rows: list[dict]) -> str:
 
 
 def breakdown_table(results) -> str:
-    """Total accuracy (%) and MAE (m) per sensor and per scenario, one column pair per method."""
+    """Per sensor and per scenario: the share of observable directions (the ceiling of every method),
+    then each method's total and observable accuracy (%) and MAE (m)."""
     keys = sorted({k for r in results for k in r.breakdown}, key=lambda k: (not k.startswith("sensor"), k))
     if not keys:
         return ""
-    head = "| group | frames | " + " | ".join(f"{r.method} acc. | {r.method} MAE" for r in results) + " |"
+    head = (
+        "| group | frames | observable | "
+        + " | ".join(f"{r.method} acc. | {r.method} obs. acc. | {r.method} MAE" for r in results)
+        + " |"
+    )
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for key in keys:
         first = next(r.breakdown[key] for r in results if key in r.breakdown)
         cells = " | ".join(
-            f"{_pct(r.breakdown.get(key, {}), 'total_accuracy')} | {_m(r.breakdown.get(key, {}), 'total_mae')}"
-            for r in results
+            " | ".join((_pct(g, "total_accuracy"), _pct(g, "observable_accuracy"), _m(g, "total_mae")))
+            for g in (r.breakdown.get(key, {}) for r in results)
         )
-        lines.append(f"| {key} | {first.get('frames', '-')} | {cells} |")
+        lines.append(f"| {key} | {first.get('frames', '-')} | {_pct(first, 'observable_share')} | {cells} |")
     return "\n".join(lines)
 
 

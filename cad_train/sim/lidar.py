@@ -39,6 +39,11 @@ class SensorEffects(BaseModel):
         description="the robot's body as a box around the sensor's axis: front, back, left, right (m; LiDARs "
         "often sit off the centreline) and its top below the sensor",
     )
+    ego_hood: tuple[float, float, float, float, float] | None = Field(
+        None,
+        description="a second, lower box of the body in the same form: a car's hood and trunk below a roof-rack "
+        "LiDAR's roof (ego_body), which the road beyond the roof's edge is seen over",
+    )
 
 
 _MATERIAL_CLASS = np.array([cls for cls, _ in MATERIALS.values()], np.uint32)
@@ -82,8 +87,9 @@ def simulate_scan(
     ranges, cos_incidence, primitive_id, kind = cast_rays(
         ground, primitives.boxes, primitives.cylinders, origins, world_dirs, sensor.max_range
     )
-    if effects.ego_body is not None:
-        _ego_body_returns(directions, ranges, kind, effects.ego_body)
+    for body in (effects.ego_body, effects.ego_hood):
+        if body is not None:
+            _ego_body_returns(directions, ranges, kind, body)
     if effects.mixed_pixels > 0:
         _mixed_pixels(ranges, kind, sensor.azimuth_steps, effects.mixed_pixels, rng)
     hit = ((kind == GROUND_HIT) | (kind == OBJECT_HIT) | (kind == EGO_HIT)) & (ranges >= sensor.min_range)

@@ -1,0 +1,1 @@
+"""The long-lived training run on drawn worlds (`cad-train run`)."""

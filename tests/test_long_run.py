@@ -1,0 +1,139 @@
+"""The long-lived run: drawn worlds (seeded, disjoint from the benchmarks, cars built as cars), their
+samples and the pool, and a run that checkpoints, resumes where it stopped and refuses another grid."""
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from cad_layer import GridSpec
+from cad_train.cli import app
+from cad_train.data.kitti import resample_directions
+from cad_train.long_run.run import RunSettings, open_run, train
+from cad_train.long_run.stream import SamplePool, StreamSpec, as_training_sample
+from cad_train.sim.draw import WORLD_SEED_BASE, car_body, drawn_world
+from cad_train.sim.generate import frame_stream
+from cad_train.sim.lidar import _ego_body_returns
+
+ROOT = Path(__file__).resolve().parents[1]
+GRID = GridSpec(radius=15.0, num_radial=32, num_directions=64)
+
+
+def test_worlds_are_seeded_distinct_and_never_benchmark_worlds():
+    first = [drawn_world(3, i) for i in range(30)]
+    assert first == [drawn_world(3, i) for i in range(30)]  # the same run seed, the same worlds
+    assert len({(c.scenario, c.seed) for c in first}) == 30
+    assert {c.scenario for c in first} >= {"street", "park", "indoor_corridor"}
+    assert all(c.seed >= WORLD_SEED_BASE and 12 <= c.frames <= 20 for c in first)
+    assert drawn_world(3, 0) != drawn_world(4, 0) and drawn_world(3, 0) != drawn_world(3, 0, stream=1)
+    with pytest.raises(ValueError, match=">= 0"):
+        drawn_world(0, -1)
+
+
+def _nearest_road_return_ahead(height: float, boxes) -> float:
+    """Distance ahead at which the first beam of a VLS-128 fan (-25..+15 deg) reaches the road past the
+    car's body, on flat ground `height` below the sensor."""
+    elevations = np.deg2rad(np.linspace(-25.0, -0.5, 400))
+    directions = np.stack([np.cos(elevations), np.zeros_like(elevations), np.sin(elevations)], axis=1)
+    ranges = height / -directions[:, 2]
+    kind = np.ones(len(ranges), np.uint8)  # ground hits
+    for box in boxes:
+        _ego_body_returns(directions, ranges, kind, box)
+    ground = kind == 1
+    return float((ranges[ground] * np.cos(elevations[ground])).min())
+
+
+def test_a_drawn_car_body_lets_the_road_be_seen_from_a_few_metres():
+    # issue 28: one box from 2.18 m behind to 2.73 m ahead, its top 0.35 m below a sensor 2.05 m up,
+    # hid the road out to about 15 m ahead
+    old = _nearest_road_return_ahead(2.05, [(2.73, 2.18, 0.85, 0.85, 0.35)])
+    assert old > 14.0
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        roof, hood = car_body(2.05, rng)
+        assert hood[4] >= roof[4] + 0.2 and hood[0] > roof[0]  # the hood lies lower and reaches further
+        # a ray over the roof's front edge (roof[0] ahead, roof[4] down) then over the hood's front edge
+        over_roof = roof[0] * 2.05 / roof[4]
+        over_hood = hood[0] * 2.05 / hood[4]
+        lowest_beam = 2.05 / math.tan(math.radians(25.0))
+        seen = _nearest_road_return_ahead(2.05, [roof, hood])
+        assert seen == pytest.approx(max(over_roof, over_hood, lowest_beam), rel=0.05)
+        assert seen < 0.6 * old
+
+
+def test_a_worlds_samples_hold_its_frames_labels_and_statistics():
+    spec = StreamSpec(run_seed=0, grid=GRID, num_history=2, frames=(6, 6), frame_stride=2)
+    samples = spec.world_samples(5)
+    config = drawn_world(0, 5, (6, 6))
+    truth = [(d, c) for *_, d, c in frame_stream(config)]
+    assert [s.world for s in samples] == [5, 5, 5]
+    for k, sample in zip((0, 2, 4), samples, strict=True):
+        depths, categories = resample_directions(truth[k][0], GRID.num_directions, truth[k][1])
+        np.testing.assert_allclose(sample.depths, np.minimum(depths, GRID.radius), atol=1e-5)
+        np.testing.assert_array_equal(sample.categories, categories)
+        assert sample.stats.dtype == np.float16 and sample.stats.shape[:3] == (3, 32, 64)
+        assert np.isfinite(sample.stats.astype(np.float32)).all() and sample.stats.any()
+
+
+def test_the_pool_keeps_the_newest_samples_and_turns_labels_with_the_input():
+    spec = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(4, 4), frame_stride=1)
+    samples = spec.world_samples(2)
+    pool = SamplePool(3, GRID, 1, seed=0)
+    pool.add(samples)
+    assert len(pool) == 3 and pool.items == [samples[3], samples[1], samples[2]]
+    turned = as_training_sample(samples[0], GRID, mirror=True, shift=5)
+    plain = as_training_sample(samples[0], GRID)
+    np.testing.assert_array_equal(turned["depths"].numpy(), np.roll(plain["depths"].numpy()[::-1], 5))
+    np.testing.assert_array_equal(turned["stats"].numpy(), np.roll(plain["stats"].numpy()[:, :, ::-1], 5, axis=2))
+    batch = pool.batch(4)
+    assert batch["stats"].shape == (4, 2, 32, 64, plain["stats"].shape[-1]) and batch["labeled"].all()
+
+
+def _settings(tmp_path, grid: dict, **overrides):
+    """A run config like the shipped run's, shrunk to seconds: a small grid and network, tiny worlds."""
+    preset = yaml.safe_load((ROOT / "config/runs/cpu_rt_worlds.yaml").read_text())["preset"]
+    preset["grid"] = grid
+    preset["model"] |= {"deep_channels": [8, 8, 8], "deep_blocks": [1, 1, 1], "pillar_channels": 8, "unet_channels": 8}
+    preset["train"]["batch_size"] = 2
+    values = {"preset": preset, "frames": [4, 5], "val_worlds": 1, "start_pool": 2, "pool": 16,
+              "checkpoint_minutes": 0.05, "warmup_steps": 2} | overrides  # fmt: skip
+    path = tmp_path / f"run_{len(list(tmp_path.glob('run_*.yaml')))}.yaml"
+    path.write_text(yaml.safe_dump(values))
+    return path
+
+
+def _grid_dict(grid: GridSpec) -> dict:
+    return {"radius": grid.radius, "num_radial": grid.num_radial, "num_directions": grid.num_directions,
+            "z_min": grid.z_min, "z_max": grid.z_max, "min_radius": grid.min_radius}  # fmt: skip
+
+
+def test_a_run_checkpoints_resumes_where_it_stopped_and_refuses_another_grid(tmp_path):
+    config = _settings(tmp_path, _grid_dict(GRID))
+    root = tmp_path / "training"
+    first = train("tiny", config, hours=8 / 3600, threads=1, root=root)
+    folder = root / "tiny"
+    assert (folder / "state.pt").exists() and (folder / "run.yaml").exists()
+    assert first["steps"] > 0 and first["worlds"] >= 1 and math.isfinite(first["val_mae"])
+    second = train("tiny", None, hours=8 / 3600, threads=1, root=root)  # resumes from run.yaml + state.pt
+    assert second["steps"] > first["steps"] and second["samples"] > first["samples"]
+    assert second["worlds"] >= first["worlds"] and second["hours"] > first["hours"]
+    with open(folder / "metrics.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["steps"]) for r in rows] == sorted(int(r["steps"]) for r in rows) and len(rows) >= 2
+    other = _settings(tmp_path, _grid_dict(GridSpec(radius=15.0, num_radial=32, num_directions=128)))
+    with pytest.raises(ValueError, match="started with grid"):
+        open_run("tiny", other, root)
+    with pytest.raises(FileNotFoundError, match="start it with --config"):
+        open_run("new", None, root)
+    settings = RunSettings(**yaml.safe_load((folder / "run.yaml").read_text()))
+    assert settings.preset.grid == GRID
+
+
+def test_the_cli_says_in_one_line_that_a_new_run_needs_a_config(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(app, ["run", "nothing_here", "--hours", "0"])
+    assert result.exit_code == 2 and "start it with --config" in result.output
