@@ -21,8 +21,13 @@ lint:
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 
-test-python:
-	$(PY) -m pytest
+test-python:  ## the tests that need no ROS master in two processes, then the ROS ones (real time) alone
+	$(PY) -m pytest -n 2 --dist loadfile -m "not ros and not long"
+	$(PY) -m pytest -m "ros and not long"
+
+test-long: setup  ## what is too long for make test (about 45 min): the 30-minute soak, 10-minute fuzz runs of each harness
+	$(PY) -m pytest -m long
+	bash tools/fuzz.sh 600
 
 test-fuzz:  ## a short libFuzzer run of the PointCloud2 decoder and the pillarizer (ASan + UBSan); longer: bash tools/fuzz.sh 600
 	bash tools/fuzz.sh 10

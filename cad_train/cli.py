@@ -112,11 +112,21 @@ def run(
         Path | None, typer.Option(help="Only write the run's candidate (its averaged weights) as a checkpoint here.")
     ] = None,
     root: Annotated[Path, typer.Option(help="Folder of the runs (scratch runs elsewhere).")] = Path("models/training"),
+    curve_into: Annotated[
+        Path | None, typer.Option(help="Only write the run's curve (metrics.csv) into this document's marked section.")
+    ] = None,
 ) -> None:
     """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
-    from cad_train.long_run.run import LongRun, open_run, train
+    from cad_train.long_run.run import CURVE_SECTION, LongRun, curve_table, open_run, train
 
     with reported_errors():
+        if curve_into is not None:
+            from cad_train.doc_sections import replace_section
+
+            text = replace_section(curve_into.read_text(), CURVE_SECTION, curve_table(root / name), at_end=True)
+            curve_into.write_text(text)
+            typer.echo(f"wrote the curve of {root / name} into {curve_into}")
+            return
         if candidate is not None:
             folder, settings, resuming = open_run(name, config, root)
             if not resuming:

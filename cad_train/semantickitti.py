@@ -116,3 +116,35 @@ def label_sequence(sequence: Path, grid: GridSpec, vehicle: VehicleProfile, wind
         write_categories(sequence / "cad" / f"{scan_path.stem}.category", categories)
         written += 1
     return written
+
+
+# Physical things a robot hits: vehicles, people, buildings, fences, other structures, vegetation,
+# trunks, poles, signs, other objects, and every moving class (252+).
+PHYSICAL = (10, 11, 13, 15, 16, 18, 20, 30, 31, 32, 50, 51, 52, 70, 71, 80, 81, 99)
+ROAD = (40, 44, 60)  # road, parking, lane marking
+
+
+def first_objects(
+    points: np.ndarray, classes: np.ndarray, grid: GridSpec, vehicle: VehicleProfile
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per direction: the range of the first physical object in the vehicle's band (R where none is
+    within R), and whether the way to it is all road (road, parking or lane marking points only, and
+    at least one). The geometric reading of a labelled scan: it asks nothing of curbs or sidewalks."""
+    r = np.hypot(points[:, 0], points[:, 1])
+    keep = (r < grid.radius) & ~np.isin(classes, IGNORED)
+    points, classes, r = points[keep], classes[keep], r[keep]
+    drivable = np.isin(classes, DRIVABLE)
+    height = points[:, 2] - _local_ground(points, drivable, -vehicle.sensor_height)
+    physical = (np.isin(classes, PHYSICAL) | (classes >= 252)) & (height > vehicle.step_height)
+    physical &= height < vehicle.vehicle_height
+    j = np.floor((np.arctan2(points[:, 1], points[:, 0]) + np.pi) / grid.direction_step).astype(np.int64)
+    j %= grid.num_directions
+    first = np.full(grid.num_directions, grid.radius)
+    np.minimum.at(first, j[physical], r[physical])
+    before = (r < first[j]) & (height < vehicle.vehicle_height)  # the way, without what hangs over it
+    road = np.isin(classes, ROAD)
+    off_road = np.zeros(grid.num_directions, bool)
+    off_road[j[before & ~road]] = True
+    on_road = np.zeros(grid.num_directions, bool)
+    on_road[j[before & road]] = True
+    return first, on_road & ~off_road & (first < grid.radius)

@@ -137,3 +137,22 @@ def test_the_cli_says_in_one_line_that_a_new_run_needs_a_config(tmp_path, monkey
     monkeypatch.chdir(tmp_path)
     result = CliRunner().invoke(app, ["run", "nothing_here", "--hours", "0"])
     assert result.exit_code == 2 and "start it with --config" in result.output
+
+
+def test_the_curve_goes_into_its_marked_section_of_a_document(tmp_path):
+    folder = tmp_path / "training" / "r"
+    folder.mkdir(parents=True)
+    (folder / "metrics.csv").write_text(
+        "utc,hours,steps,samples,worlds,train_loss,samples_per_s,device,val_accuracy,val_mae,val_confidence\n"
+        "2026-12-17T11:15:26Z,0.167,173,1384,113,0.0927,2.3,cpu,0.4322,5.0986,0.0084\n"
+    )
+    doc = tmp_path / "training.md"
+    doc.write_text("# Training\n\ntext\n\n<!-- run-curve:begin -->\nold\n<!-- run-curve:end -->\n\nmore\n")
+    result = CliRunner().invoke(app, ["run", "r", "--root", str(tmp_path / "training"), "--curve-into", str(doc)])
+    assert result.exit_code == 0, result.output
+    text = doc.read_text()
+    assert (
+        "old" not in text
+        and "| 2026-12-17T11:15:26Z | 0.17 | 1,384 | 113 | 0.0927 | 2.3 | cpu | 43.2% | 5.10 |" in text
+    )
+    assert text.startswith("# Training\n\ntext\n") and text.endswith("\n\nmore\n")

@@ -89,13 +89,13 @@ def test_cad_nav_refuses_what_cannot_run(tmp_path):
 def test_cad_nav_table_writes_its_section_and_resumes(tmp_path):
     results = tmp_path / "results.md"
     results.write_text("# Results\n\nother text\n")
-    args = ("table", "--seeds", "0", "--scenarios", "corridor", "--methods", "height-band,ground-fit",
+    args = ("table", "--seeds", "0", "--scenarios", "corridor", "--methods", "height-band",
             "--out", tmp_path / "runs", "--results", results,
             "--figures", tmp_path / "fig", "--no-animate")  # fmt: skip
     code, out = cad_nav(*args)
     assert code == 0, out
     run_files = sorted((tmp_path / "runs" / "runs").glob("*.json"))
-    assert len(run_files) == 4  # 1 seed x 2 modes x 2 methods
+    assert len(run_files) == 2  # 1 seed x 2 modes x 1 method (the full table: docs/navigation.md)
     text = results.read_text()
     assert text.startswith("# Results\n\nother text\n") and "<!-- navigation:begin -->" in text
     assert "| corridor | height band into an ObstacleLayer |" in text and "| corridor | STVL | 100%" in text

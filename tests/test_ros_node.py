@@ -204,6 +204,13 @@ def test_without_a_mount_in_tf_the_sensor_height_parameter_places_the_ground(wor
     assert read_messages(tmp_path / "none.bag", "/cad/scan") == []
 
 
+@pytest.fixture(scope="module")
+def shared_master():
+    """One roscore for the tests whose nodes never get to publish (each starts and refuses)."""
+    with roscore() as env:
+        yield env
+
+
 @pytest.mark.parametrize(
     "bad, message",
     [
@@ -213,13 +220,12 @@ def test_without_a_mount_in_tf_the_sensor_height_parameter_places_the_ground(wor
         ("damaged", "fails its CRC-32 check"),
     ],
 )
-def test_a_missing_foreign_or_damaged_model_refuses_to_start(tmp_path, bad, message):
+def test_a_missing_foreign_or_damaged_model_refuses_to_start(shared_master, tmp_path, bad, message):
     if bad in ("truncated", "damaged"):
         bad = str(damaged_copy(SHIPPED_MODEL, tmp_path / f"{bad}.pt", bad)[0])
-    with roscore() as env:
-        run = subprocess.run(
-            ["rosrun", "cad_layer", "cad_costmap_node", f"_model_path:={bad}"],
-            env=env, capture_output=True, text=True, timeout=120,
-        )  # fmt: skip
+    run = subprocess.run(
+        ["rosrun", "cad_layer", "cad_costmap_node", f"_model_path:={bad}"],
+        env=shared_master, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
     assert run.returncode == 1
     assert "cannot start" in run.stdout + run.stderr and message in run.stdout + run.stderr

@@ -1,5 +1,5 @@
-"""The soak run (benchmarks/soak_node.py): its verdict on known series, and its 2-minute variant
-against a real roscore (the 30-minute figures are in docs/reliability.md)."""
+"""The soak run (benchmarks/soak_node.py): its verdict on known series, a 1-minute soak against a
+real roscore in make test, and the 30-minute one in make test-long (its figures: docs/reliability.md)."""
 
 import numpy as np
 import pytest
@@ -30,7 +30,15 @@ def test_the_verdict_passes_churn_and_fails_a_leak_a_backlog_and_exceptions():
 
 
 @pytest.mark.ros
-def test_two_minutes_at_20_hz_of_hdl64_clouds_hold_memory_latency_and_queue(tmp_path):
-    summary = soak(tmp_path, minutes=2, rate=20, sensor="hdl64", warmup=30, window=30, sample=1.0, params={})
+def test_a_minute_at_20_hz_of_hdl64_clouds_holds_memory_latency_and_queue(tmp_path):
+    summary = soak(tmp_path, minutes=1, rate=20, sensor="hdl64", warmup=20, window=20, sample=1.0, params={})
     assert summary["checks"] == {k: True for k in summary["checks"]}, summary
     assert summary["scans"] > 100 and (tmp_path / "soak.png").stat().st_size > 10_000
+
+
+@pytest.mark.ros
+@pytest.mark.long
+def test_thirty_minutes_at_20_hz_of_hdl64_clouds_hold_memory_latency_and_queue(tmp_path):
+    summary = soak(tmp_path, minutes=30, rate=20, sensor="hdl64", warmup=120, window=120, sample=2.0, params={})
+    assert summary["checks"] == {k: True for k in summary["checks"]}, summary
+    assert summary["scans"] > 3000

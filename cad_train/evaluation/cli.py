@@ -181,3 +181,38 @@ def report(
 
 if __name__ == "__main__":
     app()
+
+
+@app.command()
+def scorecard(
+    model: Annotated[Path, typer.Argument(help="The candidate: an exported model (.pt).")],
+    against: Annotated[Path | None, typer.Option(help="The model it would replace; default the shipped one.")] = None,
+    data: Annotated[
+        Path, typer.Option(help="Where benchmark v2's and v1's test splits are generated once and kept.")
+    ] = Path("data/scorecard"),
+    json_out: JsonOption = None,
+) -> None:
+    """Both models gate by gate (benchmarks v2 and v1, real streets, labelled real frames, SemanticKITTI,
+    speed) and whether the candidate ships by the rule of docs/training.md."""
+    from cad_layer.model import SHIPPED_MODEL
+    from cad_train.evaluation import scorecard as card
+
+    with reported_errors():
+        reference = against or SHIPPED_MODEL
+        for path in (model, reference):
+            if not path.is_file():
+                raise FileNotFoundError(f"no model at {path}")
+        v2 = card.test_split(card.CONFIGS / "benchmark_v2.yaml", data / "v2_test")
+        v1 = card.test_split(card.CONFIGS / "benchmark.yaml", data / "v1_test")
+        scores = {path: card.score(path, v2, v1) for path in (model, reference)}
+        grid = card.CADModel.load(model).grid
+        verdict = card.ship_verdict(
+            scores[model], scores[reference], (grid.num_radial, grid.num_directions, grid.radius)
+        )
+        typer.echo(card.table(scores[model], scores[reference], (model.name, reference.name)))
+        typer.echo(f"total change: {verdict['total']:+.1f} noise units")
+        typer.echo("ships: yes" if verdict["ship"] else "ships: no: " + "; ".join(verdict["reasons"]))
+        if json_out is not None:
+            payload = {"candidate": str(model), "reference": str(reference), "verdict": verdict,
+                       "scores": {str(k): v for k, v in scores.items()}}  # fmt: skip
+            json_out.write_text(json.dumps(payload, indent=1) + "\n")

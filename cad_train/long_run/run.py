@@ -286,3 +286,27 @@ def train(
         for s, handler in previous.items():
             signal.signal(s, handler)
     return row
+
+
+CURVE_SECTION = "run-curve"
+
+
+def curve_table(folder: Path) -> str:
+    """metrics.csv of a run as the markdown table docs/training.md keeps, between its markers."""
+    from cad_train.doc_sections import markers
+
+    path = folder / "metrics.csv"
+    if not path.exists():
+        raise FileNotFoundError(f"{folder} has no metrics.csv yet: train it first")
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    begin, end = markers(CURVE_SECTION)
+    lines = [begin, "", "| checkpoint (UTC) | hours | samples | distinct worlds | train loss | samples/s | device "
+             "| val. accuracy | val. MAE (m) |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in rows:
+        accuracy = f"{100 * float(r['val_accuracy']):.1f}%"
+        lines.append(
+            f"| {r['utc']} | {float(r['hours']):.2f} | {int(r['samples']):,} | {int(r['worlds']):,} "
+            f"| {r['train_loss']} | {r['samples_per_s']} | {r['device']} | {accuracy} | {float(r['val_mae']):.2f} |"
+        )
+    return "\n".join([*lines, "", end])

@@ -1,0 +1,102 @@
+"""The scorecard's ship rule on known gate values, and the geometric reading of a SemanticKITTI scan
+on an analytic street."""
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from cad_layer import GridSpec
+from cad_layer.grid import ray_angles
+from cad_train.evaluation.cli import app
+from cad_train.evaluation.scorecard import GATES, PAPER_GRID, ship_verdict, table
+from cad_train.profiles import CAR
+from cad_train.semantickitti import first_objects
+
+REFERENCE = {g.key: (80.0 if g.higher_is_better else 10.0) if g.unit == "%" else 20.0 for g in GATES} | {
+    "ms_vlp16": 10.0
+}
+
+
+def moved(by_noise: float, only: str | None = None) -> dict:
+    """REFERENCE with every gate (or one) better by `by_noise` noise units (negative: worse)."""
+    out = dict(REFERENCE)
+    for gate in GATES:
+        if only in (None, gate.key):
+            step = by_noise * gate.noise
+            out[gate.key] += step if gate.higher_is_better else -step
+    return out
+
+
+def test_a_candidate_better_everywhere_at_the_papers_grid_and_fast_enough_ships():
+    verdict = ship_verdict(moved(2.0), REFERENCE, PAPER_GRID)
+    assert verdict["ship"] and verdict["total"] == pytest.approx(2.0 * len(GATES)) and not verdict["reasons"]
+
+
+def test_one_gate_beyond_its_noise_stops_it_even_when_the_total_improves():
+    candidate = moved(2.0) | {"real_blocked": REFERENCE["real_blocked"] + 1.5}  # 1.5 noise units worse
+    verdict = ship_verdict(candidate, REFERENCE, PAPER_GRID)
+    assert not verdict["ship"] and verdict["total"] > 0
+    assert verdict["reasons"] == ["regresses beyond its noise: real_blocked"]
+
+
+def test_a_change_within_the_noise_is_no_regression_but_the_total_must_improve():
+    within = ship_verdict(moved(-0.9, "v2_total"), REFERENCE, PAPER_GRID)
+    assert within["reasons"] == ["the total does not improve (-0.9 noise units)"]
+    assert ship_verdict(moved(0.0), REFERENCE, PAPER_GRID)["reasons"] == [
+        "the total does not improve (+0.0 noise units)"
+    ]
+
+
+def test_the_grid_and_the_speed_targets_are_conditions_of_their_own():
+    slow = moved(2.0) | {"ms_hdl64": 30.0}
+    assert "slower than the speed target: hdl64" in ship_verdict(slow, REFERENCE, PAPER_GRID)["reasons"]
+    coarse = ship_verdict(moved(2.0), REFERENCE, (64, 192, 15.0))
+    assert coarse["reasons"] == ["grid 64 x 192 (R 15 m), not the paper's 128 x 384"]
+
+
+def test_a_gate_missing_on_either_side_is_left_out_and_shown_as_a_dash():
+    candidate = {k: v for k, v in moved(1.0).items() if k != "kitti_road"}
+    verdict = ship_verdict(candidate, REFERENCE, PAPER_GRID)
+    assert "kitti_road" not in verdict["changes"] and verdict["ship"]
+    text = table(candidate, REFERENCE, ("candidate.pt", "shipped.pt"))
+    row = next(line for line in text.splitlines() if line.startswith("| SemanticKITTI: accuracy where"))
+    assert row.split("|")[2].strip() == "-" and row.split("|")[5].strip() == "-"
+    assert text.count("\n") == len(GATES) + 1
+
+
+N = 64
+ANGLES = ray_angles(N)
+
+
+def _points(rays, ranges, z):
+    a = ANGLES[np.asarray(rays)]
+    r = np.asarray(ranges, float)
+    return np.stack([r * np.cos(a), r * np.sin(a), np.full(len(a), z)], axis=1)
+
+
+def test_the_first_physical_object_and_a_way_that_is_all_road():
+    grid = GridSpec(radius=15.0, num_radial=8, num_directions=N)
+    car = CAR.model_copy(update={"sensor_height": 1.73})
+    ground = -1.73
+    rays_a, rays_b = np.arange(0, 8), np.arange(20, 28)
+    parts = [
+        (_points(np.repeat(rays_a, 3), np.tile([2.0, 3.5, 5.0], 8), ground), 40),  # road up to a car at 6 m
+        (_points(rays_a, np.full(8, 6.0), ground + 0.8), 10),
+        (_points(np.repeat(rays_b, 2), np.tile([2.0, 3.0], 8), ground), 40),  # road, sidewalk, a pole at 8 m
+        (_points(rays_b, np.full(8, 5.0), ground + 0.12), 48),
+        (_points(rays_b, np.full(8, 8.0), ground + 1.0), 80),
+        (_points(np.arange(40, 48), np.full(8, 7.0), ground + 3.0), 70),  # a canopy above the band
+        (_points(np.arange(40, 48), np.full(8, 4.0), ground), 40),
+    ]
+    points = np.concatenate([p for p, _ in parts])
+    classes = np.concatenate([np.full(len(p), c) for p, c in parts])
+    first, road = first_objects(points, classes, grid, car)
+    np.testing.assert_allclose(first[rays_a], 6.0)
+    np.testing.assert_allclose(first[rays_b], 8.0)
+    assert (first[40:48] == 15.0).all()  # canopy over the road: nothing in the band
+    assert road[rays_a].all() and not road[rays_b].any() and not road[40:48].any()  # no object: no gate
+
+
+def test_the_cli_names_a_missing_model_in_one_line(tmp_path):
+    result = CliRunner().invoke(app, ["scorecard", str(tmp_path / "nope.pt"), "--data", str(tmp_path)])
+    assert result.exit_code == 2 and "no model at" in result.output
