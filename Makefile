@@ -21,9 +21,9 @@ lint:
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 
-test-python:  ## the tests that need no ROS master in two processes, then the ROS ones (real time) alone
-	$(PY) -m pytest -n 2 --dist loadfile -m "not ros and not long"
-	$(PY) -m pytest -m "ros and not long"
+test-python:  ## the tests that need no ROS master nor the wall clock in two processes, then the others alone
+	$(PY) -m pytest -n 2 --dist loadfile -m "not ros and not realtime and not long"
+	$(PY) -m pytest -m "(ros or realtime) and not long"
 
 test-long: setup  ## what is too long for make test (about 45 min): the 30-minute soak, 10-minute fuzz runs of each harness
 	$(PY) -m pytest -m long

@@ -93,3 +93,55 @@ def test_baseline_from_dict_refuses_unknown_kinds_and_fields():
         baseline_from_dict({"kind": "voxel-layer"})
     with pytest.raises(ValueError):
         baseline_from_dict({"kind": "height-band", "min_hieght": 0.2})
+
+
+def _lidar_scene(ground_z, walls, sensor_height=0.8, beams=32, steps=720):
+    """A beam fan (-25..+2 deg) swept round over ground z = ground_z(x, y) (ground frame) and walls
+    given as (range, first direction, last direction of N = 64, height): the sensor frame's points."""
+    elevation = np.deg2rad(np.linspace(-25.0, 2.0, beams))
+    azimuth = np.linspace(-np.pi, np.pi, steps, endpoint=False)
+    el, az = (a.reshape(-1) for a in np.meshgrid(elevation, azimuth))
+    ray = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=1)
+    down = ray[:, 2] < 0
+
+    def above_ground(t):  # the ray's height over the ground at distance t: falls monotonically here
+        hit = ray * t[:, None]
+        return hit[:, 2] + sensor_height - ground_z(hit[:, 0], hit[:, 1])
+
+    low, high = np.zeros(len(ray)), np.full(len(ray), 200.0)
+    for _ in range(40):  # bisection to the ground hit
+        mid = (low + high) / 2
+        over = above_ground(mid) > 0
+        low, high = np.where(over, mid, low), np.where(over, high, mid)
+    t = np.where(down & (above_ground(high) <= 0), high, np.inf)
+    direction = np.floor((az + np.pi) / (2 * np.pi / 64)).astype(int) % 64
+    for distance, first, last, top in walls:
+        inside = (direction >= first) & (direction <= last)
+        horizontal = np.cos(el)
+        t_wall = distance / horizontal
+        z_wall = ray[:, 2] * t_wall + sensor_height
+        meets = (
+            inside & (t_wall < t) & (z_wall >= ground_z(distance * np.cos(az), distance * np.sin(az))) & (z_wall <= top)
+        )
+        t = np.where(meets, t_wall, t)
+    points = ray * np.where(np.isfinite(t), t, 0.0)[:, None]
+    keep = np.isfinite(t) & (np.hypot(points[:, 0], points[:, 1]) < 30)
+    return np.c_[points[keep], np.zeros(keep.sum())].astype(np.float32)
+
+
+def test_patchwork_finds_a_wall_on_flat_ground_and_nothing_where_the_way_is_clear():
+    scan = _lidar_scene(lambda x, y: np.zeros_like(x), [(6.0, 28, 36, 1.5)])
+    depths = baseline_from_dict({"kind": "patchwork++"}).predict([scan], [pose()], UGV, 15.0, 64, MOUNT)
+    np.testing.assert_allclose(depths[29:36], 6.0, atol=0.15)
+    clear = np.r_[0:24, 41:64]
+    assert (depths[clear] == 15.0).all()
+
+
+def test_patchwork_follows_a_slope_a_height_band_calls_an_obstacle():
+    rising = lambda x, y: np.clip(0.12 * (x - 3.0), 0.0, None)  # noqa: E731 (a 12% ramp from 3 m ahead)
+    scan = _lidar_scene(rising, [])
+    patchwork = baseline_from_dict({"kind": "patchwork++"}).predict([scan], [pose()], UGV, 15.0, 64, MOUNT)
+    band = HeightBand(min_height=0.3).predict([scan], [pose()], UGV, 15.0, 64, MOUNT)
+    ahead = np.arange(28, 36)  # centred on +x
+    assert (band[ahead] < 10.0).all()  # the ramp rises above 0.3 m from 5.5 m on
+    assert (patchwork[ahead] == 15.0).mean() >= 0.75

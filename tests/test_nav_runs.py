@@ -55,6 +55,12 @@ def test_the_height_band_drives_down_the_stairs_it_cannot_see():
     assert 0.5 < result.contact.x < 7.0 and abs(result.contact.y) < 2.1  # in the stairwell
 
 
+def test_patchwork_sees_no_drop_either():
+    result = run(build_scenario("stairhall", "static", 0), make_perception("patchwork++"))
+    assert result.outcome == "collision" and result.contact.kind == "negative", result.summary()
+
+
+@pytest.mark.realtime  # the costmap waits for the model's real compute time: no test may run beside it
 def test_the_shipped_model_reaches_the_goal_of_a_clear_driveway():
     built = build_scenario("driveway", "static", 0)
     result = run(built, make_perception("cad"))

@@ -15,6 +15,10 @@ ground segmentation does.
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import os
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -114,10 +118,73 @@ class PolarGroundFit(BaselineParams):
         return depths
 
 
-BASELINES = {"height-band": HeightBand, "ground-fit": PolarGroundFit}
+class PatchworkPlusPlus(BaselineParams):
+    """Patchwork++ (`pypatchworkpp`, Lim et al.'s ground segmentation) turned into CAD rays: the nearest
+    point it does not call ground that stands `obstacle_height` to the vehicle height above the ground
+    it found nearest in that direction (polar cells of 1 m, carried outward where a cell has none).
+    It sees obstacles on slopes; it has no notion of a drop."""
+
+    kind: str = "patchwork++"
+    obstacle_height: float = Field(0.15, gt=0, description="m above the local Patchwork++ ground that blocks")
+    min_range: float = Field(0.3, ge=0, description="Patchwork++'s min_range (m; its default 2.7 suits cars only)")
+
+    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int, model_frame):
+        xyz = self.merged_points(frames, poses, model_frame)
+        height = float(np.asarray(model_frame)[2, 3])  # the sensor above the ground frame's origin
+        level = np.c_[xyz[:, :2], xyz[:, 2] - height, np.zeros(len(xyz))]  # Patchwork++: a level sensor at 0
+        segmenter = _patchwork(round(height, 3), self.min_range, radius + 5.0)
+        segmenter.estimateGround(level)
+        ground = np.zeros(len(xyz), bool)
+        ground[np.asarray(segmenter.getGroundIndices(), np.int64)] = True
+        index, ranges = polar(xyz, num_directions)
+        rings = int(np.ceil(radius)) + 1
+        cell = index * rings + np.minimum(ranges.astype(np.int64), rings - 1)
+        count = np.bincount(cell[ground], minlength=num_directions * rings).reshape(num_directions, rings)
+        total = np.bincount(cell[ground], xyz[ground, 2], minlength=num_directions * rings)
+        local = np.where(count > 0, total.reshape(num_directions, rings) / np.maximum(count, 1), np.nan)
+        # carry the last ground height outward along each direction; the flat ground before any
+        filled = np.where(np.isnan(local), -1, np.arange(rings)[None, :])
+        last = np.maximum.accumulate(filled, axis=1)
+        local = np.where(last >= 0, np.take_along_axis(np.nan_to_num(local), np.maximum(last, 0), axis=1), 0.0)
+        above = xyz[:, 2] - local.reshape(-1)[cell]
+        keep = ~ground & (above > self.obstacle_height) & (above < vehicle.vehicle_height)
+        return nearest_per_direction(index[keep], ranges[keep], num_directions, radius)
 
 
-def baseline_from_dict(params: dict) -> HeightBand | PolarGroundFit:
+@functools.lru_cache(maxsize=8)
+def _patchwork(sensor_height: float, min_range: float, max_range: float):
+    try:
+        import pypatchworkpp
+    except ImportError:
+        raise ValueError("the patchwork++ baseline needs pypatchworkpp (pip install '.[train]')") from None
+    params = pypatchworkpp.Parameters()
+    params.verbose, params.sensor_height, params.min_range, params.max_range = (
+        False,
+        sensor_height,
+        min_range,
+        max_range,
+    )
+    with _quiet_stdout():  # its constructor prints a line on C++'s stdout
+        return pypatchworkpp.patchworkpp(params)
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "wb") as null:
+        os.dup2(null.fileno(), 1)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+BASELINES = {"height-band": HeightBand, "ground-fit": PolarGroundFit, "patchwork++": PatchworkPlusPlus}
+
+
+def baseline_from_dict(params: dict) -> HeightBand | PolarGroundFit | PatchworkPlusPlus:
     kind = params.get("kind")
     if kind not in BASELINES:
         raise ValueError(f"unknown baseline {kind!r}; known: {sorted(BASELINES)}")

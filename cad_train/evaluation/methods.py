@@ -17,6 +17,7 @@ DEFAULT_BASELINES = {
     "height-band": {"kind": "height-band", "min_height": 0.3},
     "height-band-merged": {"kind": "height-band", "min_height": 0.3, "merged_frames": 4},
     "ground-fit": {"kind": "ground-fit", "obstacle_height": 0.05, "drop_height": 0.06, "max_slope": 0.02},
+    "patchwork++": {"kind": "patchwork++", "obstacle_height": 0.15},
 }
 
 

@@ -18,13 +18,14 @@ from cad_train.nav.costmap import OdomRaster, cad_grid, obstacle_layer
 from cad_train.nav.voxels import VoxelLayer, VoxelParams
 from cad_train.sim.ground_truth import accessible_depth
 
-METHODS = ("cad", "cad-grid", "height-band", "stvl", "ground-fit", "truth")
+METHODS = ("cad", "cad-grid", "height-band", "stvl", "ground-fit", "patchwork++", "truth")
 LABELS = {
     "cad": "CAD, cad/scan into an ObstacleLayer (config/costmap_cad.yaml)",
     "cad-grid": "CAD, cad/grid (occupied from the border to R)",
     "height-band": "height band into an ObstacleLayer",
     "stvl": "STVL-like decaying voxels",
     "ground-fit": "ground-fit into an ObstacleLayer",
+    "patchwork++": "Patchwork++ ground segmentation into an ObstacleLayer",
     "truth": "exact CAD from the world's geometry into an ObstacleLayer (the planner's ceiling)",
 }
 BASELINE_DIRECTIONS, BASELINE_RADIUS = 384, 15.0  # the paper's grid, as the CAD outputs
@@ -97,7 +98,7 @@ def model_path(model: Path | None) -> Path:
 
 def make_perception(spec: str, model: Path | None = None):
     """`cad` and `cad-grid` (the shipped model, or `model`, through the node's two outputs),
-    `height-band`, `stvl`, `ground-fit`, `truth` (the oracle)."""
+    `height-band`, `stvl`, `ground-fit`, `patchwork++`, `truth` (the oracle)."""
     if spec in MODEL_METHODS:
         path = model_path(model)
         if not path.is_file():
@@ -108,7 +109,7 @@ def make_perception(spec: str, model: Path | None = None):
         return VoxelPerception()
     if spec == "truth":
         return TruthPerception()
-    if spec in ("height-band", "ground-fit"):
+    if spec in ("height-band", "ground-fit", "patchwork++"):
         method = make_method(spec, BASELINE_DIRECTIONS, BASELINE_RADIUS, DEFAULT_BASELINES)
         return DepthPerception(spec, method, obstacle_layer)
     raise ValueError(f"unknown navigation method {spec!r}; known: {', '.join(METHODS)}")
