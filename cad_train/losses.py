@@ -30,22 +30,35 @@ def distance_weight(labels: torch.Tensor, num_radial: int, sigma_g: float) -> to
     return 1.0 - torch.exp(-((d - labels.unsqueeze(-1).float()) ** 2) / (2 * sigma_g**2))
 
 
-def dis_mse(psi: torch.Tensor, labels: torch.Tensor, sigma_g: float) -> torch.Tensor:
-    """DisMSE per sample (B,): mean_j sum_d g_jd (y_jd - psi_jd)^2."""
+def over_directions(values: torch.Tensor, weight: torch.Tensor | None) -> torch.Tensor:
+    """Per sample (B,): the mean over directions of (B, N_phi) values, or their weighted mean."""
+    if weight is None:
+        return values.mean(-1)
+    weight = weight.to(values.dtype)
+    return (values * weight).sum(-1) / weight.sum(-1).clamp_min(1e-12)
+
+
+def dis_mse(
+    psi: torch.Tensor, labels: torch.Tensor, sigma_g: float, weight: torch.Tensor | None = None
+) -> torch.Tensor:
+    """DisMSE per sample (B,): mean_j sum_d g_jd (y_jd - psi_jd)^2 (weighted over j by `weight`)."""
     y = F.one_hot(labels, psi.shape[-1]).to(psi.dtype)
     g = distance_weight(labels, psi.shape[-1], sigma_g)
-    return (g * (y - psi) ** 2).sum(-1).mean(-1)
+    return over_directions((g * (y - psi) ** 2).sum(-1), weight)
 
 
-def cross_entropy(logits: torch.Tensor, labels: torch.Tensor) -> torch.Tensor:
+def cross_entropy(logits: torch.Tensor, labels: torch.Tensor, weight: torch.Tensor | None = None) -> torch.Tensor:
     """CE per sample (B,): mean_j -log psi_{j, l_j}, from logits for stability."""
-    return -torch.log_softmax(logits, dim=-1).gather(-1, labels.unsqueeze(-1)).squeeze(-1).mean(-1)
+    return over_directions(-torch.log_softmax(logits, dim=-1).gather(-1, labels.unsqueeze(-1)).squeeze(-1), weight)
 
 
-def cad_loss(logits: torch.Tensor, labels: torch.Tensor, epoch: float, cfg: LossConfig) -> torch.Tensor:
+def cad_loss(
+    logits: torch.Tensor, labels: torch.Tensor, epoch: float, cfg: LossConfig, weight: torch.Tensor | None = None
+) -> torch.Tensor:
+    """CADLoss per sample; `weight` (B, N_phi): how much each direction counts (None: alike, the paper's)."""
     psi = torch.softmax(logits, dim=-1)
-    return cfg.alpha * dis_mse(psi, labels, cfg.sigma_g) + ramp(epoch, cfg.sigma_1, cfg.mu_1) * cross_entropy(
-        logits, labels
+    return cfg.alpha * dis_mse(psi, labels, cfg.sigma_g, weight) + ramp(epoch, cfg.sigma_1, cfg.mu_1) * cross_entropy(
+        logits, labels, weight
     )
 
 
@@ -83,15 +96,21 @@ def pseudo_label_loss(logits: torch.Tensor, teacher_logits: torch.Tensor, thresh
 
 
 def supervised_loss(
-    output: torch.Tensor, labels: torch.Tensor, epoch: float, cfg: LossConfig, head: str
+    output: torch.Tensor,
+    labels: torch.Tensor,
+    epoch: float,
+    cfg: LossConfig,
+    head: str,
+    weight: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """Per-sample supervised loss of a head: CADLoss, plain CE (classification) or L1 (regression, in bins)."""
+    """Per-sample supervised loss of a head: CADLoss, plain CE (classification) or L1 (regression, in bins);
+    `weight` (B, N_phi) weighs the directions (None: all alike)."""
     if head == "cadloss":
-        return cad_loss(output, labels, epoch, cfg)
+        return cad_loss(output, labels, epoch, cfg, weight)
     if head == "classification":
-        return cross_entropy(output, labels)
+        return cross_entropy(output, labels, weight)
     if head == "regression":
-        return (output - (labels.float() + 0.5)).abs().mean(-1)
+        return over_directions((output - (labels.float() + 0.5)).abs(), weight)
     raise ValueError(f"unknown head {head!r}")
 
 
@@ -103,12 +122,15 @@ def semi_supervised_loss(
     cfg: LossConfig,
     head: str,
     teacher_output: torch.Tensor | None = None,
+    direction_weight: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """mean L_l over labelled samples + lambda * mean L_u over unlabelled ones (B in one batch). L_u
-    is the paper's (entropy, variance) or, in teacher mode, the teacher's confident borders."""
+    is the paper's (entropy, variance) or, in teacher mode, the teacher's confident borders.
+    `direction_weight` (B, N_phi) weighs the labelled samples' directions (unobservable ones less)."""
     total = (output * 0).sum()  # zero, but in the graph: a batch with nothing to learn still steps
     if labeled.any():
-        total = total + supervised_loss(output[labeled], labels[labeled], epoch, cfg, head).mean()
+        weight = None if direction_weight is None else direction_weight[labeled]
+        total = total + supervised_loss(output[labeled], labels[labeled], epoch, cfg, head, weight).mean()
     unlabeled = ~labeled
     if unlabeled.any() and head != "regression" and cfg.unlabeled_weight > 0:
         if cfg.unlabeled_mode == "teacher":

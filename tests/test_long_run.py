@@ -7,12 +7,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 import yaml
 from typer.testing import CliRunner
 
 from cad_layer import GridSpec
+from cad_layer.ground import ground_transform
 from cad_train.cli import app
 from cad_train.data.kitti import resample_directions
+from cad_train.evaluation.observability import observable_directions
 from cad_train.long_run.run import RunSettings, open_run, train
 from cad_train.long_run.stream import SamplePool, StreamSpec, as_training_sample
 from cad_train.sim.draw import WORLD_SEED_BASE, car_body, drawn_world
@@ -77,6 +80,14 @@ def test_a_worlds_samples_hold_its_frames_labels_and_statistics():
         np.testing.assert_array_equal(sample.categories, categories)
         assert sample.stats.dtype == np.float16 and sample.stats.shape[:3] == (3, 32, 64)
         assert np.isfinite(sample.stats.astype(np.float32)).all() and sample.stats.any()
+        window = [max(k - h, 0) for h in range(3)]
+        frames = [(pose, scan) for _, _, pose, scan, _, _ in frame_stream(config)]
+        expected = observable_directions(
+            [frames[j][1].points for j in window], [frames[j][0] for j in window], sample.depths.astype(np.float64),
+            GRID.radius, ground_transform(**config.mount()), (GRID.z_min, GRID.z_max),
+        )  # fmt: skip
+        np.testing.assert_array_equal(sample.observable, expected)
+    assert 0 < np.mean([s.observable.mean() for s in samples]) <= 1
 
 
 def test_the_pool_keeps_the_newest_samples_and_turns_labels_with_the_input():
@@ -89,8 +100,10 @@ def test_the_pool_keeps_the_newest_samples_and_turns_labels_with_the_input():
     plain = as_training_sample(samples[0], GRID)
     np.testing.assert_array_equal(turned["depths"].numpy(), np.roll(plain["depths"].numpy()[::-1], 5))
     np.testing.assert_array_equal(turned["stats"].numpy(), np.roll(plain["stats"].numpy()[:, :, ::-1], 5, axis=2))
+    np.testing.assert_array_equal(turned["observable"].numpy(), np.roll(plain["observable"].numpy()[::-1], 5))
     batch = pool.batch(4)
     assert batch["stats"].shape == (4, 2, 32, 64, plain["stats"].shape[-1]) and batch["labeled"].all()
+    assert batch["observable"].shape == (4, 64) and batch["observable"].dtype == torch.bool
 
 
 def _settings(tmp_path, grid: dict, **overrides):
@@ -112,12 +125,13 @@ def _grid_dict(grid: GridSpec) -> dict:
 
 
 def test_a_run_checkpoints_resumes_where_it_stopped_and_refuses_another_grid(tmp_path):
-    config = _settings(tmp_path, _grid_dict(GRID))
+    config = _settings(tmp_path, _grid_dict(GRID), unobservable_weight=0.5)
     root = tmp_path / "training"
     first = train("tiny", config, hours=8 / 3600, threads=1, root=root)
     folder = root / "tiny"
     assert (folder / "state.pt").exists() and (folder / "run.yaml").exists()
     assert first["steps"] > 0 and first["worlds"] >= 1 and math.isfinite(first["val_mae"])
+    assert 0.0 <= first["val_observable_accuracy"] <= 1.0
     second = train("tiny", None, hours=8 / 3600, threads=1, root=root)  # resumes from run.yaml + state.pt
     assert second["steps"] > first["steps"] and second["samples"] > first["samples"]
     assert second["worlds"] >= first["worlds"] and second["hours"] > first["hours"]
@@ -153,6 +167,6 @@ def test_the_curve_goes_into_its_marked_section_of_a_document(tmp_path):
     text = doc.read_text()
     assert (
         "old" not in text
-        and "| 2026-12-17T11:15:26Z | 0.17 | 1,384 | 113 | 0.0927 | 2.3 | cpu | 43.2% | 5.10 |" in text
+        and "| 2026-12-17T11:15:26Z | 0.17 | 1,384 | 113 | 0.0927 | 2.3 | cpu | 43.2% | - | 5.10 |" in text
     )
     assert text.startswith("# Training\n\ntext\n") and text.endswith("\n\nmore\n")

@@ -171,3 +171,20 @@ def test_decode_takes_argmax_and_its_probability():
     )
     with pytest.raises(ValueError, match="radial bins"):
         decode(torch.zeros(1, 384, 64), GRID)
+
+
+def test_direction_weights_by_hand():
+    logits = torch.zeros(1, 2, 4)  # two directions, uniform: as in the test above
+    labels = torch.tensor([[1, 3]])
+    dm = 0.0625 * (2 * (1 - math.exp(-0.5)) + (1 - math.exp(-2)))  # label 1
+    dm3 = 0.0625 * ((1 - math.exp(-4.5)) + (1 - math.exp(-2)) + (1 - math.exp(-0.5)))  # label 3
+    psi = torch.softmax(logits, -1)
+    ones, only_first, quarter = torch.tensor([[1.0, 1.0]]), torch.tensor([[1.0, 0.0]]), torch.tensor([[1.0, 0.25]])
+    assert dis_mse(psi, labels, 1.0, ones).item() == pytest.approx(dis_mse(psi, labels, 1.0).item())
+    assert dis_mse(psi, labels, 1.0, only_first).item() == pytest.approx(dm)
+    assert dis_mse(psi, labels, 1.0, quarter).item() == pytest.approx((dm + 0.25 * dm3) / 1.25)
+    assert cross_entropy(logits, labels, only_first).item() == pytest.approx(math.log(4))
+    total = semi_supervised_loss(logits, labels, torch.tensor([True]), 0.0, CFG, "cadloss", direction_weight=only_first)
+    assert total.item() == pytest.approx(2.0 * dm + ramp(0.0, 1.0, 10.0) * math.log(4), rel=1e-6)
+    regression = supervised_loss(torch.tensor([[0.5, 9.5]]), labels, 0.0, CFG, "regression", only_first)
+    assert regression.item() == pytest.approx(1.0)  # |0.5 - 1.5| on the first direction alone

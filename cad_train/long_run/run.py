@@ -38,7 +38,7 @@ from cad_train.train import place, predict_depths, resolve_device, to_device, wr
 log = logging.getLogger(__name__)
 RUNS = Path("models/training")
 METRICS = ["utc", "hours", "steps", "samples", "worlds", "train_loss", "samples_per_s", "device",
-           "val_accuracy", "val_mae", "val_confidence"]  # fmt: skip
+           "val_accuracy", "val_mae", "val_confidence", "val_observable_accuracy"]  # fmt: skip
 
 
 class RunSettings(Strict):
@@ -54,6 +54,9 @@ class RunSettings(Strict):
     checkpoint_minutes: float = Field(10.0, gt=0.0)
     val_worlds: int = Field(28, ge=1, description="held-out worlds of the validation stream")
     val_stride: int = Field(6, ge=1)
+    unobservable_weight: float = Field(
+        1.0, ge=0.0, le=1.0, description="weight in the loss of directions whose border the frames do not show"
+    )
 
     def spec(self) -> StreamSpec:
         return StreamSpec(
@@ -142,7 +145,12 @@ class LongRun:
         batch = to_device(batch, self.device)
         output = run_model(self.model, batch)
         epoch = self.counters["samples"] / s.epoch_samples
-        loss = semi_supervised_loss(output, batch["labels"], batch["labeled"], epoch, cfg.loss, cfg.model.head)
+        weight = None  # every direction alike, unless unobservable ones are to count less
+        if s.unobservable_weight < 1.0:
+            weight = torch.where(batch["observable"], 1.0, s.unobservable_weight)
+        loss = semi_supervised_loss(
+            output, batch["labels"], batch["labeled"], epoch, cfg.loss, cfg.model.head, direction_weight=weight
+        )
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
@@ -172,6 +180,7 @@ class LongRun:
                 torch.stack([c["depths"] for c in chunk]).numpy(),
                 torch.stack([c["categories"] for c in chunk]).numpy(),
                 None if confidence is None else confidence.cpu().numpy(),
+                torch.stack([c["observable"] for c in chunk]).numpy(),
             )
         return metrics.summary()
 
@@ -186,13 +195,16 @@ def validation_samples(settings: RunSettings) -> list:
 
 
 def _append_metrics(path: Path, row: dict) -> None:
-    new = not path.exists()
+    """One row more; a file of an older column list is rewritten with today's (its rows keep their values)."""
+    rows = []
+    if path.exists():
+        with path.open(newline="") as f:
+            rows = list(csv.DictReader(f))
     buffer = io.StringIO()
     w = csv.DictWriter(buffer, fieldnames=METRICS, extrasaction="ignore")
-    if new:
-        w.writeheader()
-    w.writerow(row)
-    write_atomic(path, (path.read_bytes() if not new else b"") + buffer.getvalue().encode())
+    w.writeheader()
+    w.writerows([*rows, row])
+    write_atomic(path, buffer.getvalue().encode())
 
 
 def open_run(name: str, config: Path | None, root: Path = RUNS) -> tuple[Path, RunSettings, bool]:
@@ -277,6 +289,7 @@ def train(
                 "val_accuracy": round(scores["total_accuracy"], 4),
                 "val_mae": round(scores["total_mae"], 4),
                 "val_confidence": round(scores.get("confidence", float("nan")), 4),
+                "val_observable_accuracy": round(scores.get("observable_accuracy", float("nan")), 4),
             }
             run.save()
             _append_metrics(folder / "metrics.csv", row)
@@ -301,12 +314,15 @@ def curve_table(folder: Path) -> str:
     with path.open(newline="") as f:
         rows = list(csv.DictReader(f))
     begin, end = markers(CURVE_SECTION)
-    lines = [begin, "", "| checkpoint (UTC) | hours | samples | distinct worlds | train loss | samples/s | device "
-             "| val. accuracy | val. MAE (m) |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    head = ("| checkpoint (UTC) | hours | samples | distinct worlds | train loss | samples/s | device | val. accuracy "
+            "| val. observable | val. MAE (m) |")  # fmt: skip
+    lines = [begin, "", head, "|" + "---|" * 10]
     for r in rows:
         accuracy = f"{100 * float(r['val_accuracy']):.1f}%"
+        observable = f"{100 * float(r['val_observable_accuracy']):.1f}%" if r.get("val_observable_accuracy") else "-"
         lines.append(
             f"| {r['utc']} | {float(r['hours']):.2f} | {int(r['samples']):,} | {int(r['worlds']):,} "
-            f"| {r['train_loss']} | {r['samples_per_s']} | {r['device']} | {accuracy} | {float(r['val_mae']):.2f} |"
+            f"| {r['train_loss']} | {r['samples_per_s']} | {r['device']} | {accuracy} | {observable} "
+            f"| {float(r['val_mae']):.2f} |"
         )
     return "\n".join([*lines, "", end])

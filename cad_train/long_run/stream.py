@@ -22,6 +22,7 @@ from cad_layer.decode import depth_to_class
 from cad_layer.ground import ground_transform
 from cad_train.data.kitti import resample_directions
 from cad_train.data.samples import collate, relabel
+from cad_train.evaluation.observability import observable_directions
 from cad_train.sim.draw import drawn_world
 from cad_train.sim.generate import frame_stream
 
@@ -32,6 +33,7 @@ class WorldSample:
     stats: np.ndarray  # (f+1, N_r, N_phi, S) float16
     depths: np.ndarray  # (N_phi,) float32, capped at R
     categories: np.ndarray  # (N_phi,) uint8
+    observable: np.ndarray  # (N_phi,) bool: the border shows in these frames (evaluation.observability)
 
 
 @dataclass(frozen=True)
@@ -55,14 +57,15 @@ class StreamSpec:
         samples = []
         for i in range(0, len(scans), self.frame_stride):
             history = [max(i - k, 0) for k in range(self.num_history + 1)]
-            stats = pillar_stats([scans[j] for j in history], [poses[j] for j in history], self.grid, model_frame)
+            frames, frame_poses = [scans[j] for j in history], [poses[j] for j in history]
+            stats = pillar_stats(frames, frame_poses, self.grid, model_frame)
             depths, categories = resample_directions(labels[i][0], self.grid.num_directions, labels[i][1])
+            depths = np.minimum(depths, self.grid.radius)
+            z_range = (self.grid.z_min, self.grid.z_max)
+            seen = observable_directions(frames, frame_poses, depths, self.grid.radius, model_frame, z_range)
             samples.append(
                 WorldSample(
-                    index,
-                    stats.astype(np.float16),
-                    np.minimum(depths, self.grid.radius).astype(np.float32),
-                    categories.astype(np.uint8),
+                    index, stats.astype(np.float16), depths.astype(np.float32), categories.astype(np.uint8), seen
                 )
             )
         return samples
@@ -159,18 +162,17 @@ class SamplePool:
                 self.next_slot = (self.next_slot + 1) % self.capacity
 
     def batch(self, size: int) -> dict:
+        """`size` samples, with "observable" (B, N_phi) beside what CADDataset's batches hold."""
         if not self.items:
             raise ValueError("the sample pool is empty")
         chosen = self.rng.integers(len(self.items), size=size)
         mirrors = self.rng.random(size) < 0.5
         shifts = self.rng.integers(self.grid.num_directions, size=size)
-        return collate(
-            [
-                as_training_sample(self.items[i], self.grid, m, int(s))
-                for i, m, s in zip(chosen, mirrors, shifts, strict=True)
-            ],
-            self.pillars,
-        )
+        samples = [
+            as_training_sample(self.items[i], self.grid, m, int(s))
+            for i, m, s in zip(chosen, mirrors, shifts, strict=True)
+        ]
+        return collate(samples, self.pillars) | {"observable": torch.stack([s["observable"] for s in samples])}
 
 
 def as_training_sample(sample: WorldSample, grid: GridSpec, mirror: bool = False, shift: int = 0) -> dict:
@@ -188,4 +190,5 @@ def as_training_sample(sample: WorldSample, grid: GridSpec, mirror: bool = False
         "labeled": True,
         "has_label": True,
         "key": f"world/{sample.world:07d}",
+        "observable": torch.from_numpy(np.ascontiguousarray(relabel(sample.observable, mirror, shift))),
     }
