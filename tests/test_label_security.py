@@ -17,6 +17,7 @@ from cad_train.label.cli import Prefill, open_session
 from cad_train.label.frames import NO_REVISION, Conflict
 from cad_train.label.server import LabelServer, parse_body
 from cad_train.labels import OTHER, UMASK
+from tests.test_label_app import _request
 from tests.tiny import tiny_dataset
 
 N, R = 16, 15.0
@@ -167,12 +168,7 @@ def test_values_of_the_wrong_json_type_are_refused_and_nothing_written(server, s
 
 
 def put(srv, path, body, headers):
-    request = urllib.request.Request(srv.url.rstrip("/") + path, data=body, method="PUT", headers=headers)
-    try:
-        with urllib.request.urlopen(request, timeout=10) as reply:
-            return reply.status, reply.read()
-    except urllib.error.HTTPError as error:
-        return error.code, error.read()
+    return _request(srv, path, body, "PUT", headers)
 
 
 def test_a_body_shorter_than_its_length_is_dropped_after_the_read_timeout(session, monkeypatch):
