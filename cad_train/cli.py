@@ -112,6 +112,9 @@ def run(
         Path | None, typer.Option(help="Only write the run's candidate (its averaged weights) as a checkpoint here.")
     ] = None,
     root: Annotated[Path, typer.Option(help="Folder of the runs (scratch runs elsewhere).")] = Path("models/training"),
+    max_samples: Annotated[
+        int | None, typer.Option(min=1, help="Stop once the run has seen this many samples in all.")
+    ] = None,
     curve_into: Annotated[
         Path | None, typer.Option(help="Only write the run's curve (metrics.csv) into this document's marked section.")
     ] = None,
@@ -135,7 +138,7 @@ def run(
             held.load()
             typer.echo(f"wrote {held.candidate(candidate)} (then cad-train export it)")
             return
-        row = train(name, config, hours, device, threads, world_workers, nice, root)
+        row = train(name, config, hours, device, threads, world_workers, nice, root, max_samples)
         typer.echo(f"{root / name}: {row}")
 
 

@@ -170,3 +170,21 @@ def test_the_curve_goes_into_its_marked_section_of_a_document(tmp_path):
         and "| 2026-12-17T11:15:26Z | 0.17 | 1,384 | 113 | 0.0927 | 2.3 | cpu | 43.2% | - | 5.10 |" in text
     )
     assert text.startswith("# Training\n\ntext\n") and text.endswith("\n\nmore\n")
+
+
+def test_a_stream_of_a_few_distinct_worlds_cycles_through_them():
+    spec = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(3, 3), frame_stride=2, distinct_worlds=2)
+    again = spec.world_samples(2)  # world 2 of a 2-world stream is world 0
+    first = spec.world_samples(0)
+    assert [s.world for s in again] == [0, 0]
+    for a, b in zip(again, first, strict=True):
+        np.testing.assert_array_equal(a.stats, b.stats)
+        np.testing.assert_array_equal(a.depths, b.depths)
+    validation = spec.world_samples(2, stream=1)  # the validation stream does not wrap
+    assert validation[0].world == 2
+
+
+def test_a_run_stops_at_its_sample_budget_and_reports_its_distinct_worlds(tmp_path):
+    config = _settings(tmp_path, _grid_dict(GRID), distinct_worlds=1, checkpoint_minutes=5.0)
+    row = train("budget", config, hours=1.0, threads=1, root=tmp_path / "training", max_samples=6)
+    assert 6 <= row["samples"] <= 8 and row["worlds"] == 1  # batches of 2: it stops at the first past 6

@@ -54,13 +54,17 @@ class RunSettings(Strict):
     checkpoint_minutes: float = Field(10.0, gt=0.0)
     val_worlds: int = Field(28, ge=1, description="held-out worlds of the validation stream")
     val_stride: int = Field(6, ge=1)
+    distinct_worlds: int | None = Field(
+        None, ge=1, description="cycle through this many training worlds (the learning-curve study); None: no end"
+    )
     unobservable_weight: float = Field(
         1.0, ge=0.0, le=1.0, description="weight in the loss of directions whose border the frames do not show"
     )
 
     def spec(self) -> StreamSpec:
+        model = self.preset.model
         return StreamSpec(
-            self.run_seed, self.preset.grid, self.preset.model.num_history, self.frames, self.frame_stride
+            self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds
         )
 
 
@@ -71,6 +75,7 @@ def refusal(stored: RunSettings, given: RunSettings) -> str | None:
         ("model", stored.preset.model, given.preset.model),
         ("run_seed", stored.run_seed, given.run_seed),
         ("frames", stored.frames, given.frames),
+        ("distinct_worlds", stored.distinct_worlds, given.distinct_worlds),
     ):
         if a != b:
             return f"this run was started with {name} {a}; the config asks for {b}. Start a new run under another name"
@@ -237,9 +242,10 @@ def train(
     world_workers: int = 1,
     nice: int = 0,
     root: Path = RUNS,
+    max_samples: int | None = None,
 ) -> dict:
-    """Trains `name` for up to `hours` (or until SIGINT / SIGTERM), checkpointing every few minutes
-    and at the end; returns the last metrics row."""
+    """Trains `name` for up to `hours` (or until SIGINT / SIGTERM, or until it has seen `max_samples`
+    samples in all), checkpointing every few minutes and at the end; returns the last metrics row."""
     folder, settings, resuming = open_run(name, config, root)
     if threads:
         torch.set_num_threads(threads)
@@ -264,10 +270,14 @@ def train(
         val = validation_samples(settings)
         log.info("%d validation samples from %d held-out worlds", len(val), settings.val_worlds)
         end = time.monotonic() + hours * 3600
-        while not stop["now"] and time.monotonic() < end:
+
+        def enough() -> bool:
+            return max_samples is not None and run.counters["samples"] >= max_samples
+
+        while not stop["now"] and time.monotonic() < end and not enough():
             losses, seen, started = [], 0, time.monotonic()
             next_checkpoint = started + settings.checkpoint_minutes * 60
-            while not stop["now"] and time.monotonic() < min(next_checkpoint, end):
+            while not stop["now"] and time.monotonic() < min(next_checkpoint, end) and not enough():
                 pool.add(producers.take(timeout=0.0 if len(pool) >= settings.start_pool else 5.0))
                 if len(pool) < settings.start_pool:
                     continue
@@ -282,7 +292,7 @@ def train(
                 "hours": round(run.counters["seconds"] / 3600, 3),
                 "steps": run.counters["steps"],
                 "samples": run.counters["samples"],
-                "worlds": run.counters["cursor"],
+                "worlds": min(run.counters["cursor"], settings.distinct_worlds or run.counters["cursor"]),
                 "train_loss": round(float(np.mean(losses)), 5) if losses else "",
                 "samples_per_s": round(seen / max(elapsed, 1e-9), 2),
                 "device": device_name,

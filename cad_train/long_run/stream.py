@@ -45,8 +45,12 @@ class StreamSpec:
     num_history: int
     frames: tuple[int, int] = (12, 20)
     frame_stride: int = 2
+    distinct_worlds: int | None = None  # the training stream cycles through this many worlds (None: no end)
 
     def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
+        """The samples of world `index` of a stream (the training stream wraps at distinct_worlds)."""
+        if stream == 0 and self.distinct_worlds is not None:
+            index %= self.distinct_worlds
         config = drawn_world(self.run_seed, index, self.frames, stream)
         model_frame = ground_transform(**config.mount())
         scans, poses, labels = [], [], []
