@@ -1,6 +1,8 @@
 """The scorecard's ship rule on known gate values, and the geometric reading of a SemanticKITTI scan
 on an analytic street."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -8,8 +10,8 @@ from typer.testing import CliRunner
 from cad_layer import GridSpec
 from cad_layer.grid import ray_angles
 from cad_train.evaluation.cli import app
-from cad_train.evaluation.scorecard import GATES, PAPER_GRID, ship_verdict, table
 from cad_train.profiles import CAR
+from cad_train.scorecard import GATES, PAPER_GRID, ship_verdict, table
 from cad_train.semantickitti import first_objects
 
 REFERENCE = {g.key: (80.0 if g.higher_is_better else 10.0) if g.unit == "%" else 20.0 for g in GATES} | {
@@ -100,3 +102,23 @@ def test_the_first_physical_object_and_a_way_that_is_all_road():
 def test_the_cli_names_a_missing_model_in_one_line(tmp_path):
     result = CliRunner().invoke(app, ["scorecard", str(tmp_path / "nope.pt"), "--data", str(tmp_path)])
     assert result.exit_code == 2 and "no model at" in result.output
+
+
+def test_the_nav_gates_count_successes_collisions_and_drops_over_every_scenario_and_mode(monkeypatch):
+    from types import SimpleNamespace
+
+    from cad_train import scorecard
+
+    outcomes = iter(["success", "collision", "collision", "timeout"] * 8)
+
+    def fake_run(built, perception):
+        outcome = next(outcomes)
+        kind = "negative" if outcome == "collision" and built.mode == "static" else "obstacle"
+        return SimpleNamespace(outcome=outcome, contact=SimpleNamespace(kind=kind))
+
+    monkeypatch.setattr(scorecard, "run", fake_run)
+    monkeypatch.setattr(scorecard, "build_scenario", lambda s, m, seed: SimpleNamespace(mode=m))
+    monkeypatch.setattr(scorecard, "make_perception", lambda name, model: None)
+    gates = scorecard.nav_gates(Path("model.pt"), seeds=2)
+    assert gates == {"nav_success": 4.0, "nav_collisions": 8.0, "nav_drops": 4.0, "nav_runs": 16.0}
+    assert scorecard.nav_gates(Path("model.pt"), seeds=0) == {}

@@ -16,10 +16,10 @@ import yaml
 from cad_train.doc_sections import markers, replace_section
 from cad_train.evaluation.methods import CADMethod
 from cad_train.evaluation.runner import evaluate
-from cad_train.evaluation.scorecard import CONFIGS, test_split
 from cad_train.evaluation.session import dataset_selection
 from cad_train.export import export
 from cad_train.long_run.run import LongRun, open_run, train
+from cad_train.scorecard import CONFIGS, test_split
 from cad_train.train import resolve_device
 
 SECTION = "world-curve"

@@ -190,12 +190,15 @@ def scorecard(
     data: Annotated[
         Path, typer.Option(help="Where benchmark v2's and v1's test splits are generated once and kept.")
     ] = Path("data/scorecard"),
+    nav_seeds: Annotated[
+        int, typer.Option(min=0, help="cad-nav seeds per scenario and mode (0: no navigation gates).")
+    ] = 2,
     json_out: JsonOption = None,
 ) -> None:
     """Both models gate by gate (benchmarks v2 and v1, real streets, labelled real frames, SemanticKITTI,
-    speed) and whether the candidate ships by the rule of docs/training.md."""
+    a cad-nav subset, speed) and whether the candidate ships by the rule of docs/training.md."""
     from cad_layer.model import SHIPPED_MODEL
-    from cad_train.evaluation import scorecard as card
+    from cad_train import scorecard as card
 
     with reported_errors():
         reference = against or SHIPPED_MODEL
@@ -204,7 +207,7 @@ def scorecard(
                 raise FileNotFoundError(f"no model at {path}")
         v2 = card.test_split(card.CONFIGS / "benchmark_v2.yaml", data / "v2_test")
         v1 = card.test_split(card.CONFIGS / "benchmark.yaml", data / "v1_test")
-        scores = {path: card.score(path, v2, v1) for path in (model, reference)}
+        scores = {path: card.score(path, v2, v1, nav_seeds=nav_seeds) for path in (model, reference)}
         grid = card.CADModel.load(model).grid
         verdict = card.ship_verdict(
             scores[model], scores[reference], (grid.num_radial, grid.num_directions, grid.radius)

@@ -8,8 +8,9 @@ A candidate replaces the shipped model when (docs/training.md, "The ship rule"):
 
 The gates read data that every machine can make or has: benchmark v2's and v1's test splits
 (generated once into DATA by the simulator, from the same configs as `cad-sim benchmark`), the
-committed real scans (tests/data/real: the three OS1-128 street frames are labelled), and the
-SemanticKITTI sample where ../shared has it.
+committed real scans (tests/data/real: the three OS1-128 street frames are labelled), the
+SemanticKITTI sample where ../shared has it, and a cad-nav subset (every scenario and mode, the
+first seeds). A report above evaluation and navigation: it imports both.
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ from cad_train.evaluation.real import BLOCKED_WITHIN, crop_scan, read_scan
 from cad_train.evaluation.real_report import KITTI, REAL
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
+from cad_train.nav.loop import run
+from cad_train.nav.perception import make_perception
+from cad_train.nav.scenarios import LAYOUTS, MODES, build_scenario
 from cad_train.profiles import CAR
 from cad_train.semantickitti import first_objects
 from cad_train.sim.benchmark_set import BenchmarkSet, generate_benchmark_set, load_benchmark_set
@@ -59,6 +63,9 @@ GATES = (
     Gate("real_labelled", "labelled OS1-128 frames: accuracy", True, 1.0),
     Gate("kitti_beyond", "SemanticKITTI: border > 0.5 m beyond the first object", False, 1.0),
     Gate("kitti_road", "SemanticKITTI: accuracy where the way to the first object is road", True, 2.0),
+    Gate("nav_success", "cad-nav subset: runs that reach the goal", True, 1.0, "runs"),
+    Gate("nav_collisions", "cad-nav subset: collisions", False, 1.0, "runs"),
+    Gate("nav_drops", "cad-nav subset: collisions with a drop (negative obstacle)", False, 1.0, "runs"),
     Gate("ms_hdl64", "inference ms, 5 frames of HDL-64E (median)", False, 2.0, "ms"),
     Gate("ms_vlp16", "inference ms, 5 frames of VLP-16 (median)", False, 1.0, "ms"),
 )
@@ -157,12 +164,32 @@ def speed_gates(model: CADModel, v2: Path, repeats: int = 15) -> dict[str, float
     return out
 
 
-def score(model_path: Path, v2: Path, v1: Path, real: Path = REAL, kitti: Path = KITTI) -> dict[str, float]:
+def nav_gates(model_path: Path, seeds: int) -> dict[str, float]:
+    """The model through cad-nav's ObstacleLayer and planner: every scenario and mode, seeds 0..seeds-1."""
+    if seeds == 0:
+        return {}
+    outcomes = []
+    for scenario in LAYOUTS:
+        for mode in MODES:
+            for seed in range(seeds):
+                outcomes.append(run(build_scenario(scenario, mode, seed), make_perception("cad", model_path)))
+    return {
+        "nav_success": float(sum(r.outcome == "success" for r in outcomes)),
+        "nav_collisions": float(sum(r.outcome == "collision" for r in outcomes)),
+        "nav_drops": float(sum(r.outcome == "collision" and r.contact.kind == "negative" for r in outcomes)),
+        "nav_runs": float(len(outcomes)),
+    }
+
+
+def score(
+    model_path: Path, v2: Path, v1: Path, real: Path = REAL, kitti: Path = KITTI, nav_seeds: int = 2
+) -> dict[str, float]:
     method = CADMethod(model_path)
     return {
         **benchmark_gates(method, v2, v1),
         **real_gates(method, real),
         **kitti_gates(method, kitti),
+        **nav_gates(model_path, nav_seeds),
         **speed_gates(method.model, v2),
     }
 
@@ -193,7 +220,9 @@ def ship_verdict(candidate: dict, reference: dict, grid: tuple[int, int, float])
 
 
 def _cell(value: float | None, unit: str) -> str:
-    return "-" if value is None else f"{value:.1f}{'' if unit == 'ms' else '%'}"
+    if value is None:
+        return "-"
+    return f"{value:.0f}" if unit == "runs" else f"{value:.1f}{'%' if unit == '%' else ''}"
 
 
 def table(candidate: dict, reference: dict, names: tuple[str, str]) -> str:
