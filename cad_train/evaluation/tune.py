@@ -9,7 +9,7 @@ from __future__ import annotations
 import itertools
 import logging
 
-from cad_train.evaluation.baselines import HeightBand, PolarGroundFit
+from cad_train.evaluation.baselines import HeightBand, PatchworkPlusPlus, PolarGroundFit
 from cad_train.evaluation.methods import BaselineMethod
 from cad_train.evaluation.runner import evaluate
 
@@ -23,6 +23,7 @@ GRIDS = {
         PolarGroundFit(obstacle_height=h, drop_height=d, max_slope=s)
         for h, d, s in itertools.product((0.05, 0.08, 0.12), (0.06, 0.1, 0.2), (0.0, 0.02, 0.05, 0.15))
     ],
+    "patchwork++": [PatchworkPlusPlus(obstacle_height=h) for h in (0.08, 0.15, 0.25, 0.35)],
 }
 
 
