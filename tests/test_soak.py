@@ -1,4 +1,4 @@
-"""The soak run (benchmarks/soak_node.py): its verdict on known series, a 1-minute soak against a
+"""The soak run (benchmarks/soak_node.py): its verdict on known series, a 2-minute soak against a
 real roscore in make test, and the 30-minute one in make test-long (its figures: docs/reliability.md)."""
 
 import numpy as np
@@ -30,11 +30,12 @@ def test_the_verdict_passes_churn_and_fails_a_leak_a_backlog_and_exceptions():
 
 
 @pytest.mark.ros
-def test_a_minute_at_20_hz_of_hdl64_clouds_holds_memory_latency_and_queue(tmp_path):
-    summary = soak(tmp_path, minutes=1, rate=20, sensor="hdl64", warmup=20, window=20, sample=1.0, params={})
+def test_two_minutes_at_20_hz_of_hdl64_clouds_hold_memory_latency_and_queue(tmp_path):
+    # Not shorter: with 20 s windows a clean minute read 10.5% RSS growth (single samples swing by 10%,
+    # the window medians need about 30 s to settle), so the check would fail a node that does not leak.
+    summary = soak(tmp_path, minutes=2, rate=20, sensor="hdl64", warmup=30, window=30, sample=1.0, params={})
     assert summary["checks"] == {k: True for k in summary["checks"]}, summary
-    # the rate the 2-minute variant asked for (100 scans): one HDL-64E scan every 1.2 s at least
-    assert summary["scans"] > 50 and (tmp_path / "soak.png").stat().st_size > 10_000
+    assert summary["scans"] > 100 and (tmp_path / "soak.png").stat().st_size > 10_000
 
 
 @pytest.mark.ros
