@@ -23,9 +23,9 @@ import numpy as np
 
 from cad_layer import GridSpec
 from cad_layer.model import CADModel
-from cad_train.data.kitti import find_sequences, resample_directions
+from cad_train.data.kitti import find_sequences
 from cad_train.evaluation.methods import CADMethod
-from cad_train.evaluation.real import BLOCKED_WITHIN, crop_scan, read_scan
+from cad_train.evaluation.real import crop_scan, read_scan, score_scan
 from cad_train.evaluation.real_report import KITTI, REAL
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
@@ -111,15 +111,13 @@ def real_gates(method: CADMethod, real: Path = REAL) -> dict[str, float]:
     for folder in sorted(p for p in real.iterdir() if p.is_dir()):
         scans = sorted(folder.glob("*.bin"))
         for k, path in enumerate(scans):
-            scan = crop_scan(read_scan(path, method.num_frames - 1), EGO_BOXES.get(folder.name))
-            depths, _ = method.predict(scan.frames, scan.poses, CAR, scan.model_frame)
+            row = score_scan(method, crop_scan(read_scan(path, method.num_frames - 1), EGO_BOXES.get(folder.name)))
             if k == len(scans) - 1:  # the newest scan, with its history
-                blocked.append(float((depths < BLOCKED_WITHIN).mean()))
+                blocked.append(row["blocked_2m"])
             if k == 0:  # the first frame: no history yet
-                first.append(float((depths < BLOCKED_WITHIN).mean()))
-            if scan.labels is not None:
-                truth, _ = resample_directions(scan.labels, len(depths))
-                accuracy.append(float((np.abs(depths - np.minimum(truth, method.radius)) <= 0.5).mean()))
+                first.append(row["blocked_2m"])
+            if "accuracy" in row:
+                accuracy.append(row["accuracy"])
     return {
         "real_blocked": _pct(max(blocked)),
         "real_blocked_first": _pct(max(first)),
@@ -133,7 +131,8 @@ def kitti_gates(method: CADMethod, scan_path: Path = KITTI) -> dict[str, float]:
     if not scan_path.exists():
         return {}
     scan = read_scan(scan_path, method.num_frames - 1, 1.73)
-    depths, _ = method.predict(scan.frames, scan.poses, CAR, scan.model_frame)
+    row = score_scan(method, scan)
+    depths = row["depths"]
     classes = (np.fromfile(scan_path.with_suffix(".label"), "<u4") & 0xFFFF).astype(np.int64)
     vehicle = CAR.model_copy(update={"sensor_height": 1.73})
     grid = GridSpec(radius=method.radius, num_radial=8, num_directions=len(depths))
@@ -142,9 +141,8 @@ def kitti_gates(method: CADMethod, scan_path: Path = KITTI) -> dict[str, float]:
     out = {"kitti_beyond": _pct(((depths > first + 0.5) & ahead).sum() / max(ahead.sum(), 1))}
     if road.any():
         out["kitti_road"] = _pct((np.abs(depths - first)[road] <= 0.5).mean())
-    if scan.labels is not None:
-        truth, _ = resample_directions(scan.labels, len(depths))
-        out["kitti_semantic"] = _pct((np.abs(depths - np.minimum(truth, method.radius)) <= 0.5).mean())
+    if "accuracy" in row:
+        out["kitti_semantic"] = _pct(row["accuracy"])
     return out
 
 

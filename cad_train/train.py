@@ -59,19 +59,22 @@ class Run:
     teacher: torch.nn.Module | None = None  # the mean teacher of unlabeled_mode teacher
 
     def update_teacher(self) -> None:
-        """teacher <- decay * teacher + (1 - decay) * model, parameters and buffers (BatchNorm's
-        running statistics); integer buffers are copied."""
-        decay = self.config.loss.teacher_decay
-        with torch.no_grad():
-            for ours, theirs in zip(self.teacher.state_dict().values(), self.net.state_dict().values(), strict=True):
-                if ours.dtype.is_floating_point:
-                    ours.mul_(decay).add_(theirs.detach(), alpha=1 - decay)
-                else:
-                    ours.copy_(theirs)
+        moving_average(self.teacher, self.net, self.config.loss.teacher_decay)
 
     @property
     def net(self) -> torch.nn.Module:
         return self.model.module if isinstance(self.model, torch.nn.parallel.DistributedDataParallel) else self.model
+
+
+def moving_average(average: torch.nn.Module, model: torch.nn.Module, decay: float) -> None:
+    """average <- decay * average + (1 - decay) * model, parameters and buffers (BatchNorm's
+    running statistics); integer buffers are copied."""
+    with torch.no_grad():
+        for ours, theirs in zip(average.state_dict().values(), model.state_dict().values(), strict=True):
+            if ours.dtype.is_floating_point:
+                ours.mul_(decay).add_(theirs.detach(), alpha=1 - decay)
+            else:
+                ours.copy_(theirs)
 
 
 def resolve_device(name: str) -> torch.device:

@@ -33,7 +33,7 @@ from cad_train.losses import semi_supervised_loss
 from cad_train.metrics import MetricAccumulator
 from cad_train.model import build_model, input_kind, run_model
 from cad_train.sim.draw import VALIDATION_STREAM
-from cad_train.train import place, predict_depths, resolve_device, to_device, write_checkpoint
+from cad_train.train import moving_average, place, predict_depths, resolve_device, to_device, write_checkpoint
 
 log = logging.getLogger(__name__)
 RUNS = Path("models/training")
@@ -159,12 +159,7 @@ class LongRun:
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
-        with torch.no_grad():
-            for ours, theirs in zip(self.ema.state_dict().values(), self.model.state_dict().values(), strict=True):
-                if ours.dtype.is_floating_point:
-                    ours.mul_(s.ema_decay).add_(theirs, alpha=1 - s.ema_decay)
-                else:
-                    ours.copy_(theirs)
+        moving_average(self.ema, self.model, s.ema_decay)
         self.counters["steps"] += 1
         self.counters["samples"] += batch["batch_size"]
         return float(loss.item())
