@@ -21,13 +21,17 @@ if(DEFINED SKBUILD)
 else()
   set(_build_python_default OFF)
 endif()
-option(CAD_BUILD_PYTHON "Build the pybind11 module cad_layer._native" ${_build_python_default})
+option(CAD_BUILD_PYTHON "Build the pybind11 modules cad_layer._native (runtime) and cad_train.sim._raycast (simulator)"
+       ${_build_python_default})
+option(CAD_WITH_PCL "Build the PCL adapter's C++ tests (cad/pcl_adapters.hpp); nothing else needs PCL" OFF)
 option(CAD_BUILD_TESTS "Build the C++ tests (ctest)" OFF)
 option(CAD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CAD_BUILD_FUZZERS "Build the libFuzzer harnesses with ASan + UBSan (clang only; tools/fuzz.sh)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(PCL 1.10 REQUIRED COMPONENTS common)
+if(CAD_WITH_PCL)
+  find_package(PCL 1.10 REQUIRED COMPONENTS common)
+endif()
 
 # Flags for our own targets only; dependencies' headers come in as SYSTEM and stay quiet.
 function(cad_target_defaults target)
@@ -43,31 +47,44 @@ function(cad_target_defaults target)
   endif()
 endfunction()
 
+# What the runtime runs: the PointCloud2 decoder, the pillarizer and per-pillar statistics.
 add_library(cad_core STATIC
   cpp/src/buffer.cpp
   cpp/src/grid_spec.cpp
   cpp/src/pillarizer.cpp
-  cpp/src/pointcloud2.cpp
-  cpp/src/raycast.cpp)
+  cpp/src/pointcloud2.cpp)
 target_include_directories(cad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
-target_include_directories(cad_core SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
-target_link_libraries(cad_core PUBLIC Eigen3::Eigen ${PCL_COMMON_LIBRARIES})
+target_link_libraries(cad_core PUBLIC Eigen3::Eigen)
 cad_target_defaults(cad_core)
+
+# The simulator's ray caster: training side only.
+add_library(cad_raycast STATIC cpp/src/raycast.cpp)
+target_include_directories(cad_raycast PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+cad_target_defaults(cad_raycast)
 
 if(CAD_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_native cpp/bindings/native_module.cpp)
+  pybind11_add_module(_native cpp/bindings/runtime_module.cpp)
   target_link_libraries(_native PRIVATE cad_core)
   target_compile_definitions(_native PRIVATE CAD_VERSION="${PROJECT_VERSION}")
   cad_target_defaults(_native)
   install(TARGETS _native LIBRARY DESTINATION cad_layer)
+  pybind11_add_module(_raycast cpp/bindings/raycast_module.cpp)
+  target_link_libraries(_raycast PRIVATE cad_raycast)
+  cad_target_defaults(_raycast)
+  install(TARGETS _raycast LIBRARY DESTINATION cad_train/sim)
 endif()
 
 if(CAD_BUILD_TESTS)
   enable_testing()
   add_executable(test_core cpp/tests/test_core.cpp)
   target_link_libraries(test_core PRIVATE cad_core)
+  if(CAD_WITH_PCL)
+    target_include_directories(test_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_link_libraries(test_core PRIVATE ${PCL_COMMON_LIBRARIES})
+    target_compile_definitions(test_core PRIVATE CAD_WITH_PCL)
+  endif()
   cad_target_defaults(test_core)
   add_test(NAME test_core COMMAND test_core)
 endif()

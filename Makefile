@@ -13,7 +13,7 @@ check-lock:  ## fails while the lock and pyproject.toml disagree (part of make t
 	$(PY) -m pytest -q tests/test_lock.py
 
 demo: setup  ## the main job: simulate a street, run the shipped model, score and draw it (out/demo)
-	$(PY) -m cad_train.demo --out out/demo
+	$(PY) -m cad_train.reports.demo --out out/demo
 
 test: setup lint test-native test-fuzz test-python  ## everything CI runs; pytest last, so its summary closes the log
 
@@ -33,7 +33,7 @@ test-fuzz:  ## a short libFuzzer run of the PointCloud2 decoder and the pillariz
 	bash tools/fuzz.sh 10
 
 test-native:  ## the C++ tests (PCL adapter, core error paths) through ctest
-	cmake -S . -B build/ctest -DCAD_BUILD_TESTS=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+	cmake -S . -B build/ctest -DCAD_BUILD_TESTS=ON -DCAD_WITH_PCL=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 	cmake --build build/ctest -j2
 	ctest --test-dir build/ctest --output-on-failure
 

@@ -25,13 +25,13 @@ import numpy as np
 import torch
 
 from cad_layer.model import SHIPPED_MODEL, CADModel
-from cad_train.config import CADConfig
+from cad_train.common.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.data.bags import read_messages
 from cad_train.data.kitti import Sequence
-from cad_train.export import export
-from cad_train.model import CADNet
-from cad_train.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.sim.generate import SequenceConfig, generate_sequence
+from cad_train.training.config import CADConfig
+from cad_train.training.export import export
+from cad_train.training.model import CADNet
 
 
 def paper_model(folder: Path) -> Path:

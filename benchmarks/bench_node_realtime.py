@@ -28,9 +28,9 @@ from pathlib import Path
 from benchmarks.bench_node_latency import offline_ms
 from benchmarks.timing import status_kib
 from cad_layer.model import SHIPPED_MODEL, CADModel
+from cad_train.common.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.data.bags import read_messages
 from cad_train.data.kitti import Sequence
-from cad_train.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 
 SENSORS = {"VLP-16": "vlp16", "HDL-64E": "hdl64"}

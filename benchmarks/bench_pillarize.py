@@ -20,7 +20,7 @@ import numpy as np
 
 from benchmarks.timing import median_ms, status_kib
 from cad_layer import GridSpec, pillar_stats, pillarize
-from tests.numpy_reference import random_rigid_pose, reference_pillar_stats, reference_pillarize
+from reference.native import random_rigid_pose, reference_pillar_stats, reference_pillarize
 
 SENSORS = {  # name: (beams, azimuth steps, lowest and highest elevation in degrees, mount height m)
     "HDL-64E": (64, 1875, -24.9, 2.0, 1.73),

@@ -19,13 +19,13 @@ import time
 import numpy as np
 
 from benchmarks.timing import median_ms
-from cad_train.profiles import CAR
+from cad_train.common.profiles import CAR
 from cad_train.sim.generate import SequenceConfig, frame_stream
 from cad_train.sim.ground import Ground
 from cad_train.sim.raycast import cast_rays
 from cad_train.sim.scenarios import build_world
 from cad_train.sim.sensors import SENSORS
-from tests.numpy_reference import brute_force_cast
+from reference.native import brute_force_cast
 
 
 def main() -> None:

@@ -20,13 +20,13 @@ from pathlib import Path
 
 import torch
 
-from cad_train.config import CADConfig
 from cad_train.data.samples import CADDataset, Collate
 from cad_train.data.selection import select
-from cad_train.losses import semi_supervised_loss
-from cad_train.model import build_model, input_kind, run_model
 from cad_train.sim.generate import SequenceConfig, generate_sequence
-from cad_train.train import make_loader, place, training_set
+from cad_train.training.config import CADConfig
+from cad_train.training.fit import make_loader, place, training_set
+from cad_train.training.losses import semi_supervised_loss
+from cad_train.training.model import build_model, input_kind, run_model
 
 
 def prepared(cfg: CADConfig) -> tuple[torch.nn.Module, torch.optim.Optimizer]:

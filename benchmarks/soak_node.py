@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.timing import status_kib
-from cad_train.ros_processes import in_flight, node, roscore
+from cad_train.common.ros_processes import in_flight, node, roscore
 
 SOURCE = Path(__file__).resolve().parents[1] / "tests" / "ros_cloud_source.py"
 RSS_TOLERANCE = 0.05  # the "flat within 5%"

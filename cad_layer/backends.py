@@ -1,7 +1,7 @@
 """Inference backends for models on per-pillar statistics: TorchScript, ONNX Runtime, OpenVINO.
 
 All take the statistics (1, f+1, N_r, N_phi, S) float32 and return logits (1, N_phi, N_r). The
-model file carries TorchScript and ONNX of the same network (cad_train.export); `pick_fastest`
+model file carries TorchScript and ONNX of the same network (cad_train.training.export); `pick_fastest`
 times the backends that are installed on this machine and keeps the fastest (docs/cpu_realtime.md).
 OpenVINO runs at its default precision: bfloat16 where the CPU has bf16 units (AMX, AVX512-BF16),
 float32 elsewhere; the tests bound how far each backend's depths may move from TorchScript's.

@@ -35,10 +35,16 @@ class GridSpec:
         for name in ("num_radial", "num_directions"):
             if not isinstance(getattr(self, name), int | np.integer):
                 raise ValueError(f"GridSpec: {name} must be an integer, got {getattr(self, name)!r}")
-        # One implementation of the rules: the native core's.
-        _native._validate_grid(**self.as_native_kwargs())
+        # One implementation of the rules: the native core's, which validates the grid it is given.
+        object.__setattr__(self, "_native", _native._Grid(**self.as_dict()))
 
-    def as_native_kwargs(self) -> dict[str, float | int]:
+    @property
+    def native(self) -> _native._Grid:
+        """The grid as the native core's one bound object (what crosses into C++)."""
+        return self._native
+
+    def as_dict(self) -> dict[str, float | int]:
+        """The six numbers, as exported model metadata records them."""
         return {
             "radius": float(self.radius),
             "num_radial": int(self.num_radial),

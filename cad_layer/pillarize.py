@@ -75,7 +75,7 @@ def pillarize(
     Non-finite points and points outside the cylinder are dropped. Raises ValueError on bad input.
     """
     points, pose_list, target = _native_args(frames, poses, model_frame)
-    features, index, counts = _native._pillarize(points, pose_list, **grid.as_native_kwargs(), model_frame=target)
+    features, index, counts = _native._pillarize(points, pose_list, grid.native, target)
     return PillarizedFrames(features, index, counts, grid)
 
 
@@ -88,7 +88,7 @@ def pillar_stats(
     """The points `pillarize` keeps, as per-pillar statistics: (f+1, N_r, N_phi, len(STAT_NAMES))
     float32, frame-major (current frame first). Same arguments and errors as `pillarize`."""
     points, pose_list, target = _native_args(frames, poses, model_frame)
-    values, _ = _native._pillar_stats(points, pose_list, **grid.as_native_kwargs(), model_frame=target)
+    values, _ = _native._pillar_stats(points, pose_list, grid.native, target)
     return values
 
 

@@ -1,5 +1,5 @@
 """`python -m cad_train ...` runs the cad-train CLI (torchrun -m cad_train fit ... for DDP)."""
 
-from cad_train.cli import app
+from cad_train.cli.train import app
 
 app()

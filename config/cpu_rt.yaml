@@ -1,5 +1,5 @@
 # The CPU-first preset at the paper's grid (R 15 m, 128 x 384, f = 4) on the CPU-first network
-# (cad_train/model/cpu_net.py: per-pillar statistics from the native core, SAM at half resolution,
+# (cad_train/training/model/cpu_net.py: per-pillar statistics from the native core, SAM at half resolution,
 # depthwise-separable UNet down to 1/16 with the ray context there; docs/cpu_realtime.md), in the
 # ground frame, without intensity (sensors disagree on its scale: docs/real_sensors.md). Trained on
 # benchmarks v2 and v1 together (v1's unlabelled sequences semi-supervised), each sample mirrored

@@ -26,7 +26,7 @@ from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import LaserScan, PointCloud2, PointField
 
 from cad_layer.ground import ground_transform
-from cad_train.ros_processes import in_flight
+from cad_train.common.ros_processes import in_flight
 from cad_train.sim.generate import SequenceConfig, frame_stream
 
 FRAME = "lidar"

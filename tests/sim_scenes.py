@@ -3,7 +3,7 @@
 import numpy as np
 
 from cad_layer import GridSpec
-from cad_train.profiles import UGV
+from cad_train.common.profiles import UGV
 from cad_train.sim.ground import Ground
 from cad_train.sim.objects import Path, Primitive
 from cad_train.sim.world import World

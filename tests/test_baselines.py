@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from cad_layer.ground import ground_transform
-from cad_train.evaluation.baselines import HeightBand, PolarGroundFit, baseline_from_dict
-from cad_train.profiles import UGV
+from cad_train.common.profiles import UGV
+from cad_train.methods.baselines import HeightBand, PolarGroundFit, baseline_from_dict
 
 N, R = 8, 10.0  # direction 4 looks along +x, direction 6 along +y
 MOUNT = ground_transform(UGV.sensor_height)  # the LiDAR 0.8 m above the ground, level

@@ -9,12 +9,11 @@ import yaml
 from typer.testing import CliRunner
 
 from cad_layer.model import CADModel
-from cad_train.data.kitti import Sequence
-from cad_train.evaluation.baselines import HeightBand
-from cad_train.evaluation.cli import app
-from cad_train.evaluation.methods import DEFAULT_BASELINES
-from cad_train.evaluation.runner import sequence_vehicle
-from cad_train.labels import read_depths
+from cad_train.cli.eval import app
+from cad_train.data.kitti import Sequence, sequence_vehicle
+from cad_train.data.labels import read_depths
+from cad_train.methods.baselines import HeightBand
+from cad_train.methods.registry import DEFAULT_BASELINES
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from tests.test_shipped_model import SHIPPED
 from tests.tiny import tiny_dataset
@@ -146,7 +145,7 @@ def test_an_exported_model_is_scored_with_its_history(tmp_path):
 
 
 def test_a_study_model_is_trained_once_and_retrained_when_its_config_changes(bench, tmp_path):
-    from cad_train.evaluation.studies import StudyRun, budget_config, trained_model
+    from cad_train.reports.studies import StudyRun, budget_config, trained_model
     from tests.tiny import tiny_config
 
     run = StudyRun("tiny", budget_config(tiny_config(), 1, 4), groups=("B",))
@@ -159,7 +158,7 @@ def test_a_study_model_is_trained_once_and_retrained_when_its_config_changes(ben
 
 
 def test_the_report_verdict_names_the_categories_where_cad_is_not_above_the_height_band():
-    from cad_train.evaluation.report_text import main_section
+    from cad_train.reports.results_text import main_section
 
     cad = {"method": "cad", "total_accuracy": 0.9, "thin_accuracy": 0.8, "negative_accuracy": 0.9}
     band = {"method": "height-band", "total_accuracy": 0.7, "thin_accuracy": 0.85, "negative_accuracy": 0.1}

@@ -15,12 +15,12 @@ from cad_layer.model import ONNX_FILE, CADModel
 from cad_train.data.kitti import find_sequences
 from cad_train.data.samples import CADDataset, mirrored_and_turned, relabel, thinned
 from cad_train.data.selection import select
-from cad_train.export import export, load_checkpoint
-from cad_train.model import CADNetCPU, build_model
-from cad_train.model.cpu_net import RayContext
-from cad_train.model.fusion import StabilityAttention
-from cad_train.train import fit
-from tests.numpy_reference import lidar_like_cloud, random_rigid_pose
+from cad_train.training.export import export, load_checkpoint
+from cad_train.training.fit import fit
+from cad_train.training.model import CADNetCPU, build_model
+from cad_train.training.model.cpu_net import RayContext
+from cad_train.training.model.fusion import StabilityAttention
+from reference.native import lidar_like_cloud, random_rigid_pose
 from tests.tiny import tiny_config, tiny_dataset
 
 GRID = GridSpec(radius=15.0, num_radial=32, num_directions=96, z_min=-3.0, z_max=3.0, min_radius=0.0)

@@ -15,10 +15,10 @@ import pytest
 from rosbags.rosbag1 import Reader, Writer
 from typer.testing import CliRunner
 
-from cad_train.label.cli import Prefill, app, open_session
+from cad_train.cli.label import Prefill, app, open_session
+from cad_train.data.labels import FREE, NEGATIVE, OTHER, THIN, read_categories, read_depths, write_depths
 from cad_train.label.frames import NO_REVISION, Conflict, carry_border, ground_plane, heights_over_the_way
 from cad_train.label.server import LabelServer
-from cad_train.labels import FREE, NEGATIVE, OTHER, THIN, read_categories, read_depths, write_depths
 from tests.tiny import tiny_dataset
 
 N, R = 64, 15.0

@@ -16,9 +16,9 @@ from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
-from cad_train.label.cli import Prefill, open_session
+from cad_train.cli.label import Prefill, open_session
+from cad_train.data.labels import DYNAMIC, OTHER, THIN, read_categories, read_depths
 from cad_train.label.server import LabelServer
-from cad_train.labels import DYNAMIC, OTHER, THIN, read_categories, read_depths
 from tests.tiny import tiny_dataset
 
 N, R = 96, 15.0

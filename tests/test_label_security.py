@@ -12,11 +12,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from cad_train.cli.label import Prefill, open_session
+from cad_train.data.labels import OTHER, UMASK
 from cad_train.label import server as server_module
-from cad_train.label.cli import Prefill, open_session
 from cad_train.label.frames import NO_REVISION, Conflict
 from cad_train.label.server import LabelServer, parse_body
-from cad_train.labels import OTHER, UMASK
 from tests.test_label_app import _request
 from tests.tiny import tiny_dataset
 
@@ -324,7 +324,7 @@ def test_no_request_crashes_the_server_or_writes_what_it_was_not_asked_to(fuzz_t
 def test_the_cli_warns_beyond_loopback_and_prints_the_machines_address(sequence, monkeypatch):
     from typer.testing import CliRunner
 
-    from cad_train.label.cli import app
+    from cad_train.cli.label import app
 
     def interrupted(self, *args, **kwargs):
         raise KeyboardInterrupt

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from cad_layer.ros.params import NodeParams
-from cad_train.ros_processes import package_env
+from cad_train.common.ros_processes import package_env
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -13,14 +13,14 @@ from typer.testing import CliRunner
 
 from cad_layer import GridSpec
 from cad_layer.ground import ground_transform
-from cad_train.cli import app
+from cad_train.cli.train import app
 from cad_train.data.kitti import resample_directions
-from cad_train.evaluation.observability import observable_directions
-from cad_train.long_run.run import RunSettings, open_run, train
-from cad_train.long_run.stream import SamplePool, StreamSpec, as_training_sample
+from cad_train.data.observability import observable_directions
 from cad_train.sim.draw import WORLD_SEED_BASE, car_body, drawn_world
 from cad_train.sim.generate import frame_stream
 from cad_train.sim.lidar import _ego_body_returns
+from cad_train.training.long_run.run import RunSettings, open_run, train
+from cad_train.training.long_run.stream import SamplePool, StreamSpec, as_training_sample
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = GridSpec(radius=15.0, num_radial=32, num_directions=64)

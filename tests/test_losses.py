@@ -7,8 +7,8 @@ import torch
 
 from cad_layer import GridSpec
 from cad_layer.decode import class_to_depth, decode, depth_to_class
-from cad_train.config import LossConfig
-from cad_train.losses import (
+from cad_train.training.config import LossConfig
+from cad_train.training.losses import (
     cad_loss,
     cross_entropy,
     dis_mse,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cad_train.metrics import MetricAccumulator, ihd_hits
+from cad_train.data.metrics import MetricAccumulator, ihd_hits
 
 
 def test_accuracy_mae_and_categories_by_hand():

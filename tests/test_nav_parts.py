@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from cad_train.common.profiles import UGV
 from cad_train.nav.contact import NEGATIVE, OTHER, boxes_overlap, circles_overlap, wheel_contact
 from cad_train.nav.costmap import OdomRaster, cad_grid, obstacle_layer
 from cad_train.nav.motion import MotionTracker
@@ -16,7 +17,6 @@ from cad_train.nav.scenarios import PASSAGE
 from cad_train.nav.terrain import OBJECT, STEP, VOID, Terrain
 from cad_train.nav.voxels import VoxelLayer, VoxelParams
 from cad_train.nav.world_sim import Walkers
-from cad_train.profiles import UGV
 from cad_train.sim import objects as ob
 from cad_train.sim.ground import Ground
 from cad_train.sim.objects import Path

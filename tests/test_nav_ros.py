@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
+from cad_train.common.ros_processes import node, package_env, roscore, wait_for
 from cad_train.nav.loop import run
 from cad_train.nav.perception import make_perception
 from cad_train.nav.scenarios import build_scenario
-from cad_train.ros_processes import node, package_env, roscore, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.ros

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from cad_train.nav.cli import app
+from cad_train.cli.nav import app
+from cad_train.common.profiles import UGV
 from cad_train.nav.loop import run
 from cad_train.nav.perception import make_perception
 from cad_train.nav.scenarios import build_scenario
 from cad_train.nav.terrain import FREE, STEP, VOID, Terrain
-from cad_train.profiles import UGV
 
 
 def cad_nav(*args):

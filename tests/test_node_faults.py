@@ -21,7 +21,7 @@ import pytest
 from cad_layer.ground import ground_transform
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.ros.health import ERROR, OK, STALE, WARN
-from cad_train.ros_processes import free_port, node, roscore
+from cad_train.common.ros_processes import free_port, node, roscore
 
 pytestmark = pytest.mark.ros
 PARAMS = {"sensor_frame": "lidar", "diagnostics_period": 0.5}

@@ -1,11 +1,11 @@
-"""Observable borders on analytic scenes (cad_train.evaluation.observability), and their scores."""
+"""Observable borders on analytic scenes (cad_train.data.observability), and their scores."""
 
 import numpy as np
 import pytest
 
 from cad_layer.grid import ray_angles
-from cad_train.evaluation.observability import observable_directions
-from cad_train.metrics import MetricAccumulator
+from cad_train.data.metrics import MetricAccumulator
+from cad_train.data.observability import observable_directions
 
 N, R = 64, 15.0
 ANGLES = ray_angles(N)

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from cad_layer import FEATURE_NAMES, STAT_NAMES, GridSpec, pillar_stats, pillarize
-from tests.numpy_reference import lidar_like_cloud, random_rigid_pose, reference_pillar_stats, reference_pillarize
+from reference.native import lidar_like_cloud, random_rigid_pose, reference_pillar_stats, reference_pillarize
 
 PAPER_GRID = GridSpec()  # R 15 m, 128 x 384
 SMALL_GRID = GridSpec(radius=8.0, num_radial=32, num_directions=90, z_min=-2.0, z_max=1.5, min_radius=0.5)

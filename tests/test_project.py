@@ -77,7 +77,7 @@ TOOL_EXTRA = EXTRAS_ONLY - {"typer", "tqdm", "matplotlib", "rosbags", "cad_train
 
 def test_cad_sim_runs_with_its_extra_alone(tmp_path):
     code = (
-        "import sys\nfrom cad_train.sim.cli import app\n"
+        "import sys\nfrom cad_train.cli.sim import app\n"
         f"sys.argv = ['cad-sim', 'generate', '--scenario', 'street', '--frames', '2', '--out', {str(tmp_path)!r}]\n"
         "app()"
     )
@@ -85,26 +85,32 @@ def test_cad_sim_runs_with_its_extra_alone(tmp_path):
 
 
 def test_cad_label_imports_with_its_extra_alone():
-    code = "import cad_train.label.cli, cad_train.label.frames, cad_train.label.server\nprint('ok')"
+    code = "import cad_train.cli.label, cad_train.label.frames, cad_train.label.server\nprint('ok')"
     assert run_without(TOOL_EXTRA, code).strip() == "ok"
 
 
-# Every native function has one typed wrapper, and only it calls the function.
+# Every native function has one typed wrapper, and only it calls the function. The runtime's module
+# holds no ray caster; the simulator's holds nothing else.
 NATIVE_WRAPPERS = {
-    "_pillarize": "cad_layer/pillarize.py",
-    "_pillar_stats": "cad_layer/pillarize.py",
-    "_parse_pointcloud2": "cad_layer/pointcloud2.py",
-    "_validate_grid": "cad_layer/grid.py",
-    "_cast_rays": "cad_train/sim/raycast.py",
-    "_HeightField": "cad_train/sim/raycast.py",
+    "_native": {
+        "_pillarize": "cad_layer/pillarize.py",
+        "_pillar_stats": "cad_layer/pillarize.py",
+        "_parse_pointcloud2": "cad_layer/pointcloud2.py",
+        "_Grid": "cad_layer/grid.py",
+    },
+    "_raycast": {"_cast_rays": "cad_train/sim/raycast.py", "_HeightField": "cad_train/sim/raycast.py"},
 }
 
 
-def test_native_functions_are_called_only_from_their_wrappers():
-    import cad_layer._native as native
+@pytest.mark.parametrize("module", sorted(NATIVE_WRAPPERS))
+def test_native_functions_are_called_only_from_their_wrappers(module):
+    import cad_layer._native
+    import cad_train.sim._raycast
 
-    assert {n for n in dir(native) if n.startswith("_") and not n.startswith("__")} == set(NATIVE_WRAPPERS)
+    native = {"_native": cad_layer._native, "_raycast": cad_train.sim._raycast}[module]
+    wrappers = NATIVE_WRAPPERS[module]
+    assert {n for n in dir(native) if n.startswith("_") and not n.startswith("__")} == set(wrappers)
     for folder in ("cad_layer", "cad_train", "tests", "benchmarks", "tools"):
         for path in (ROOT / folder).rglob("*.py"):
-            for name in re.findall(r"_native\.(_\w+)", path.read_text()):
-                assert str(path.relative_to(ROOT)) == NATIVE_WRAPPERS[name], f"{path}: calls _native.{name}"
+            for name in re.findall(rf"{module}\.(_\w+)", path.read_text()):
+                assert str(path.relative_to(ROOT)) == wrappers[name], f"{path}: calls {module}.{name}"

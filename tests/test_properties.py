@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from cad_layer import GridSpec, pillar_stats, pillarize, pointcloud2_to_array
-from cad_train.labels import CATEGORY_NAMES, parse_categories, parse_depths, read_depths, write_depths
-from tests.numpy_reference import reference_pillar_stats, reference_pillarize
+from cad_train.data.labels import CATEGORY_NAMES, parse_categories, parse_depths, read_depths, write_depths
+from reference.native import reference_pillar_stats, reference_pillarize
 from tests.test_pointcloud2 import DATATYPE, expected_rows, rosbags_message
 
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -160,11 +160,11 @@ def test_bad_height_fields_raise_value_error():
 
 
 def test_street_primitives_agree_with_a_numpy_brute_force():
-    from cad_train.profiles import CAR
+    from cad_train.common.profiles import CAR
     from cad_train.sim.ground import Ground
     from cad_train.sim.scenarios import build_world
     from cad_train.sim.sensors import SENSORS
-    from tests.numpy_reference import brute_force_cast
+    from reference.native import brute_force_cast
 
     world = build_world("street", seed=0, ego_on="road")
     flat = Ground.flat(*world.ground.extent).native()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from cad_train.evaluation.cli import app
+from cad_train.cli.eval import app
 
 REAL = Path(__file__).parent / "data" / "real"
 STREETS = ["ouster_os1_128_street", "ouster_os1_32", "velodyne_vls128"]
@@ -68,7 +68,7 @@ def test_a_labelled_real_scan_is_scored(tmp_path):
 
 
 def test_marked_sections_are_replaced_in_place_and_kept_by_the_report(tmp_path):
-    from cad_train.doc_sections import keep_sections, kept_section, markers, replace_section
+    from cad_train.common.doc_sections import keep_sections, kept_section, markers, replace_section
 
     begin, end = markers("real-sensors")
     text = f"{begin}\nnew\n{end}"
@@ -88,7 +88,7 @@ def test_marked_sections_are_replaced_in_place_and_kept_by_the_report(tmp_path):
 
 def test_the_real_sensor_rows_score_every_committed_scan(tmp_path):
     from cad_layer.model import SHIPPED_MODEL
-    from cad_train.evaluation.real_report import real_rows
+    from cad_train.reports.real_section import real_rows
 
     lines, pictures = real_rows(SHIPPED_MODEL, tmp_path)
     assert len(lines) == 2 + len(pictures) and len(pictures) >= 3

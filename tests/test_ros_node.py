@@ -13,10 +13,9 @@ from rosbags.rosbag1 import Reader, Writer
 
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.outputs import FREE, OCCUPIED, UNKNOWN
-from cad_train.data.bags import read_messages, stamp_ns
-from cad_train.labels import read_depths
-from cad_train.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
-from cad_train.sim.bag import typestore
+from cad_train.common.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
+from cad_train.data.bags import read_messages, stamp_ns, typestore
+from cad_train.data.labels import read_depths
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from tests.damaged import damaged_copy
 
@@ -77,7 +76,7 @@ def test_scans_match_offline_predictions_for_the_same_frames(played, tmp_path):
     root, bag, out, _ = played
     predictions = tmp_path / "pred"
     subprocess.run(
-        [sys.executable, "-m", "cad_train.evaluation.cli", "bag", str(bag), "--method", str(SHIPPED_MODEL),
+        [sys.executable, "-m", "cad_train.cli.eval", "bag", str(bag), "--method", str(SHIPPED_MODEL),
          "--save-predictions", str(predictions)],
         check=True, capture_output=True,
     )  # fmt: skip

@@ -9,10 +9,10 @@ from typer.testing import CliRunner
 
 from cad_layer import GridSpec
 from cad_layer.grid import ray_angles
-from cad_train.evaluation.cli import app
-from cad_train.profiles import CAR
-from cad_train.scorecard import GATES, PAPER_GRID, ship_verdict, table
-from cad_train.semantickitti import first_objects
+from cad_train.cli.eval import app
+from cad_train.common.profiles import CAR
+from cad_train.data.semantickitti import first_objects
+from cad_train.reports.scorecard import GATES, PAPER_GRID, ship_verdict, table
 
 REFERENCE = {g.key: (80.0 if g.higher_is_better else 10.0) if g.unit == "%" else 20.0 for g in GATES} | {
     "ms_vlp16": 10.0
@@ -107,7 +107,7 @@ def test_the_cli_names_a_missing_model_in_one_line(tmp_path):
 def test_the_nav_gates_count_successes_collisions_and_drops_over_every_scenario_and_mode(monkeypatch):
     from types import SimpleNamespace
 
-    from cad_train import scorecard
+    from cad_train.reports import scorecard
 
     outcomes = iter(["success", "collision", "collision", "timeout"] * 8)
 

@@ -3,9 +3,9 @@
 import numpy as np
 
 from cad_layer import GridSpec
-from cad_train.labels import DYNAMIC, FREE, OTHER, THIN, read_depths
-from cad_train.profiles import CAR
-from cad_train.semantickitti import frame_labels, label_sequence
+from cad_train.common.profiles import CAR
+from cad_train.data.labels import DYNAMIC, FREE, OTHER, THIN, read_depths
+from cad_train.data.semantickitti import frame_labels, label_sequence
 
 GRID = GridSpec()
 ROAD, SIDEWALK, CAR_CLASS, POLE, VEGETATION, MOVING_PERSON = 40, 48, 10, 80, 70, 254
@@ -83,7 +83,7 @@ def test_label_sequence_accumulates_static_points_from_neighbour_frames(tmp_path
 def test_cli_labels_a_sequence_and_records_the_cars_mount(tmp_path):
     from typer.testing import CliRunner
 
-    from cad_train.cli import app
+    from cad_train.cli.train import app
     from cad_train.data.kitti import Sequence
 
     seq = tmp_path / "sequences" / "00"

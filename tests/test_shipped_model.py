@@ -99,8 +99,8 @@ def test_shipped_model_on_the_labelled_real_kitti_scan(model):
 
 def test_shipped_model_on_the_real_frames_labelled_with_cad_label():
     from cad_train.data.kitti import find_sequences
-    from cad_train.evaluation.methods import CADMethod
     from cad_train.evaluation.runner import evaluate
+    from cad_train.methods.registry import CADMethod
 
     (sequence,) = find_sequences(LABELLED_REAL)
     assert all(sequence.has_label(i) for i in range(len(sequence)))
@@ -119,7 +119,7 @@ def test_shipped_model_keeps_a_stairwell_inside_the_vlp16s_blind_ring(model):
 
 @pytest.mark.ros
 def test_demo_plays_a_bag_through_the_node_and_leaves_no_process_behind(tmp_path):
-    from cad_train.demo import run
+    from cad_train.reports.demo import run
 
     row = run(tmp_path, frames=8, seed=3, model_path=SHIPPED, rate=0.5)
     report = (tmp_path / "report.md").read_text()

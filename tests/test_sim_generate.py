@@ -10,9 +10,10 @@ from pydantic import ValidationError
 from rosbags.rosbag1 import Reader
 
 from cad_layer import pointcloud2_to_array
-from cad_train.labels import CATEGORY_NAMES, read_depths
-from cad_train.ros_processes import roscore
-from cad_train.sim.bag import GROUND_TRUTH_TOPIC, POINTS_TOPIC, typestore
+from cad_train.common.ros_processes import roscore
+from cad_train.data.bags import typestore
+from cad_train.data.labels import CATEGORY_NAMES, read_depths
+from cad_train.sim.bag import GROUND_TRUTH_TOPIC, POINTS_TOPIC
 from cad_train.sim.benchmark_set import load_benchmark_set
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 
@@ -132,7 +133,7 @@ def test_an_ego_too_close_to_the_world_edge_is_refused(tmp_path):
 
 
 def test_cli_generate_and_preview(tmp_path):
-    cli = [sys.executable, "-m", "cad_train.sim.cli"]
+    cli = [sys.executable, "-m", "cad_train.cli.sim"]
     run = subprocess.run(
         [*cli, "generate", "--out", str(tmp_path), "--scenario", "indoor_corridor", "--frames", "2"],
         capture_output=True,
@@ -162,7 +163,7 @@ def test_cli_realism_compares_a_scan_with_a_synthetic_frame(generated, tmp_path)
     scan.with_suffix(".label").write_bytes((folder / "labels" / "000000.label").read_bytes())
     png = tmp_path / "realism.png"
     run = subprocess.run(
-        [sys.executable, "-m", "cad_train.sim.cli", "realism", "--real", str(scan), "--out", str(png)],
+        [sys.executable, "-m", "cad_train.cli.sim", "realism", "--real", str(scan), "--out", str(png)],
         capture_output=True,
         text=True,
     )

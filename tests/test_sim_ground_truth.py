@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from cad_train.labels import FREE, NEGATIVE, OTHER, THIN
-from cad_train.profiles import UGV
+from cad_train.common.profiles import UGV
+from cad_train.data.labels import FREE, NEGATIVE, OTHER, THIN
 from cad_train.sim.ground import Ground
 from cad_train.sim.ground_truth import accessible_depth
 from tests.sim_scenes import ANGLES, GRID, box, cylinder, empty_world, pose_of, shape

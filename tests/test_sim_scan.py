@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cad_train.profiles import UGV
+from cad_train.common.profiles import UGV
 from cad_train.sim.ground import Ground
 from cad_train.sim.ground_truth import accessible_depth
 from cad_train.sim.lidar import simulate_scan

@@ -151,7 +151,7 @@ def test_a_tilted_mount_is_levelled_by_the_recorded_transform():
 
 def test_grass_returns_rise_into_the_blades_and_the_ground_truth_stays_free():
     from cad_layer import GridSpec
-    from cad_train.profiles import UGV
+    from cad_train.common.profiles import UGV
     from cad_train.sim.ground import VEGETATION, Ground
     from cad_train.sim.ground_truth import accessible_depth
 

@@ -13,11 +13,11 @@ import torch
 from cad_layer import pillarize
 from cad_layer.decode import decode
 from cad_layer.model import METADATA_FILE, CADModel
+from cad_train.common.ros_processes import free_port
 from cad_train.data.kitti import find_sequences, resample_directions
 from cad_train.data.selection import select
-from cad_train.export import export, load_checkpoint, script
-from cad_train.ros_processes import free_port
-from cad_train.train import fit
+from cad_train.training.export import export, load_checkpoint, script
+from cad_train.training.fit import fit
 from tests.tiny import tiny_config, tiny_dataset, write_config
 
 CLI = [sys.executable, "-m", "cad_train"]
@@ -150,16 +150,16 @@ def test_a_sequence_labelled_in_part_trains_its_other_frames_unlabelled(data, tm
 
 def test_the_adaptation_preset_fine_tunes_the_shipped_network():
     from cad_layer.model import SHIPPED_MODEL
-    from cad_train.config import CADConfig
+    from cad_train.training.config import CADConfig
 
     shipped = CADModel.load(SHIPPED_MODEL, backend="torchscript").meta["config"]
     adapt = CADConfig.load("config/adapt.yaml")
-    assert adapt.model.model_dump() == shipped["model"] and adapt.grid.as_native_kwargs() == shipped["grid"]
+    assert adapt.model.model_dump() == shipped["model"] and adapt.grid.as_dict() == shipped["grid"]
     assert adapt.loss.unlabeled_mode == "teacher" and adapt.train.labeled_share == 0.5
 
 
 def test_a_labelled_share_per_batch_and_a_fixed_epoch_length(data):
-    from cad_train.train import epoch_sampler
+    from cad_train.training.fit import epoch_sampler
 
     refs, _ = select([data], [], labeled_fraction=0.2, seed=0, rest_unlabeled=True)
     labeled = np.array([r.labeled for r in refs])
@@ -171,7 +171,7 @@ def test_a_labelled_share_per_batch_and_a_fixed_epoch_length(data):
 
 
 def test_the_mean_teacher_follows_the_model_slowly_and_trains_unlabelled_frames(data, tmp_path):
-    from cad_train.train import Run
+    from cad_train.training.fit import Run
 
     cfg = tiny_config(loss={"unlabeled_mode": "teacher", "teacher_decay": 0.9})
     student, teacher = torch.nn.BatchNorm1d(2), torch.nn.BatchNorm1d(2)
@@ -360,8 +360,8 @@ def test_fit_can_start_from_another_checkpoints_weights(tmp_path):
 
 
 def test_an_exported_model_gives_the_same_initial_weights_as_its_checkpoint(tmp_path):
-    from cad_train.model import CADNet
-    from cad_train.train import initial_weights
+    from cad_train.training.fit import initial_weights
+    from cad_train.training.model import CADNet
 
     data = tiny_dataset(tmp_path / "data", frames=4)
     cfg = tiny_config(train={"epochs": 1})
@@ -376,7 +376,7 @@ def test_an_exported_model_gives_the_same_initial_weights_as_its_checkpoint(tmp_
 
 
 def test_a_blend_is_the_weighted_mean_of_the_fine_tune_and_its_init(trained, tmp_path):
-    from cad_train.blend import blend_checkpoint
+    from cad_train.training.blend import blend_checkpoint
 
     out, _ = trained
     tuned_path = out / "checkpoints" / "last.pt"
@@ -444,7 +444,7 @@ def test_training_killed_mid_epoch_resumes_from_an_intact_checkpoint(data, tmp_p
 def test_a_full_disk_at_a_checkpoint_keeps_the_last_one_and_says_so(trained, tmp_path, monkeypatch):
     import errno
 
-    from cad_train.train import write_checkpoint
+    from cad_train.training.fit import write_checkpoint
 
     path = tmp_path / "last.pt"
     write_checkpoint({"epoch": 1}, path)

@@ -2,8 +2,8 @@
 
 import yaml
 
-from cad_train.config import CADConfig
 from cad_train.sim.generate import SequenceConfig, generate_sequence
+from cad_train.training.config import CADConfig
 
 TINY = {
     "name": "tiny",

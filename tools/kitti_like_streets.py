@@ -23,8 +23,8 @@ import numpy as np
 from cad_layer.ground import ground_transform
 from cad_layer.model import CADModel
 from cad_train.data.kitti import resample_directions
+from cad_train.data.metrics import CORRECT_WITHIN
 from cad_train.evaluation.real import read_scan
-from cad_train.metrics import CORRECT_WITHIN
 from cad_train.sim.generate import SequenceConfig, frame_stream
 from cad_train.sim.lidar import SensorEffects
 

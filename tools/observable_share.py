@@ -1,5 +1,5 @@
 """Per category, how many of a labelled sequence's borders are observable from its frames
-(cad_train.evaluation.observability): the ceiling of every method on it, by what blocks.
+(cad_train.data.observability): the ceiling of every method on it, by what blocks.
 
     build/venv/bin/python tools/observable_share.py out/v2_test/sequences/test_street_vls128 [...]
 """
@@ -11,9 +11,9 @@ import argparse
 import numpy as np
 
 from cad_train.data.kitti import find_sequences
-from cad_train.evaluation.observability import observable_directions
+from cad_train.data.labels import CATEGORY_NAMES
+from cad_train.data.observability import observable_directions
 from cad_train.evaluation.runner import OBSERVABLE_HISTORY
-from cad_train.labels import CATEGORY_NAMES
 
 
 def shares(folder: str, radius: float) -> dict[str, tuple[int, float]]:

@@ -21,8 +21,8 @@ import numpy as np
 from cad_layer import GridSpec
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.outputs import polar
-from cad_train.profiles import CAR
-from cad_train.semantickitti import frame_labels
+from cad_train.common.profiles import CAR
+from cad_train.data.semantickitti import frame_labels
 
 REAL = Path(__file__).resolve().parents[1] / "tests" / "data" / "real"
 SCANS = {

@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 PY=build/venv/bin/python
 BUILD=build/asan
 
-cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAD_SANITIZE=ON -DCAD_BUILD_TESTS=ON \
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAD_SANITIZE=ON -DCAD_BUILD_TESTS=ON -DCAD_WITH_PCL=ON \
   -DCAD_BUILD_PYTHON=ON -DPython_EXECUTABLE="$PY" -Dpybind11_DIR="$("$PY" -m pybind11 --cmakedir)" >/dev/null
 cmake --build "$BUILD" -j2
 ctest --test-dir "$BUILD" --output-on-failure
@@ -14,7 +14,7 @@ ctest --test-dir "$BUILD" --output-on-failure
 # A copy of the Python package with the sanitized module, found before the editable install.
 rm -rf "$BUILD/pkg" && mkdir -p "$BUILD/pkg/cad_layer"
 cp cad_layer/*.py "$BUILD/pkg/cad_layer/" && cp -r cad_train "$BUILD/pkg/"
-cp "$BUILD"/_native*.so "$BUILD/pkg/cad_layer/"
+cp "$BUILD"/_native*.so "$BUILD/pkg/cad_layer/" && cp "$BUILD"/_raycast*.so "$BUILD/pkg/cad_train/sim/"
 
 # Python is not built with ASan, so the runtime is preloaded; CPython's own allocations are not
 # leak-checked (they are freed at exit by design, not before).

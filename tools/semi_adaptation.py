@@ -19,14 +19,14 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cad_layer.model import SHIPPED_MODEL  # noqa: E402
-from cad_train.config import CADConfig  # noqa: E402
+from cad_train.common.doc_sections import markers, replace_section  # noqa: E402
 from cad_train.data.selection import select  # noqa: E402
-from cad_train.doc_sections import markers, replace_section  # noqa: E402
-from cad_train.evaluation.methods import CADMethod  # noqa: E402
 from cad_train.evaluation.runner import evaluate  # noqa: E402
 from cad_train.evaluation.session import dataset_selection  # noqa: E402
-from cad_train.export import export  # noqa: E402
-from cad_train.train import fit  # noqa: E402
+from cad_train.methods.registry import CADMethod  # noqa: E402
+from cad_train.training.config import CADConfig  # noqa: E402
+from cad_train.training.export import export  # noqa: E402
+from cad_train.training.fit import fit  # noqa: E402
 
 MODES = {"labels": None, "entropy": "entropy", "teacher": "teacher"}  # mode -> unlabeled_mode
 

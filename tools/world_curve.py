@@ -13,14 +13,14 @@ from pathlib import Path
 
 import yaml
 
-from cad_train.doc_sections import markers, replace_section
-from cad_train.evaluation.methods import CADMethod
+from cad_train.common.doc_sections import markers, replace_section
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
-from cad_train.export import export
-from cad_train.long_run.run import LongRun, open_run, train
-from cad_train.scorecard import CONFIGS, test_split
-from cad_train.train import resolve_device
+from cad_train.methods.registry import CADMethod
+from cad_train.reports.scorecard import CONFIGS, test_split
+from cad_train.training.export import export
+from cad_train.training.fit import resolve_device
+from cad_train.training.long_run.run import LongRun, open_run, train
 
 SECTION = "world-curve"
 

@@ -15,14 +15,21 @@ from pathlib import Path
 
 import numpy as np
 from rosbags.rosbag1 import Reader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from cad_layer import pointcloud2_to_array
 from cad_layer.ground import mount_of
 from cad_layer.transforms import transform_to_matrix
-from cad_train.labels import write_categories, write_depths
-from cad_train.sim.bag import typestore
+from cad_train.data.labels import write_categories, write_depths
 
 log = logging.getLogger(__name__)
+
+
+def typestore():
+    """Noetic's types plus tf2_msgs/TFMessage, which rosbags does not ship."""
+    store = get_typestore(Stores.ROS1_NOETIC)
+    store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
+    return store
 
 
 class TransformTree:

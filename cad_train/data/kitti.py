@@ -11,7 +11,8 @@ import numpy as np
 import yaml
 
 from cad_layer.ground import check_sensor_height, ground_transform
-from cad_train.labels import read_categories, read_depths
+from cad_train.common.profiles import UGV, VehicleProfile
+from cad_train.data.labels import read_categories, read_depths
 
 # Beside poses.txt in a KITTI-layout sequence: `sensor_height: 1.73` (m of the LiDAR above the
 # ground), optionally `roll_deg` and `pitch_deg` of the mount.
@@ -180,3 +181,8 @@ def resample_directions(values: np.ndarray, num_directions: int, categories: np.
     rows = np.arange(num_directions)
     cats = None if categories is None else categories.reshape(num_directions, -1)[rows, nearest]
     return groups[rows, nearest], cats
+
+
+def sequence_vehicle(sequence: Sequence, default: VehicleProfile = UGV) -> VehicleProfile:
+    vehicle = sequence.meta.get("vehicle")
+    return VehicleProfile(**vehicle) if vehicle else default

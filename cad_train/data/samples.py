@@ -24,7 +24,7 @@ class CADDataset(Dataset):
     """Each item: the network's input for frames [i, i-1, ..., i-f] (the earliest frame repeats at
     the start of a sequence), the label as radial classes, and whether it counts as labelled. The
     input is the pillarizer's points ("points") or the per-pillar statistics ("pillar_stats"),
-    cad_train.model.input_kind."""
+    cad_train.training.model.input_kind."""
 
     def __init__(
         self,

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cad_train.labels import CATEGORY_NAMES  # noqa: E402
+from cad_train.data.labels import CATEGORY_NAMES  # noqa: E402
 from cad_train.sim.preview import draw_frame  # noqa: E402
 
 

@@ -4,7 +4,7 @@ A scan is a KITTI-style `.bin` (float32 x y z intensity, sensor frame). Its fold
 `sensor.yaml` (sensor_height, optional roll_deg / pitch_deg) and `poses.txt` (history frames, KITTI
 format, lidar of frame 0 -> lidar of frame i). CAD labels drawn with cad-label (`cad/<scan>.data`),
 or a SemanticKITTI `.label` beside the scan (the car profile's road-border semantics,
-cad_train.semantickitti), give an accuracy.
+cad_train.data.semantickitti), give an accuracy.
 Reported per scan: the share of directions blocked within 2 m (on an open street a robot must be
 free to move) and, with labels, the accuracy; a top view with every method's border.
 """
@@ -19,10 +19,10 @@ import numpy as np
 from cad_layer import GridSpec
 from cad_layer.ground import crop_ego_body, ground_transform
 from cad_layer.outputs import ray_angles
+from cad_train.common.profiles import CAR
 from cad_train.data.kitti import SENSOR_FILE, read_mount_file, read_poses, resample_directions, resolve_mount
-from cad_train.labels import read_depths
-from cad_train.profiles import CAR
-from cad_train.semantickitti import frame_labels
+from cad_train.data.labels import read_depths
+from cad_train.data.semantickitti import frame_labels
 
 BLOCKED_WITHIN = 2.0  # m
 

@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from cad_layer.outputs import polar
-from cad_train.data.kitti import Sequence, resample_directions
-from cad_train.evaluation.baselines import to_current_frame
-from cad_train.evaluation.observability import observable_directions
-from cad_train.labels import write_depths
-from cad_train.metrics import MetricAccumulator, ihd_hits
-from cad_train.profiles import UGV, VehicleProfile
-from cad_train.progress import progress
+from cad_train.common.profiles import UGV, VehicleProfile
+from cad_train.common.progress import progress
+from cad_train.data.frames import to_current_frame
+from cad_train.data.kitti import Sequence, resample_directions, sequence_vehicle
+from cad_train.data.labels import write_depths
+from cad_train.data.metrics import MetricAccumulator, ihd_hits
+from cad_train.data.observability import observable_directions
 
 # IHD looks at the same history for every method (the paper's f = 4), so single-frame methods and
 # SAM-9 are judged on the same historical points.
@@ -58,11 +58,6 @@ class EvalResult:
             "latency_ms_p95": float(np.percentile(lat, 95)) if lat.size else None,
             **self.scores,
         }
-
-
-def sequence_vehicle(sequence: Sequence, default: VehicleProfile = UGV) -> VehicleProfile:
-    vehicle = sequence.meta.get("vehicle")
-    return VehicleProfile(**vehicle) if vehicle else default
 
 
 def sequence_groups(sequence: Sequence) -> list[str]:

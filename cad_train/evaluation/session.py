@@ -9,13 +9,13 @@ from pathlib import Path
 import typer
 import yaml
 
+from cad_train.common.profiles import UGV, VehicleProfile
 from cad_train.data.bags import bag_to_sequence
 from cad_train.data.kitti import Sequence, find_sequences
 from cad_train.evaluation import plots as plotting
-from cad_train.evaluation.methods import load_baseline_params, methods_on_one_grid
 from cad_train.evaluation.runner import EvalResult, evaluate
 from cad_train.evaluation.tables import breakdown_table, comparison_table
-from cad_train.profiles import UGV, VehicleProfile
+from cad_train.methods.registry import load_baseline_params, methods_on_one_grid
 
 log = logging.getLogger(__name__)
 Selection = list[tuple[Sequence, list[int]]]

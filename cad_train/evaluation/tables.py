@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-CATEGORIES = ("thin", "dynamic", "negative", "other", "free")  # cad_train.labels, headline order
+CATEGORIES = ("thin", "dynamic", "negative", "other", "free")  # cad_train.data.labels, headline order
 
 
 def _pct(scores: dict, key: str) -> str:
@@ -20,7 +20,7 @@ def ihd_cell(scores: dict) -> str:
 
 def comparison_table(rows: list[dict]) -> str:
     """One row per method (EvalResult.as_dict()): accuracy in total, on observable directions
-    (cad_train.evaluation.observability) and per category, MAE, Worst-K, IHD, latency."""
+    (cad_train.data.observability) and per category, MAE, Worst-K, IHD, latency."""
     head = (
         "| method | total | observable | " + " | ".join(CATEGORIES) + " | MAE (m) | MAE correct (m) | Worst-5 "
         "| Worst-20 | IHD n (ratio) | conf. | ms/frame |"

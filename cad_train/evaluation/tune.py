@@ -9,9 +9,9 @@ from __future__ import annotations
 import itertools
 import logging
 
-from cad_train.evaluation.baselines import HeightBand, PatchworkPlusPlus, PolarGroundFit
-from cad_train.evaluation.methods import BaselineMethod
 from cad_train.evaluation.runner import evaluate
+from cad_train.methods.baselines import HeightBand, PatchworkPlusPlus, PolarGroundFit
+from cad_train.methods.registry import BaselineMethod
 
 log = logging.getLogger(__name__)
 

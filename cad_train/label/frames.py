@@ -17,9 +17,9 @@ import numpy as np
 
 from cad_layer.ground import crop_ego_body
 from cad_layer.outputs import polar, ray_angles
-from cad_train.data.kitti import Sequence, resample_directions
-from cad_train.evaluation.runner import sequence_vehicle
-from cad_train.labels import (
+from cad_train.common.profiles import UGV, VehicleProfile
+from cad_train.data.kitti import Sequence, resample_directions, sequence_vehicle
+from cad_train.data.labels import (
     CATEGORY_NAMES,
     FREE,
     OTHER,
@@ -29,7 +29,6 @@ from cad_train.labels import (
     write_categories,
     write_depths,
 )
-from cad_train.profiles import UGV, VehicleProfile
 
 NO_REVISION = "none"  # the revision of a frame that has no label file yet
 CLOUD_MARGIN = 5.0  # m of points kept beyond the grid's radius (context for the eye)

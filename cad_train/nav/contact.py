@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cad_train.profiles import VehicleProfile
+from cad_train.common.profiles import VehicleProfile
 from cad_train.sim.ground import Ground
 from cad_train.sim.objects import MOVING_CLASS, PERSON
 from cad_train.sim.world import Primitives

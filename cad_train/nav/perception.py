@@ -13,7 +13,7 @@ import numpy as np
 
 from cad_layer import GridSpec
 from cad_layer.model import SHIPPED_MODEL
-from cad_train.evaluation.methods import DEFAULT_BASELINES, make_method
+from cad_train.methods.registry import DEFAULT_BASELINES, make_method
 from cad_train.nav.costmap import OdomRaster, cad_grid, obstacle_layer
 from cad_train.nav.voxels import VoxelLayer, VoxelParams
 from cad_train.sim.ground_truth import accessible_depth

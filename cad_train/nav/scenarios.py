@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cad_train.common.profiles import UGV, VehicleProfile
 from cad_train.nav.costmap import RESOLUTION
 from cad_train.nav.planner import PlannerParams
 from cad_train.nav.robot import RobotSpec
 from cad_train.nav.terrain import Terrain
-from cad_train.profiles import UGV, VehicleProfile
 from cad_train.sim import objects as ob
 from cad_train.sim.objects import Path
 from cad_train.sim.scenarios import build_world

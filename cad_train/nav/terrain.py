@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from cad_train.profiles import VehicleProfile
+from cad_train.common.profiles import VehicleProfile
 from cad_train.sim.world import World
 
 FREE, OBJECT, STEP, VOID = 0, 1, 2, 3

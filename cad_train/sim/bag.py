@@ -13,17 +13,11 @@ from pathlib import Path
 
 import numpy as np
 from rosbags.rosbag1 import Writer
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from cad_train.data.bags import typestore
 
 POINTS_TOPIC, GROUND_TRUTH_TOPIC = "/points", "/cad/ground_truth"
 ODOM_FRAME, FOOTPRINT_FRAME, BASE_FRAME, SENSOR_FRAME = "odom", "base_footprint", "base_link", "lidar"
-
-
-def typestore():
-    """Noetic's types plus tf2_msgs/TFMessage, which rosbags does not ship."""
-    store = get_typestore(Stores.ROS1_NOETIC)
-    store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", "tf2_msgs/msg/TFMessage"))
-    return store
 
 
 def quaternion(r: np.ndarray) -> tuple[float, float, float, float]:

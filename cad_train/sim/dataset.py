@@ -5,7 +5,7 @@ sequences/<seq>/labels/<frame>.label     uint32 SemanticKITTI: class | instance 
 sequences/<seq>/poses.txt                sensor -> odom, 3x4 row-major per line (calib Tr = I)
 sequences/<seq>/calib.txt, times.txt
 sequences/<seq>/cad/<frame>.data         float64 accessible depth per direction (m)
-sequences/<seq>/cad/<frame>.category     uint8 per direction: cad_train.labels.CATEGORY_NAMES
+sequences/<seq>/cad/<frame>.category     uint8 per direction: cad_train.data.labels.CATEGORY_NAMES
 sequences/<seq>/cad/<frame>.object       uint32 per point: object id, 0 for the ground
 sequences/<seq>/cad/meta.json            grid, vehicle, sensor, scenario, seed, object table
 """
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cad_train.labels import write_atomic, write_categories, write_depths
+from cad_train.data.labels import write_atomic, write_categories, write_depths
 
 CALIB = (
     "".join(f"P{k}: 7.0e+02 0 6.0e+02 0 0 7.0e+02 1.8e+02 0 0 0 1 0\n" for k in range(4))

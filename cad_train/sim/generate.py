@@ -9,9 +9,9 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cad_layer import GridSpec, __version__
 from cad_layer.ground import ground_transform
-from cad_train.labels import CATEGORY_NAMES
-from cad_train.profiles import VehicleProfile, vehicle_profile
-from cad_train.progress import progress
+from cad_train.common.profiles import VehicleProfile, vehicle_profile
+from cad_train.common.progress import progress
+from cad_train.data.labels import CATEGORY_NAMES
 from cad_train.sim.bag import BagWriter
 from cad_train.sim.dataset import SequenceWriter
 from cad_train.sim.ground_truth import accessible_depth

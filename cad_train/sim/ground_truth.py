@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cad_train.labels import DYNAMIC, FREE, NEGATIVE, OTHER, THIN
-from cad_train.profiles import VehicleProfile
+from cad_train.common.profiles import VehicleProfile
+from cad_train.data.labels import DYNAMIC, FREE, NEGATIVE, OTHER, THIN
 from cad_train.sim.ground import Ground
 from cad_train.sim.world import Primitives
 
@@ -72,7 +72,7 @@ def _ground_block(ground: Ground, ox, oy, dx, dy, radius, base, vehicle):
 def accessible_depth(
     ground: Ground, primitives: Primitives, pose: np.ndarray, angles: np.ndarray, vehicle: VehicleProfile, radius: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Depth (m, float64) and category (uint8, cad_train.labels) for `angles` (rad, sensor frame)."""
+    """Depth (m, float64) and category (uint8, cad_train.data.labels) for `angles` (rad, sensor frame)."""
     ox, oy = pose[0, 3], pose[1, 3]
     yaw = np.arctan2(pose[1, 0], pose[0, 0])
     dx, dy = np.cos(yaw + angles), np.sin(yaw + angles)

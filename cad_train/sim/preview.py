@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cad_train.labels import CATEGORY_NAMES  # noqa: E402
+from cad_train.data.labels import CATEGORY_NAMES  # noqa: E402
 
 CATEGORY_COLOURS = {
     "free": "#2ca02c",
@@ -63,7 +63,7 @@ def draw_frame(
 
 
 def load_frame(sequence_dir: Path, frame: int, num_directions: int):
-    from cad_train.labels import read_depths
+    from cad_train.data.labels import read_depths
 
     name = f"{frame:06d}"
     points = np.fromfile(sequence_dir / "velodyne" / f"{name}.bin", dtype="<f4").reshape(-1, 4)

@@ -1,6 +1,6 @@
-"""The simulator's LiDAR ray caster, in the native core: the one module of cad_train that reaches
-into cad_layer._native (the runtime never casts rays). The native side checks shapes and dtypes and
-raises ValueError with the reason."""
+"""The simulator's LiDAR ray caster: the typed wrapper of its own native module, cad_train.sim._raycast
+(built by the same CMake project; the runtime's cad_layer._native has no ray caster). The native
+side checks shapes and dtypes and raises ValueError with the reason."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from cad_layer import _native
+from cad_train.sim import _raycast
 
-HeightField = _native._HeightField  # the ground as a height grid with a floor under its voids
+HeightField = _raycast._HeightField  # the ground as a height grid with a floor under its voids
 
 
 class Hits(NamedTuple):
@@ -23,7 +23,7 @@ class Hits(NamedTuple):
 def height_field(x0: float, y0: float, resolution: float, surface: np.ndarray, void_floor: np.ndarray) -> HeightField:
     """`surface` and `void_floor` (ny, nx) heights in m; cell (iy, ix) starts at (x0 + ix * resolution,
     y0 + iy * resolution)."""
-    return _native._HeightField(x0, y0, resolution, surface, void_floor)
+    return _raycast._HeightField(x0, y0, resolution, surface, void_floor)
 
 
 def cast_rays(
@@ -37,4 +37,4 @@ def cast_rays(
     """The first hit of each ray (origins and unit directions (N, 3), world frame) among the ground,
     `boxes` (M, 8: cx, cy, yaw, hx, hy, z0, z1, object_id) and `cylinders` (K, 6: cx, cy, radius, z0,
     z1, object_id)."""
-    return Hits(*_native._cast_rays(ground, boxes, cylinders, origins, directions, max_range))
+    return Hits(*_raycast._cast_rays(ground, boxes, cylinders, origins, directions, max_range))

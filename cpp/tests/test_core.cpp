@@ -1,5 +1,5 @@
-// C++-side checks of what Python cannot reach: the PCL adapter (pillarize and pillar_stats) and the
-// core's own error paths.
+// C++-side checks of what Python cannot reach: the PCL adapter (pillarize and pillar_stats; with
+// -DCAD_WITH_PCL=ON, as make test-native builds it) and the core's own error paths.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -7,9 +7,11 @@
 #include <stdexcept>
 #include <vector>
 
-#include "cad/pcl_adapters.hpp"
 #include "cad/pillarizer.hpp"
 #include "cad/pointcloud2.hpp"
+#ifdef CAD_WITH_PCL
+#include "cad/pcl_adapters.hpp"
+#endif
 
 namespace {
 
@@ -32,6 +34,7 @@ bool throws_invalid_argument(F&& f) {
 
 const cad::GridSpec kGrid{15.0, 128, 384, -3.0, 3.0, 0.0};
 
+#ifdef CAD_WITH_PCL
 // A point at the centre of pillar (i, j) lands there with zero offsets, through a PCL cloud.
 void pcl_cloud_bins_like_numpy_rows() {
   const int i = 40, j = 100;
@@ -95,6 +98,8 @@ void pillar_stats_of_a_pcl_pillar() {
   check(throws_invalid_argument([&] { cad::pillar_stats({}, kGrid); }), "stats: no frames");
 }
 
+#endif  // CAD_WITH_PCL
+
 void bad_inputs_throw() {
   const float row[4] = {1, 0, 0, 0};
   const cad::PointView one{row, 1, 4, 3};
@@ -121,9 +126,11 @@ void bad_inputs_throw() {
 }  // namespace
 
 int main() {
+#ifdef CAD_WITH_PCL
   pcl_cloud_bins_like_numpy_rows();
   model_frame_lifts_the_ground_to_zero();
   pillar_stats_of_a_pcl_pillar();
+#endif
   bad_inputs_throw();
   std::printf("%d failed\n", failures);
   return failures == 0 ? 0 : 1;

@@ -1,0 +1,232 @@
+"""cad-train: train CADNet, export it for the runtime, and make CAD labels for real data."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cad_train.common.cli import reported_errors, version_option
+
+VersionOption = version_option("cad-train")
+app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+label_app = typer.Typer(help="Make CAD labels (cad/<frame>.data) for a dataset.", no_args_is_help=True)
+app.add_typer(label_app, name="label")
+
+
+@app.callback()
+def main(
+    version: VersionOption = False,
+) -> None:
+    """CADNet training, export and labels."""
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+
+
+def _unlabeled_folders(sources: list[Path], cache: Path) -> list[Path]:
+    """Folders as they are; bags converted once into KITTI-style sequences under `cache`."""
+    from cad_train.data.bags import bag_to_sequence
+
+    folders = []
+    for source in sources:
+        if source.suffix == ".bag":
+            target = cache / source.stem
+            folders.append(target if (target / "poses.txt").exists() else bag_to_sequence(source, target))
+        else:
+            folders.append(source)
+    return folders
+
+
+@app.command()
+def fit(
+    data: Annotated[list[Path], typer.Option(help="Labelled dataset root or sequence folder; repeatable.")],
+    out: Annotated[Path, typer.Option(help="Run folder: checkpoints, metrics.csv, config.yaml.")],
+    config: Annotated[Path, typer.Option(help="Preset or config file (one schema, config/*.yaml).")] = Path(
+        "config/cpu.yaml"
+    ),
+    unlabeled: Annotated[list[Path], typer.Option(help="Unlabelled dataset folder or ROS 1 bag; repeatable.")] = [],  # noqa: B006
+    device: Annotated[str, typer.Option(help="cpu or cuda.")] = "cpu",
+    resume: Annotated[bool, typer.Option(help="Continue from out/checkpoints/last.pt.")] = False,
+    init: Annotated[
+        Path | None, typer.Option(help="Start from the weights of this checkpoint or exported model (fine-tune).")
+    ] = None,
+    labeled_fraction: Annotated[float | None, typer.Option(help="Keep labels of this share of frames.")] = None,
+    labeled_frames: Annotated[Path | None, typer.Option(help="File of sequence/frame keys that keep labels.")] = None,
+    epochs: Annotated[int | None, typer.Option(help="Override the config's epochs.")] = None,
+    max_samples: Annotated[int | None, typer.Option(help="Cap training samples (quick runs).")] = None,
+    workers: Annotated[int | None, typer.Option(help="DataLoader worker processes.")] = None,
+    labeled_only: Annotated[bool, typer.Option(help="Leave out the data's unlabelled sequences.")] = False,
+    rest_unlabeled: Annotated[
+        bool, typer.Option(help="With --labeled-fraction/--labeled-frames: the other frames train unlabelled.")
+    ] = False,
+) -> None:
+    """Train CADNet (supervised, or semi-supervised with --unlabeled). Under torchrun: DDP."""
+    from cad_train.data.selection import select
+    from cad_train.training.config import CADConfig
+    from cad_train.training.fit import fit as run_fit
+
+    with reported_errors():
+        cfg = CADConfig.load(config)
+        overrides = {
+            k: v
+            for k, v in {
+                "epochs": epochs,
+                "max_samples_per_epoch": max_samples,
+                "workers": workers,
+                "labeled_fraction": labeled_fraction,
+            }.items()
+            if v is not None
+        }
+        cfg = cfg.model_copy(update={"train": cfg.train.model_copy(update=overrides)})
+        cfg = CADConfig(**cfg.model_dump())  # validate the overrides
+        keys = set(labeled_frames.read_text().split()) if labeled_frames else None
+        folders = _unlabeled_folders(unlabeled, out / "cache")
+        train_refs, val_refs = select(
+            data,
+            folders,
+            cfg.train.labeled_fraction,
+            keys,
+            cfg.train.frame_stride,
+            cfg.train.seed,
+            not labeled_only,
+            rest_unlabeled,
+        )
+        summary = {"data": [str(p) for p in data], "unlabeled": [str(p) for p in unlabeled]}
+        best = run_fit(cfg, train_refs, val_refs, out, device, resume, summary, init)
+    typer.echo(f"best checkpoint: {best}")
+
+
+@app.command()
+def run(
+    name: Annotated[str, typer.Argument(help="The run: its state lives in models/training/NAME/.")] = "cpu_rt_worlds",
+    config: Annotated[
+        Path | None, typer.Option(help="Run settings (config/runs/*.yaml); needed to start, checked on a resume.")
+    ] = None,
+    hours: Annotated[float, typer.Option(min=0.0, help="Train this long, then checkpoint and stop.")] = 1.0,
+    device: Annotated[str, typer.Option(help="cpu or cuda.")] = "cpu",
+    threads: Annotated[int | None, typer.Option(min=1, help="torch threads of the trainer.")] = None,
+    world_workers: Annotated[int, typer.Option(min=1, help="Processes drawing and simulating worlds.")] = 1,
+    nice: Annotated[int, typer.Option(min=0, max=19, help="Niceness of the world workers.")] = 0,
+    candidate: Annotated[
+        Path | None, typer.Option(help="Only write the run's candidate (its averaged weights) as a checkpoint here.")
+    ] = None,
+    root: Annotated[Path, typer.Option(help="Folder of the runs (scratch runs elsewhere).")] = Path("models/training"),
+    max_samples: Annotated[
+        int | None, typer.Option(min=1, help="Stop once the run has seen this many samples in all.")
+    ] = None,
+    curve_into: Annotated[
+        Path | None, typer.Option(help="Only write the run's curve (metrics.csv) into this document's marked section.")
+    ] = None,
+) -> None:
+    """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
+    from cad_train.training.long_run.run import CURVE_SECTION, LongRun, curve_table, open_run, train
+
+    with reported_errors():
+        if curve_into is not None:
+            from cad_train.common.doc_sections import replace_section
+
+            text = replace_section(curve_into.read_text(), CURVE_SECTION, curve_table(root / name), at_end=True)
+            curve_into.write_text(text)
+            typer.echo(f"wrote the curve of {root / name} into {curve_into}")
+            return
+        if candidate is not None:
+            folder, settings, resuming = open_run(name, config, root)
+            if not resuming:
+                raise FileNotFoundError(f"{folder} has no state.pt yet: train it first")
+            held = LongRun(folder, settings, torch_device("cpu"))
+            held.load()
+            typer.echo(f"wrote {held.candidate(candidate)} (then cad-train export it)")
+            return
+        row = train(name, config, hours, device, threads, world_workers, nice, root, max_samples)
+        typer.echo(f"{root / name}: {row}")
+
+
+def torch_device(name: str):
+    from cad_train.training.fit import resolve_device
+
+    return resolve_device(name)
+
+
+@app.command()
+def export(
+    checkpoint: Annotated[Path, typer.Argument(help="A checkpoint written by `cad-train fit`.")],
+    out: Annotated[Path, typer.Option(help="TorchScript model file to write.")] = Path("model.pt"),
+) -> None:
+    """Export a checkpoint as a TorchScript model carrying its metadata."""
+    from cad_train.training.export import export as run_export
+
+    with reported_errors():
+        path = run_export(checkpoint, out)
+    typer.echo(f"wrote {path}")
+
+
+@app.command()
+def blend(
+    checkpoint: Annotated[Path, typer.Argument(help="A checkpoint of `cad-train fit --init MODEL`.")],
+    init: Annotated[Path, typer.Option(help="The model or checkpoint the fine-tune started from.")],
+    keep: Annotated[float, typer.Option(min=0.0, max=1.0, help="Share of the fine-tuned weights.")] = 0.7,
+    out: Annotated[Path, typer.Option(help="Checkpoint to write (then `cad-train export` it).")] = Path("blended.pt"),
+) -> None:
+    """Blend a fine-tune's weights with its init's (WiSE-FT): keep * fine-tuned + (1 - keep) * init."""
+    from cad_train.training.blend import blend_checkpoint
+
+    with reported_errors():
+        path = blend_checkpoint(checkpoint, init, keep, out)
+    typer.echo(f"wrote {path} ({keep:g} of {checkpoint.name}, {1 - keep:g} of {init.name})")
+
+
+@app.command()
+def evaluate(
+    checkpoint: Annotated[Path, typer.Argument(help="A checkpoint written by `cad-train fit`.")],
+    data: Annotated[Path, typer.Option(help="Dataset root with a benchmark.yaml (cad-sim benchmark).")],
+    split: Annotated[str, typer.Option(help="Which split of benchmark.yaml to score.")] = "test",
+    group: Annotated[str | None, typer.Option(help="Only sequences of this group.")] = None,
+) -> None:
+    """Accuracy, MAE and confidence per category of a checkpoint on one split (labelled frames)."""
+    import torch
+
+    from cad_train.data.metrics import markdown_table
+    from cad_train.data.samples import CADDataset
+    from cad_train.data.selection import benchmark_refs
+    from cad_train.training.export import load_checkpoint
+    from cad_train.training.fit import evaluate as run_evaluate
+    from cad_train.training.fit import make_loader
+
+    with reported_errors():
+        net, cfg, _ = load_checkpoint(checkpoint)
+        match = {"split": split} | ({"group": group} if group else {})
+        refs = [r for r in benchmark_refs(data, cfg.train.frame_stride, **match) if r.sequence.has_label(r.index)]
+        loader = make_loader(CADDataset(refs, cfg.grid, cfg.model.num_history), cfg, shuffle=False)
+        scores = run_evaluate(net, loader, cfg.grid, torch.device("cpu"))
+    typer.echo(f"{len(refs)} frames of split {split}" + (f", group {group}" if group else ""))
+    typer.echo(markdown_table(scores))
+
+
+@label_app.command("semantickitti")
+def label_semantickitti(
+    dataset: Annotated[Path, typer.Argument(help="SemanticKITTI root (sequences/) or one sequence folder.")],
+    vehicle: Annotated[str, typer.Option(help="Vehicle profile whose semantics the labels follow.")] = "car",
+    window: Annotated[int, typer.Option(help="Static points of this many frames either side are added.")] = 5,
+    num_directions: Annotated[int, typer.Option(help="Directions per label file.")] = 384,
+    radius: Annotated[float, typer.Option(help="R (m).")] = 15.0,
+) -> None:
+    """CAD labels from SemanticKITTI semantic labels and poses (class mapping: docs/training.md)."""
+    from cad_layer import GridSpec
+    from cad_train.common.profiles import vehicle_profile
+    from cad_train.data.kitti import SENSOR_FILE, find_sequences
+    from cad_train.data.semantickitti import label_sequence
+
+    with reported_errors():
+        grid = GridSpec(radius=radius, num_directions=num_directions)
+        profile = vehicle_profile(vehicle)
+        for seq in find_sequences(dataset):
+            typer.echo(f"{seq.path}: {label_sequence(seq.path, grid, profile, window)} frames labelled")
+            mount = seq.path / SENSOR_FILE
+            if not mount.exists():  # the models need the LiDAR's height; KITTI's is the car profile's
+                mount.write_text(f"sensor_height: {profile.sensor_height}  # the {profile.name} profile's mount\n")
+                typer.echo(f"{mount}: wrote sensor_height {profile.sensor_height} m")
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,101 @@
+"""What cad-eval can score: exported CAD models and the baselines, behind one small interface."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from cad_layer.model import CADModel
+from cad_train.common.profiles import VehicleProfile
+from cad_train.methods.baselines import BaselineParams, HeightBand, PolarGroundFit, baseline_from_dict
+
+# Chosen on the cad-sim benchmark's training split with `cad-eval tune` (docs/results.md); a file
+# written by that command replaces them with --baseline-params.
+DEFAULT_BASELINES = {
+    "height-band": {"kind": "height-band", "min_height": 0.3},
+    "height-band-merged": {"kind": "height-band", "min_height": 0.3, "merged_frames": 4},
+    "ground-fit": {"kind": "ground-fit", "obstacle_height": 0.05, "drop_height": 0.06, "max_slope": 0.02},
+    "patchwork++": {"kind": "patchwork++", "obstacle_height": 0.15},
+}
+
+
+class CADMethod:
+    """An exported CADNet (TorchScript, `cad-train export`)."""
+
+    def __init__(self, path: Path, device: str = "cpu"):
+        self.model = CADModel.load(path, device)
+        self.name = path.stem
+        self.num_frames = self.model.num_frames
+        self.num_directions = self.model.grid.num_directions
+        self.radius = self.model.grid.radius
+        self.description = f"CADNet {self.model.meta['fusion']}/{self.model.meta['head']}, f={self.num_frames - 1}"
+
+    def predict(self, frames, poses, vehicle: VehicleProfile, model_frame: np.ndarray):
+        return self.model.infer(frames, poses, model_frame=model_frame)
+
+
+class BaselineMethod:
+    def __init__(self, name: str, params: BaselineParams, num_directions: int, radius: float):
+        self.name, self.params = name, params
+        self.num_frames = params.num_frames
+        self.num_directions, self.radius = num_directions, radius
+        self.description = f"{params.kind} {params.model_dump(exclude={'kind'})}"
+
+    def predict(self, frames, poses, vehicle: VehicleProfile, model_frame: np.ndarray):
+        """(depths, None): `model_frame` (sensor -> ground) gives the heights above the ground."""
+        return self.params.predict(frames, poses, vehicle, self.radius, self.num_directions, model_frame), None
+
+
+def load_baseline_params(path: Path | None) -> dict[str, dict]:
+    if path is None:
+        return DEFAULT_BASELINES
+    if not path.is_file():
+        raise FileNotFoundError(f"no baseline parameter file at {path}")
+    params = json.loads(path.read_text())
+    unknown = set(params) - set(DEFAULT_BASELINES)
+    if unknown:
+        raise ValueError(f"{path}: unknown baselines {sorted(unknown)}; known: {sorted(DEFAULT_BASELINES)}")
+    return DEFAULT_BASELINES | params
+
+
+def make_method(
+    spec: str, num_directions: int, radius: float, baseline_params: dict[str, dict] | None = None, device: str = "cpu"
+):
+    """`height-band`, `height-band-merged`, `ground-fit`, or the path of an exported model (.pt)."""
+    params = baseline_params or DEFAULT_BASELINES
+    if spec in params:
+        return BaselineMethod(spec, baseline_from_dict(params[spec]), num_directions, radius)
+    path = Path(spec)
+    if path.suffix == ".pt" or path.exists():
+        return CADMethod(path, device)
+    raise ValueError(f"unknown method {spec!r}: give an exported model (.pt) or one of {sorted(params)}")
+
+
+def methods_on_one_grid(
+    specs: list[str],
+    params: dict[str, dict],
+    fallback_grid: tuple[int, float],
+    baseline_directions: int | None = None,
+    device: str = "cpu",
+) -> list:
+    """Methods for specs, in their order: the models first, then the baselines at the first model's
+    directions and R (so CAD and the baselines answer the same question), or at `fallback_grid`
+    (directions, R) without a model; `baseline_directions` overrides the baselines' directions."""
+    models = {s: make_method(s, 0, 0.0, params, device) for s in specs if s not in params}
+    first = next(iter(models.values()), None)
+    directions, radius = (first.num_directions, first.radius) if first else fallback_grid
+    directions = baseline_directions or directions
+    return [models[s] if s in models else make_method(s, directions, radius, params) for s in specs]
+
+
+__all__ = [
+    "BaselineMethod",
+    "CADMethod",
+    "HeightBand",
+    "PolarGroundFit",
+    "make_method",
+    "methods_on_one_grid",
+    "load_baseline_params",
+]

@@ -1,0 +1,242 @@
+"""`cad-eval scorecard MODEL --against REFERENCE`: both models gate by gate, and the ship rule.
+
+A candidate replaces the shipped model when (docs/training.md, "The ship rule"):
+- it runs at the paper's grid (128 x 384, R 15 m),
+- it meets the speed targets (inference of 5 frames: <= 25 ms at HDL-64E size, <= 12 ms at VLP-16),
+- no gate regresses by more than that gate's noise,
+- the total improves: the sum over gates of each change in units of its noise is above zero.
+
+The gates read data that every machine can make or has: benchmark v2's and v1's test splits
+(generated once into DATA by the simulator, from the same configs as `cad-sim benchmark`), the
+committed real scans (tests/data/real: the three OS1-128 street frames are labelled), the
+SemanticKITTI sample where ../shared has it, and a cad-nav subset (every scenario and mode, the
+first seeds). A report above evaluation and navigation: it imports both.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cad_layer import GridSpec
+from cad_layer.model import CADModel
+from cad_train.common.profiles import CAR
+from cad_train.data.kitti import find_sequences
+from cad_train.data.semantickitti import first_objects
+from cad_train.evaluation.real import crop_scan, read_scan, score_scan
+from cad_train.evaluation.runner import evaluate
+from cad_train.evaluation.session import dataset_selection
+from cad_train.methods.registry import CADMethod
+from cad_train.nav.loop import run
+from cad_train.nav.perception import make_perception
+from cad_train.nav.scenarios import LAYOUTS, MODES, build_scenario
+from cad_train.reports.real_section import KITTI, REAL
+from cad_train.sim.benchmark_set import BenchmarkSet, generate_benchmark_set, load_benchmark_set
+
+CONFIGS = Path(__file__).resolve().parents[2] / "config"
+PAPER_GRID = (128, 384, 15.0)
+SPEED_TARGETS_MS = {"hdl64": 25.0, "vlp16": 12.0}
+# The VLS-128 road's car, cropped as its user would (docs/real_sensors.md)
+EGO_BOXES = {"velodyne_vls128": (3.0, 3.0, 1.2, 2.1)}
+
+
+@dataclass(frozen=True)
+class Gate:
+    key: str
+    title: str
+    higher_is_better: bool
+    noise: float  # in the gate's unit: a change within it is no change
+    unit: str = "%"
+
+
+GATES = (
+    Gate("v2_total", "benchmark v2 test: all directions", True, 0.5),
+    Gate("v2_observable", "benchmark v2 test: observable directions", True, 0.5),
+    Gate("v2_worst_sensor", "benchmark v2 test: worst sensor, observable", True, 2.0),
+    Gate("v2_worst_scene", "benchmark v2 test: worst scene, observable", True, 2.0),
+    Gate("v1_total", "benchmark v1 test: all directions", True, 0.5),
+    Gate("real_blocked", "real streets: most blocked within 2 m", False, 1.0),
+    Gate("real_blocked_first", "real streets, first frame: most blocked within 2 m", False, 1.0),
+    Gate("real_labelled", "labelled OS1-128 frames: accuracy", True, 1.0),
+    Gate("kitti_beyond", "SemanticKITTI: border > 0.5 m beyond the first object", False, 1.0),
+    Gate("kitti_road", "SemanticKITTI: accuracy where the way to the first object is road", True, 2.0),
+    Gate("nav_success", "cad-nav subset: runs that reach the goal", True, 1.0, "runs"),
+    Gate("nav_collisions", "cad-nav subset: collisions", False, 1.0, "runs"),
+    Gate("nav_drops", "cad-nav subset: collisions with a drop (negative obstacle)", False, 1.0, "runs"),
+    Gate("ms_hdl64", "inference ms, 5 frames of HDL-64E (median)", False, 2.0, "ms"),
+    Gate("ms_vlp16", "inference ms, 5 frames of VLP-16 (median)", False, 1.0, "ms"),
+)
+REPORTED = ("kitti_semantic", "v2_observable_share")  # shown, not gates
+
+
+def test_split(config: Path, out: Path) -> Path:
+    """The test split of a benchmark config, generated into `out` once (kept while its configs match)."""
+    spec = load_benchmark_set(config)
+    tests = BenchmarkSet(name=f"{spec.name}-test", sequences=[s for s in spec.sequences if s.split == "test"])
+    generate_benchmark_set(tests, out)
+    return out
+
+
+def _pct(value: float) -> float:
+    return 100.0 * float(value)
+
+
+def benchmark_gates(method: CADMethod, v2: Path, v1: Path) -> dict[str, float]:
+    result = evaluate(method, dataset_selection(v2, "test", None, 1))
+    groups = result.breakdown
+    worst = {
+        kind: min(
+            _pct(g.get("observable_accuracy", g["total_accuracy"])) for k, g in groups.items() if k.startswith(kind)
+        )
+        for kind in ("sensor", "scenario")
+    }
+    v1_result = evaluate(method, dataset_selection(v1, "test", None, 1))
+    return {
+        "v2_total": _pct(result.scores["total_accuracy"]),
+        "v2_observable": _pct(result.scores["observable_accuracy"]),
+        "v2_observable_share": _pct(result.scores["observable_share"]),
+        "v2_worst_sensor": worst["sensor"],
+        "v2_worst_scene": worst["scenario"],
+        "v1_total": _pct(v1_result.scores["total_accuracy"]),
+    }
+
+
+def real_gates(method: CADMethod, real: Path = REAL) -> dict[str, float]:
+    """The most blocked of the real streets, with history and in the first frame (history = the
+    frame repeated), and the accuracy on the labelled frames."""
+    blocked, first, accuracy = [], [], []
+    for folder in sorted(p for p in real.iterdir() if p.is_dir()):
+        scans = sorted(folder.glob("*.bin"))
+        for k, path in enumerate(scans):
+            row = score_scan(method, crop_scan(read_scan(path, method.num_frames - 1), EGO_BOXES.get(folder.name)))
+            if k == len(scans) - 1:  # the newest scan, with its history
+                blocked.append(row["blocked_2m"])
+            if k == 0:  # the first frame: no history yet
+                first.append(row["blocked_2m"])
+            if "accuracy" in row:
+                accuracy.append(row["accuracy"])
+    return {
+        "real_blocked": _pct(max(blocked)),
+        "real_blocked_first": _pct(max(first)),
+        **({"real_labelled": _pct(np.mean(accuracy))} if accuracy else {}),
+    }
+
+
+def kitti_gates(method: CADMethod, scan_path: Path = KITTI) -> dict[str, float]:
+    """The SemanticKITTI sample read geometrically (the first physical object per direction), and the
+    semantic road-border labels' accuracy, reported only (a UGV drives over flush curbs)."""
+    if not scan_path.exists():
+        return {}
+    scan = read_scan(scan_path, method.num_frames - 1, 1.73)
+    row = score_scan(method, scan)
+    depths = row["depths"]
+    classes = (np.fromfile(scan_path.with_suffix(".label"), "<u4") & 0xFFFF).astype(np.int64)
+    vehicle = CAR.model_copy(update={"sensor_height": 1.73})
+    grid = GridSpec(radius=method.radius, num_radial=8, num_directions=len(depths))
+    first, road = first_objects(scan.frames[0][:, :3].astype(np.float64), classes, grid, vehicle)
+    ahead = first < method.radius
+    out = {"kitti_beyond": _pct(((depths > first + 0.5) & ahead).sum() / max(ahead.sum(), 1))}
+    if road.any():
+        out["kitti_road"] = _pct((np.abs(depths - first)[road] <= 0.5).mean())
+    if "accuracy" in row:
+        out["kitti_semantic"] = _pct(row["accuracy"])
+    return out
+
+
+def speed_gates(model: CADModel, v2: Path, repeats: int = 15) -> dict[str, float]:
+    """Median ms of `infer` on 5 consecutive simulated frames of each sensor (v2 test sequences)."""
+    out = {}
+    for key, name in (("ms_hdl64", "test_street_hdl64"), ("ms_vlp16", "test_street_vlp16")):
+        (sequence,) = find_sequences(v2 / "sequences" / name)
+        frames, poses = [sequence.scan(i) for i in range(4, -1, -1)], [sequence.poses[i] for i in range(4, -1, -1)]
+        model.infer(frames, poses, model_frame=sequence.model_frame)  # warm-up
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            model.infer(frames, poses, model_frame=sequence.model_frame)
+            times.append(1e3 * (time.perf_counter() - start))
+        out[key] = float(np.median(times))
+    return out
+
+
+def nav_gates(model_path: Path, seeds: int) -> dict[str, float]:
+    """The model through cad-nav's ObstacleLayer and planner: every scenario and mode, seeds 0..seeds-1."""
+    if seeds == 0:
+        return {}
+    outcomes = []
+    for scenario in LAYOUTS:
+        for mode in MODES:
+            for seed in range(seeds):
+                outcomes.append(run(build_scenario(scenario, mode, seed), make_perception("cad", model_path)))
+    return {
+        "nav_success": float(sum(r.outcome == "success" for r in outcomes)),
+        "nav_collisions": float(sum(r.outcome == "collision" for r in outcomes)),
+        "nav_drops": float(sum(r.outcome == "collision" and r.contact.kind == "negative" for r in outcomes)),
+        "nav_runs": float(len(outcomes)),
+    }
+
+
+def score(
+    model_path: Path, v2: Path, v1: Path, real: Path = REAL, kitti: Path = KITTI, nav_seeds: int = 2
+) -> dict[str, float]:
+    method = CADMethod(model_path)
+    return {
+        **benchmark_gates(method, v2, v1),
+        **real_gates(method, real),
+        **kitti_gates(method, kitti),
+        **nav_gates(model_path, nav_seeds),
+        **speed_gates(method.model, v2),
+    }
+
+
+def ship_verdict(candidate: dict, reference: dict, grid: tuple[int, int, float]) -> dict:
+    """Each gate's change in noise units, and whether the candidate replaces the reference."""
+    changes, regressions = {}, []
+    for gate in GATES:
+        if gate.key not in candidate or gate.key not in reference:
+            continue
+        delta = candidate[gate.key] - reference[gate.key]
+        units = (delta if gate.higher_is_better else -delta) / gate.noise
+        changes[gate.key] = units
+        if units < -1.0:
+            regressions.append(gate.key)
+    slow = [k for k, target in SPEED_TARGETS_MS.items() if candidate.get(f"ms_{k}", float("inf")) > target]
+    total = float(sum(changes.values()))
+    reasons = []
+    if grid != PAPER_GRID:
+        reasons.append(f"grid {grid[0]} x {grid[1]} (R {grid[2]:g} m), not the paper's 128 x 384")
+    if slow:
+        reasons.append("slower than the speed target: " + ", ".join(slow))
+    if regressions:
+        reasons.append("regresses beyond its noise: " + ", ".join(regressions))
+    if total <= 0:
+        reasons.append(f"the total does not improve ({total:+.1f} noise units)")
+    return {"changes": changes, "total": total, "ship": not reasons, "reasons": reasons}
+
+
+def _cell(value: float | None, unit: str) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.0f}" if unit == "runs" else f"{value:.1f}{'%' if unit == '%' else ''}"
+
+
+def table(candidate: dict, reference: dict, names: tuple[str, str]) -> str:
+    lines = [f"| gate | {names[0]} | {names[1]} | noise | change (noise units) |", "|---|---|---|---|---|"]
+    for gate in GATES:
+        a, b = candidate.get(gate.key), reference.get(gate.key)
+        change = "-"
+        if a is not None and b is not None:
+            change = f"{((a - b) if gate.higher_is_better else (b - a)) / gate.noise:+.1f}"
+        arrow = "higher" if gate.higher_is_better else "lower"
+        lines.append(
+            f"| {gate.title} ({arrow} is better) | {_cell(a, gate.unit)} | {_cell(b, gate.unit)} | {gate.noise:g} "
+            f"| {change} |"
+        )
+    for key in REPORTED:
+        a, b = candidate.get(key), reference.get(key)
+        if a is not None or b is not None:
+            lines.append(f"| {key.replace('_', ' ')} (reported only) | {_cell(a, '%')} | {_cell(b, '%')} | | |")
+    return "\n".join(lines)

@@ -1,0 +1,97 @@
+"""`cad-train export`: a checkpoint -> one model file that carries its metadata.
+
+The file is TorchScript (any torch runs it); a model on per-pillar statistics also carries the same
+network as ONNX (`ONNX_FILE` inside the archive), which ONNX Runtime or OpenVINO run faster on a
+CPU. cad_layer.model picks the fastest backend present at load time (docs/cpu_realtime.md).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import torch
+
+from cad_layer import FEATURE_NAMES, STAT_NAMES, __version__
+from cad_layer.ground import INPUT_FRAME
+from cad_layer.model import METADATA_FILE, MODEL_FORMAT, ONNX_FILE, check_metadata, quiet_torchscript
+from cad_train.training.config import CADConfig
+from cad_train.training.model import build_model, input_kind
+
+
+def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, CADConfig, dict]:
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    state = torch.load(path, map_location="cpu", weights_only=False)
+    if not isinstance(state, dict) or "model" not in state or "config" not in state:
+        raise ValueError(f"{path} is not a cad-train checkpoint")
+    cfg = CADConfig(**state["config"])
+    net = build_model(cfg.grid, cfg.model)
+    net.load_state_dict(state["model"])
+    return net.eval(), cfg, state
+
+
+def metadata(cfg: CADConfig, state: dict) -> dict:
+    meta = {
+        "format": MODEL_FORMAT,
+        "version": __version__,
+        "preset": cfg.name,
+        "grid": cfg.grid.as_dict(),
+        "num_history": cfg.model.num_history,
+        "input": input_kind(cfg.model),
+        "feature_names": list(FEATURE_NAMES),
+        "stat_names": list(STAT_NAMES),
+        "fusion": cfg.model.fusion,
+        "head": cfg.model.head,
+        "intensity_scale": cfg.model.intensity_scale,
+        "use_intensity": cfg.model.use_intensity,
+        "input_frame": INPUT_FRAME,
+        "epoch": state.get("epoch"),
+        "best_val_mae": state.get("best_val_mae"),
+        "training_data": state.get("data", {}),
+        "config": cfg.model_dump(),
+    }
+    check_metadata(meta)
+    return meta
+
+
+def script(net: torch.nn.Module) -> torch.jit.ScriptModule:
+    with quiet_torchscript():
+        return torch.jit.script(net)
+
+
+def stats_example(cfg: CADConfig) -> torch.Tensor:
+    """The shape the runtime feeds: one sample of (f+1, N_r, N_phi, stats)."""
+    g = cfg.grid
+    return torch.zeros(1, cfg.model.num_history + 1, g.num_radial, g.num_directions, len(STAT_NAMES))
+
+
+def to_onnx(net: torch.nn.Module, cfg: CADConfig) -> bytes:
+    """The network as ONNX with static shapes (batch 1: what the runtime runs), weights inside."""
+    buffer = io.BytesIO()
+    with quiet_torchscript():
+        torch.onnx.export(
+            net,
+            (stats_example(cfg),),
+            buffer,
+            input_names=["stats"],
+            output_names=["logits"],
+            dynamo=False,
+            opset_version=17,
+        )
+    return buffer.getvalue()
+
+
+def export(checkpoint: str | Path, out: str | Path) -> Path:
+    net, cfg, state = load_checkpoint(checkpoint)
+    scripted = script(net)
+    extra = {METADATA_FILE: json.dumps(metadata(cfg, state), indent=1)}
+    if input_kind(cfg.model) == "pillar_stats":
+        extra[ONNX_FILE] = to_onnx(net, cfg)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with quiet_torchscript():
+        torch.jit.save(scripted, str(out), _extra_files=extra)
+    return out

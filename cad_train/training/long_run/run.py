@@ -1,0 +1,333 @@
+"""The long-lived training run: `cad-train run NAME` starts it or resumes it, on any machine.
+
+Its whole state is small and lives in the repository, models/training/NAME/:
+- run.yaml: the preset and the stream's settings, fixed at the start (a resume with others is refused);
+- state.pt: the weights, their running average (the candidate that gets exported), the optimiser,
+  the world cursor (every world below it has trained) and the counters;
+- metrics.csv: one row per checkpoint: hours, samples, distinct worlds, loss, validation.
+Worlds are drawn anew (cad_train.sim.draw) by worker processes, never stored: the cursor is all a
+resume needs to go on with worlds it has not seen.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import io
+import logging
+import signal
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+from pydantic import Field
+
+from cad_layer import __version__
+from cad_train.data.labels import write_atomic
+from cad_train.data.metrics import MetricAccumulator
+from cad_train.sim.draw import VALIDATION_STREAM
+from cad_train.training.config import CADConfig, Strict
+from cad_train.training.fit import moving_average, place, predict_depths, resolve_device, to_device, write_checkpoint
+from cad_train.training.long_run.stream import SamplePool, StreamSpec, WorldProducers, as_training_sample
+from cad_train.training.losses import semi_supervised_loss
+from cad_train.training.model import build_model, input_kind, run_model
+
+log = logging.getLogger(__name__)
+RUNS = Path("models/training")
+METRICS = ["utc", "hours", "steps", "samples", "worlds", "train_loss", "samples_per_s", "device",
+           "val_accuracy", "val_mae", "val_confidence", "val_observable_accuracy"]  # fmt: skip
+
+
+class RunSettings(Strict):
+    preset: CADConfig
+    run_seed: int = Field(0, ge=0)
+    frames: tuple[int, int] = Field((12, 20), description="frames per drawn world (a few seconds of driving)")
+    frame_stride: int = Field(2, ge=1, description="every n-th frame of a world is a sample")
+    pool: int = Field(384, ge=8, description="samples kept for reuse (float16, ~3.4 MB each at 128 x 384)")
+    start_pool: int = Field(32, ge=1, description="samples in the pool before the first step")
+    epoch_samples: int = Field(2400, ge=1, description="the loss schedule's epoch, in samples seen")
+    warmup_steps: int = Field(200, ge=0)
+    ema_decay: float = Field(0.999, ge=0.0, lt=1.0, description="the candidate: a running average of the weights")
+    checkpoint_minutes: float = Field(10.0, gt=0.0)
+    val_worlds: int = Field(28, ge=1, description="held-out worlds of the validation stream")
+    val_stride: int = Field(6, ge=1)
+    distinct_worlds: int | None = Field(
+        None, ge=1, description="cycle through this many training worlds (the learning-curve study); None: no end"
+    )
+    unobservable_weight: float = Field(
+        1.0, ge=0.0, le=1.0, description="weight in the loss of directions whose border the frames do not show"
+    )
+
+    def spec(self) -> StreamSpec:
+        model = self.preset.model
+        return StreamSpec(
+            self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds
+        )
+
+
+def refusal(stored: RunSettings, given: RunSettings) -> str | None:
+    """Why a resume with `given` is refused, or None: the grid, model and stream are the run's."""
+    for name, a, b in (
+        ("grid", stored.preset.grid, given.preset.grid),
+        ("model", stored.preset.model, given.preset.model),
+        ("run_seed", stored.run_seed, given.run_seed),
+        ("frames", stored.frames, given.frames),
+        ("distinct_worlds", stored.distinct_worlds, given.distinct_worlds),
+    ):
+        if a != b:
+            return f"this run was started with {name} {a}; the config asks for {b}. Start a new run under another name"
+    return None
+
+
+class LongRun:
+    """One process's hold on a run folder."""
+
+    def __init__(self, folder: Path, settings: RunSettings, device: torch.device):
+        cfg = settings.preset
+        if input_kind(cfg.model) != "pillar_stats":
+            raise ValueError("cad-train run streams pillar statistics: it needs a model of arch 'cpu'")
+        self.folder, self.settings, self.device = folder, settings, device
+        self.model = place(build_model(cfg.grid, cfg.model), "pillar_stats", device)
+        self.ema = copy.deepcopy(self.model).eval()
+        for p in self.ema.parameters():
+            p.requires_grad_(False)
+        self.optimizer = torch.optim.AdamW(
+            self.model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay
+        )
+        self.counters = {"steps": 0, "samples": 0, "cursor": 0, "seconds": 0.0}
+
+    # -- state -------------------------------------------------------------------------------
+    def load(self) -> None:
+        state = torch.load(self.folder / "state.pt", map_location=self.device, weights_only=False)
+        self.model.load_state_dict(state["model"])
+        self.ema.load_state_dict(state["ema"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.counters = state["counters"]
+
+    def save(self) -> None:
+        write_checkpoint(
+            {
+                "model": self.model.state_dict(),
+                "ema": self.ema.state_dict(),
+                "optimizer": self.optimizer.state_dict(),
+                "counters": self.counters,
+                "version": __version__,
+            },
+            self.folder / "state.pt",
+        )
+
+    def candidate(self, path: Path) -> Path:
+        """The running average as a cad-train checkpoint, for `cad-train export` and the scorecard."""
+        c = self.counters
+        write_checkpoint(
+            {
+                "model": self.ema.state_dict(),
+                "config": self.settings.preset.model_dump(),
+                "epoch": c["samples"] // self.settings.epoch_samples,
+                "best_val_mae": None,
+                "data": {
+                    "run": self.folder.name,
+                    "samples": c["samples"],
+                    "worlds": c["cursor"],
+                    "hours": round(c["seconds"] / 3600, 2),
+                },  # fmt: skip
+                "version": __version__,
+            },
+            path,
+        )
+        return path
+
+    # -- training ----------------------------------------------------------------------------
+    def step(self, batch: dict) -> float:
+        s, cfg = self.settings, self.settings.preset
+        lr = cfg.train.lr * min(1.0, (self.counters["steps"] + 1) / max(s.warmup_steps, 1))
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        self.model.train()
+        batch = to_device(batch, self.device)
+        output = run_model(self.model, batch)
+        epoch = self.counters["samples"] / s.epoch_samples
+        weight = None  # every direction alike, unless unobservable ones are to count less
+        if s.unobservable_weight < 1.0:
+            weight = torch.where(batch["observable"], 1.0, s.unobservable_weight)
+        loss = semi_supervised_loss(
+            output, batch["labels"], batch["labeled"], epoch, cfg.loss, cfg.model.head, direction_weight=weight
+        )
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        moving_average(self.ema, self.model, s.ema_decay)
+        self.counters["steps"] += 1
+        self.counters["samples"] += batch["batch_size"]
+        return float(loss.item())
+
+    @torch.no_grad()
+    def validate(self, samples: list) -> dict:
+        grid, metrics = self.settings.preset.grid, MetricAccumulator()
+        size = self.settings.preset.train.batch_size
+        self.ema.eval()
+        for start in range(0, len(samples), size):
+            chunk = [as_training_sample(s, grid) for s in samples[start : start + size]]
+            batch = to_device(
+                {"stats": torch.stack([c["stats"] for c in chunk]), "batch_size": len(chunk)}, self.device
+            )
+            depth, confidence = predict_depths(self.ema, batch, grid)
+            metrics.add(
+                depth.cpu().numpy(),
+                torch.stack([c["depths"] for c in chunk]).numpy(),
+                torch.stack([c["categories"] for c in chunk]).numpy(),
+                None if confidence is None else confidence.cpu().numpy(),
+                torch.stack([c["observable"] for c in chunk]).numpy(),
+            )
+        return metrics.summary()
+
+
+def validation_samples(settings: RunSettings) -> list:
+    """The held-out worlds (the validation stream), every val_stride-th frame of each."""
+    spec, samples = settings.spec(), []
+    for index in range(settings.val_worlds):
+        world = spec.world_samples(index, VALIDATION_STREAM)
+        samples += world[:: max(settings.val_stride // settings.frame_stride, 1)]
+    return samples
+
+
+def _append_metrics(path: Path, row: dict) -> None:
+    """One row more; a file of an older column list is rewritten with today's (its rows keep their values)."""
+    rows = []
+    if path.exists():
+        with path.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+    buffer = io.StringIO()
+    w = csv.DictWriter(buffer, fieldnames=METRICS, extrasaction="ignore")
+    w.writeheader()
+    w.writerows([*rows, row])
+    write_atomic(path, buffer.getvalue().encode())
+
+
+def open_run(name: str, config: Path | None, root: Path = RUNS) -> tuple[Path, RunSettings, bool]:
+    """(folder, settings, resuming). A new run needs a config; a resume refuses a different one."""
+    folder = root / name
+    stored_path = folder / "run.yaml"
+    given = None
+    if config is not None:
+        if not config.exists():
+            raise FileNotFoundError(f"no run config at {config}")
+        given = RunSettings(**(yaml.safe_load(config.read_text()) or {}))
+    if stored_path.exists():
+        stored = RunSettings(**yaml.safe_load(stored_path.read_text()))
+        if given is not None and (reason := refusal(stored, given)):
+            raise ValueError(f"{folder}: {reason}")
+        return folder, stored, (folder / "state.pt").exists()
+    if given is None:
+        raise FileNotFoundError(f"{folder} holds no run yet: start it with --config (config/runs/*.yaml)")
+    folder.mkdir(parents=True, exist_ok=True)
+    write_atomic(stored_path, yaml.safe_dump(given.model_dump(mode="json"), sort_keys=False).encode())
+    return folder, given, False
+
+
+def train(
+    name: str,
+    config: Path | None = None,
+    hours: float = 1.0,
+    device_name: str = "cpu",
+    threads: int | None = None,
+    world_workers: int = 1,
+    nice: int = 0,
+    root: Path = RUNS,
+    max_samples: int | None = None,
+) -> dict:
+    """Trains `name` for up to `hours` (or until SIGINT / SIGTERM, or until it has seen `max_samples`
+    samples in all), checkpointing every few minutes and at the end; returns the last metrics row."""
+    folder, settings, resuming = open_run(name, config, root)
+    if threads:
+        torch.set_num_threads(threads)
+    run = LongRun(folder, settings, resolve_device(device_name))
+    if resuming:
+        run.load()
+        log.info("resumed %s: %s", name, run.counters)
+    for stale in folder.glob(".*.tmp"):  # a write cut by kill -9
+        stale.unlink()
+    cfg = settings.preset
+    pool = SamplePool(settings.pool, cfg.grid, cfg.model.num_history, seed=settings.run_seed + run.counters["steps"])
+    producers = WorldProducers(settings.spec(), run.counters["cursor"], world_workers, nice)
+    stop = {"now": False}
+
+    def ask_stop(signum, _frame):
+        log.info("signal %d: checkpointing, then stopping", signum)
+        stop["now"] = True
+
+    previous = {s: signal.signal(s, ask_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    row: dict = {}
+    try:
+        val = validation_samples(settings)
+        log.info("%d validation samples from %d held-out worlds", len(val), settings.val_worlds)
+        end = time.monotonic() + hours * 3600
+
+        def enough() -> bool:
+            return max_samples is not None and run.counters["samples"] >= max_samples
+
+        while not stop["now"] and time.monotonic() < end and not enough():
+            losses, seen, started = [], 0, time.monotonic()
+            next_checkpoint = started + settings.checkpoint_minutes * 60
+            while not stop["now"] and time.monotonic() < min(next_checkpoint, end) and not enough():
+                pool.add(producers.take(timeout=0.0 if len(pool) >= settings.start_pool else 5.0))
+                if len(pool) < settings.start_pool:
+                    continue
+                losses.append(run.step(pool.batch(cfg.train.batch_size)))
+                seen += cfg.train.batch_size
+            elapsed = time.monotonic() - started
+            run.counters["seconds"] += elapsed
+            run.counters["cursor"] = producers.done_below()
+            scores = run.validate(val)
+            row = {
+                "utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+                "hours": round(run.counters["seconds"] / 3600, 3),
+                "steps": run.counters["steps"],
+                "samples": run.counters["samples"],
+                "worlds": min(run.counters["cursor"], settings.distinct_worlds or run.counters["cursor"]),
+                "train_loss": round(float(np.mean(losses)), 5) if losses else "",
+                "samples_per_s": round(seen / max(elapsed, 1e-9), 2),
+                "device": device_name,
+                "val_accuracy": round(scores["total_accuracy"], 4),
+                "val_mae": round(scores["total_mae"], 4),
+                "val_confidence": round(scores.get("confidence", float("nan")), 4),
+                "val_observable_accuracy": round(scores.get("observable_accuracy", float("nan")), 4),
+            }
+            run.save()
+            _append_metrics(folder / "metrics.csv", row)
+            log.info("checkpoint: %s", row)
+    finally:
+        producers.close()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    return row
+
+
+CURVE_SECTION = "run-curve"
+
+
+def curve_table(folder: Path) -> str:
+    """metrics.csv of a run as the markdown table docs/training.md keeps, between its markers."""
+    from cad_train.common.doc_sections import markers
+
+    path = folder / "metrics.csv"
+    if not path.exists():
+        raise FileNotFoundError(f"{folder} has no metrics.csv yet: train it first")
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    begin, end = markers(CURVE_SECTION)
+    head = ("| checkpoint (UTC) | hours | samples | distinct worlds | train loss | samples/s | device | val. accuracy "
+            "| val. observable | val. MAE (m) |")  # fmt: skip
+    lines = [begin, "", head, "|" + "---|" * 10]
+    for r in rows:
+        accuracy = f"{100 * float(r['val_accuracy']):.1f}%"
+        observable = f"{100 * float(r['val_observable_accuracy']):.1f}%" if r.get("val_observable_accuracy") else "-"
+        lines.append(
+            f"| {r['utc']} | {float(r['hours']):.2f} | {int(r['samples']):,} | {int(r['worlds']):,} "
+            f"| {r['train_loss']} | {r['samples_per_s']} | {r['device']} | {accuracy} | {observable} "
+            f"| {float(r['val_mae']):.2f} |"
+        )
+    return "\n".join([*lines, "", end])

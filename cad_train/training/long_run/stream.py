@@ -1,0 +1,198 @@
+"""Training samples from drawn worlds (cad_train.sim.draw), made in worker processes while the
+model trains, and a pool that reuses each for several mirrored and turned samples.
+
+A world's frames are simulated once, in memory; each kept frame becomes one sample: the per-pillar
+statistics of it and its f predecessors in the ground frame (float16: half the memory, and the
+statistics are heights, counts and spreads of a few metres) and its CAD label at the grid's
+directions. Nothing is written to disk.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from cad_layer import GridSpec, pillar_stats
+from cad_layer.decode import depth_to_class
+from cad_layer.ground import ground_transform
+from cad_train.data.kitti import resample_directions
+from cad_train.data.observability import observable_directions
+from cad_train.data.samples import collate, relabel
+from cad_train.sim.draw import drawn_world
+from cad_train.sim.generate import frame_stream
+
+
+@dataclass(frozen=True)
+class WorldSample:
+    world: int  # the world's index in its stream
+    stats: np.ndarray  # (f+1, N_r, N_phi, S) float16
+    depths: np.ndarray  # (N_phi,) float32, capped at R
+    categories: np.ndarray  # (N_phi,) uint8
+    observable: np.ndarray  # (N_phi,) bool: the border shows in these frames (evaluation.observability)
+
+
+@dataclass(frozen=True)
+class StreamSpec:
+    """What a producer needs to make samples: picklable, so it crosses into worker processes."""
+
+    run_seed: int
+    grid: GridSpec
+    num_history: int
+    frames: tuple[int, int] = (12, 20)
+    frame_stride: int = 2
+    distinct_worlds: int | None = None  # the training stream cycles through this many worlds (None: no end)
+
+    def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
+        """The samples of world `index` of a stream (the training stream wraps at distinct_worlds)."""
+        if stream == 0 and self.distinct_worlds is not None:
+            index %= self.distinct_worlds
+        config = drawn_world(self.run_seed, index, self.frames, stream)
+        model_frame = ground_transform(**config.mount())
+        scans, poses, labels = [], [], []
+        for _, _, pose, scan, depths, categories in frame_stream(config):
+            scans.append(scan.points)
+            poses.append(pose)
+            labels.append((depths, categories))
+        samples = []
+        for i in range(0, len(scans), self.frame_stride):
+            history = [max(i - k, 0) for k in range(self.num_history + 1)]
+            frames, frame_poses = [scans[j] for j in history], [poses[j] for j in history]
+            stats = pillar_stats(frames, frame_poses, self.grid, model_frame)
+            depths, categories = resample_directions(labels[i][0], self.grid.num_directions, labels[i][1])
+            depths = np.minimum(depths, self.grid.radius)
+            z_range = (self.grid.z_min, self.grid.z_max)
+            seen = observable_directions(frames, frame_poses, depths, self.grid.radius, model_frame, z_range)
+            samples.append(
+                WorldSample(
+                    index, stats.astype(np.float16), depths.astype(np.float32), categories.astype(np.uint8), seen
+                )
+            )
+        return samples
+
+
+def _produce(spec: StreamSpec, first: int, step: int, out: mp.Queue, stop, nice: int) -> None:
+    """Worker process: worlds first, first + step, ... until stopped; each world's samples as one item."""
+    torch.set_num_threads(1)
+    if nice:
+        os.nice(nice)
+    index = first
+    while not stop.is_set():
+        item = (index, spec.world_samples(index))
+        while not stop.is_set():
+            try:
+                out.put(item, timeout=0.5)
+                break
+            except queue.Full:
+                continue
+        index += step
+
+
+class WorldProducers:
+    """`workers` processes drawing worlds from `start` on (worker k: start + k, start + k + workers, ...).
+    `done_below()` is the resume cursor: every world below it has been handed over."""
+
+    def __init__(self, spec: StreamSpec, start: int, workers: int = 1, nice: int = 0):
+        if workers < 1:
+            raise ValueError(f"world workers must be >= 1, got {workers}")
+        context = mp.get_context("spawn")  # a fork would copy the trainer's torch threads and its memory
+        self.queue = context.Queue(maxsize=2 * workers)
+        self.stop_event = context.Event()
+        self.processes = [
+            context.Process(
+                target=_produce, args=(spec, start + k, workers, self.queue, self.stop_event, nice), daemon=True
+            )
+            for k in range(workers)
+        ]
+        for process in self.processes:
+            process.start()
+        self.cursor, self.finished = start, set()
+
+    def take(self, timeout: float) -> list[WorldSample]:
+        """The samples of every world finished so far (waits up to `timeout` s for the first)."""
+        samples, wait = [], timeout
+        while True:
+            try:
+                index, world = self.queue.get(timeout=wait) if wait > 0 else self.queue.get_nowait()
+            except queue.Empty:
+                break
+            wait = 0
+            samples += world
+            self.finished.add(index)
+            while self.cursor in self.finished:
+                self.finished.remove(self.cursor)
+                self.cursor += 1
+        if not samples and not any(p.is_alive() for p in self.processes):
+            raise RuntimeError("every world producer has died; see the log above")
+        return samples
+
+    def done_below(self) -> int:
+        return self.cursor
+
+    def close(self) -> None:
+        self.stop_event.set()
+        for process in self.processes:
+            process.join(timeout=5)
+            if process.is_alive():
+                process.terminate()
+
+
+class SamplePool:
+    """The newest `capacity` samples; batches are drawn from it uniformly, each sample mirrored and
+    turned at random (exact for CAD labels: cad_train.data.samples.relabel)."""
+
+    def __init__(self, capacity: int, grid: GridSpec, num_history: int, seed: int):
+        if capacity < 1:
+            raise ValueError(f"pool capacity must be >= 1, got {capacity}")
+        self.capacity, self.grid = capacity, grid
+        self.pillars = (num_history + 1) * grid.num_radial * grid.num_directions
+        self.items: list[WorldSample] = []
+        self.next_slot = 0
+        self.rng = np.random.default_rng(seed)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def add(self, samples: list[WorldSample]) -> None:
+        for sample in samples:
+            if len(self.items) < self.capacity:
+                self.items.append(sample)
+            else:
+                self.items[self.next_slot] = sample
+                self.next_slot = (self.next_slot + 1) % self.capacity
+
+    def batch(self, size: int) -> dict:
+        """`size` samples, with "observable" (B, N_phi) beside what CADDataset's batches hold."""
+        if not self.items:
+            raise ValueError("the sample pool is empty")
+        chosen = self.rng.integers(len(self.items), size=size)
+        mirrors = self.rng.random(size) < 0.5
+        shifts = self.rng.integers(self.grid.num_directions, size=size)
+        samples = [
+            as_training_sample(self.items[i], self.grid, m, int(s))
+            for i, m, s in zip(chosen, mirrors, shifts, strict=True)
+        ]
+        return collate(samples, self.pillars) | {"observable": torch.stack([s["observable"] for s in samples])}
+
+
+def as_training_sample(sample: WorldSample, grid: GridSpec, mirror: bool = False, shift: int = 0) -> dict:
+    """The dict CADDataset gives, for one (mirrored and turned) pool sample."""
+    stats = sample.stats.astype(np.float32)
+    if mirror or shift:
+        stats = np.ascontiguousarray(relabel(stats.transpose(2, 0, 1, 3), mirror, shift).transpose(1, 2, 0, 3))
+    depths = torch.from_numpy(np.ascontiguousarray(relabel(sample.depths, mirror, shift)).astype(np.float64))
+    categories = np.ascontiguousarray(relabel(sample.categories, mirror, shift))
+    return {
+        "stats": torch.from_numpy(stats),
+        "labels": depth_to_class(depths, grid),
+        "depths": depths,
+        "categories": torch.from_numpy(categories.astype(np.int64)),
+        "labeled": True,
+        "has_label": True,
+        "key": f"world/{sample.world:07d}",
+        "observable": torch.from_numpy(np.ascontiguousarray(relabel(sample.observable, mirror, shift))),
+    }
