@@ -25,12 +25,12 @@ from benchmarks.timing import median_ms
 from cad_layer import pillar_stats, pillarize
 from cad_layer.backends import BACKENDS
 from cad_layer.decode import decode
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
 
 
-def stages(model: CADModel, frames, poses, model_frame, repeats: int) -> dict[str, float]:
-    grid = model.grid
+def stages(model: CADModel, frames, poses, mount: Mount, repeats: int) -> dict[str, float]:
+    grid, model_frame = model.grid, mount.model_frame()
     if model.input_kind == "pillar_stats":
         stats = pillar_stats(frames, poses, grid, model_frame)
         inputs = median_ms(lambda: pillar_stats(frames, poses, grid, model_frame), repeats)
@@ -44,7 +44,7 @@ def stages(model: CADModel, frames, poses, model_frame, repeats: int) -> dict[st
             logits = model.module(features, index, 1)
             network = median_ms(lambda: model.module(features, index, 1), repeats)
     decoding = median_ms(lambda: decode(logits, grid), repeats)
-    total = median_ms(lambda: model.infer(frames, poses, model_frame=model_frame), repeats)
+    total = median_ms(lambda: model.infer(frames, poses, mount), repeats)
     return {"inputs": inputs, "network": network, "decode": decoding, "total": total}
 
 
@@ -73,10 +73,10 @@ def main() -> None:
         print("| input | model / backend | inputs ms | network ms | decode ms | infer total ms | vs reference |")
         print("|---|---|---|---|---|---|---|")
         for label, (frames, poses) in inputs.items():
-            model_frame = ground_transform(heights.get(label, 1.73))
+            mount = Mount(heights.get(label, 1.73))
             # The reference takes about a second per call: a few repeats say as much.
             rows = {
-                name: stages(m, frames, poses, model_frame, 3 if name.startswith("reference") else args.repeats)
+                name: stages(m, frames, poses, mount, 3 if name.startswith("reference") else args.repeats)
                 for name, m in models.items()
             }
             reference = rows["reference: paper arch 128 x 384 / torchscript"]["total"]

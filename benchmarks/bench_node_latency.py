@@ -48,7 +48,7 @@ def offline_ms(model: CADModel, seq: Sequence, frames: int) -> list[float]:
         history = [max(i - k, 0) for k in range(model.num_frames)]
         scans, poses = [seq.scan(j) for j in history], [seq.poses[j] for j in history]
         start = time.perf_counter()
-        model.infer(scans, poses, model_frame=seq.model_frame)
+        model.infer(scans, poses, seq.mount)
         times.append(1e3 * (time.perf_counter() - start))
     return times[1:]  # the first call warms up
 

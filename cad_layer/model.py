@@ -8,7 +8,6 @@ run with the wrong settings: a mismatch refuses to load, with the reason.
 from __future__ import annotations
 
 import contextlib
-import json
 import warnings
 import zipfile
 import zlib
@@ -18,16 +17,16 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cad_layer import FEATURE_NAMES, STAT_NAMES, GridSpec, __version__, pillar_stats, pillarize
+from cad_layer import STAT_NAMES, pillar_stats, pillarize
 from cad_layer.backends import BACKENDS, Backend, default_threads, make_backends, pick_fastest
 from cad_layer.decode import decode_output
-from cad_layer.ground import INPUT_FRAME, crop_ego_body, ground_transform
+from cad_layer.ground import Mount, crop_ego_body
+from cad_layer.model_meta import ModelMeta
 from cad_layer.pillarize import PillarizedFrames
 
-MODEL_FORMAT = "cad-model/1"
 FRAME_HELP = (
-    "pass sensor_height (m of the LiDAR above the ground) or model_frame (sensor -> ground, "
-    "cad_layer.ground): the model works in the ground frame"
+    "pass mount=cad_layer.Mount(height) (m of the LiDAR above the ground; roll_deg, pitch_deg for a tilted "
+    "one): the model works in the ground frame below the LiDAR"
 )
 METADATA_FILE = "cad_model.json"
 ONNX_FILE = "cad_model.onnx"  # the same network as ONNX, in models on per-pillar statistics
@@ -72,17 +71,17 @@ class CADModel:
     def __init__(
         self,
         module: torch.jit.ScriptModule,
-        meta: dict,
+        meta: ModelMeta,
         device: torch.device,
         onnx: bytes | None = None,
         backend: str = "auto",
         threads: int | None = None,
     ):
         self.module, self.meta, self.device = module, meta, device
-        self.grid = GridSpec(**meta["grid"])
-        self.num_frames = int(meta["num_history"]) + 1
-        self.regression = meta["head"] == "regression"
-        self.input_kind = meta.get("input", "points")
+        self.grid = meta.grid
+        self.num_frames = meta.num_frames
+        self.regression = meta.regression
+        self.input_kind = meta.input
         self.backend_timings: dict[str, float] = {}
         self.backend: Backend | None = None
         threads = threads or default_threads()
@@ -128,8 +127,7 @@ class CADModel:
             raise ValueError(f"{path} is not a TorchScript CAD model: {str(error).splitlines()[0]}") from error
         if not extra[METADATA_FILE]:
             raise ValueError(f"{path} carries no {METADATA_FILE}: export it with `cad-train export`")
-        meta = json.loads(extra[METADATA_FILE])
-        check_metadata(meta, path)
+        meta = ModelMeta.read(extra[METADATA_FILE], path)
         module.eval()
         onnx = extra[ONNX_FILE] or None
         return cls(module, meta, torch.device(device), onnx if isinstance(onnx, bytes) else None, backend, threads)
@@ -155,19 +153,17 @@ class CADModel:
         self,
         frames: Sequence[np.ndarray],
         poses: Sequence[np.ndarray],
-        sensor_height: float | None = None,
-        model_frame: np.ndarray | None = None,
+        mount: Mount | None,
         ego_box: tuple[float, float, float, float] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """frames[0] is the current scan; with fewer than num_frames the oldest one repeats (as in
         training at the start of a sequence), with more the oldest are dropped. The points are moved
-        into the ground frame by `model_frame` (sensor -> ground, with tilt) or, for a level mount, by
-        `sensor_height` alone; one of them is required. `ego_box` (front, back, left, right, m around
+        into the ground frame below the LiDAR by its `mount` (height and tilt, cad_layer.ground.Mount),
+        which is required. `ego_box` (front, back, left, right, m around
         the LiDAR's axis) crops the robot's own returns from every frame (cad_layer.ground)."""
-        if model_frame is None:
-            if sensor_height is None:
-                raise ValueError(f"no sensor height: {FRAME_HELP}")
-            model_frame = ground_transform(sensor_height)
+        if not isinstance(mount, Mount):
+            raise ValueError(f"no sensor height (mount={mount!r}): {FRAME_HELP}")
+        model_frame = mount.model_frame()
         if len(frames) == 0 or len(frames) != len(poses):
             raise ValueError(f"need as many poses as frames, at least one; got {len(frames)} and {len(poses)}")
         frames, poses = list(frames[: self.num_frames]), list(poses[: self.num_frames])
@@ -179,31 +175,3 @@ class CADModel:
         if self.input_kind == "pillar_stats":
             return self.infer_stats(pillar_stats(frames, poses, self.grid, model_frame))
         return self.infer_pillarized(pillarize(frames, poses, self.grid, model_frame))
-
-
-def check_metadata(meta: dict, path: Path | str = "model") -> None:
-    if meta.get("format") != MODEL_FORMAT:
-        raise ValueError(f"{path}: model format {meta.get('format')!r}, this runtime reads {MODEL_FORMAT!r}")
-    kind = meta.get("input", "points")  # files before pillar statistics read points
-    if kind not in ("points", "pillar_stats"):
-        raise ValueError(f"{path}: input {kind!r} is not one this runtime ({__version__}) can feed")
-    if kind == "pillar_stats" and tuple(meta.get("stat_names", ())) != STAT_NAMES:
-        raise ValueError(
-            f"{path}: trained on pillar statistics {meta.get('stat_names')}, the pillarizer gives "
-            f"{list(STAT_NAMES)} (cad_layer {__version__})"
-        )
-    if kind == "points" and tuple(meta.get("feature_names", ())) != FEATURE_NAMES:
-        raise ValueError(
-            f"{path}: trained on features {meta.get('feature_names')}, the pillarizer gives "
-            f"{list(FEATURE_NAMES)} (cad_layer {__version__})"
-        )
-    frame = meta.get("input_frame", "sensor")  # files before the ground frame carried no entry
-    if frame != INPUT_FRAME:
-        raise ValueError(
-            f"{path}: trained on points in the {frame!r} frame; this runtime feeds the model points in the "
-            f"{INPUT_FRAME!r} frame (origin on the ground below the LiDAR): retrain it with `cad-train fit`"
-        )
-    missing = {"grid", "num_history", "head"} - set(meta)
-    if missing:
-        raise ValueError(f"{path}: metadata lacks {sorted(missing)}")
-    GridSpec(**meta["grid"])

@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from cad_layer.ground import crop_ego_body
+from cad_layer.ground import Mount, crop_ego_body
 from cad_layer.model import CADModel
 
 log = logging.getLogger(__name__)
@@ -30,7 +30,7 @@ class Inputs(NamedTuple):
     frames: list[np.ndarray]
     poses: list[np.ndarray]
     stamp: float
-    model_frame: np.ndarray | None
+    mount: Mount | None
 
 
 class Refusal(NamedTuple):
@@ -43,7 +43,7 @@ class _Frame:
     stamp: float
     points: np.ndarray
     pose: np.ndarray | None  # sensor -> odom, None when no transform was found
-    model_frame: np.ndarray | None  # sensor -> ground (cad_layer.ground), None: the runtime's default
+    mount: Mount | None  # the LiDAR over the ground (cad_layer.ground), None: the runtime's default
 
 
 class CADRuntime:
@@ -54,14 +54,14 @@ class CADRuntime:
     inference skips some. `pose` is the cloud's sensor -> odom transform, or None when tf could not
     place it. History frames without a pose are left out; with no pose for the newest cloud the
     model runs on it alone (single frame). A stamp earlier than the last clears the history (a bag
-    started again). `model_frame` (sensor -> ground, cad_layer.ground) places the clouds for the
+    started again). `mount` (the LiDAR over the ground, cad_layer.ground) places the clouds for the
     model: the default given here, or one per cloud in `push` (tf knows the mount)."""
 
     def __init__(
         self,
         model: CADModel,
         num_history: int | None = None,
-        model_frame: np.ndarray | None = None,
+        mount: Mount | None = None,
         ego_box: tuple[float, float, float, float] | None = None,
         max_speed: float = 20.0,
         max_yaw_rate: float = 3.0,
@@ -77,7 +77,7 @@ class CADRuntime:
         self.pose_jumps = 0
         self.max_speed, self.max_yaw_rate = max_speed, max_yaw_rate
         self.sensor_frame = sensor_frame  # clouds in any other frame are refused; "": any named frame
-        self.model_frame = model_frame
+        self.mount = mount
         self.ego_box = ego_box  # the robot's own body, cropped from each cloud once, on arrival
 
     def clear(self) -> None:
@@ -96,9 +96,7 @@ class CADRuntime:
             return Refusal("empty", f"an empty or all-NaN cloud ({len(points)} points): nothing published")
         return None
 
-    def push(
-        self, stamp: float, points: np.ndarray, pose: np.ndarray | None, model_frame: np.ndarray | None = None
-    ) -> float:
+    def push(self, stamp: float, points: np.ndarray, pose: np.ndarray | None, mount: Mount | None = None) -> float:
         """Adds the newest cloud; returns the time since the previous one (0 for the first or after a
         jump back: a LaserScan's scan_time)."""
         period = stamp - self.frames[0].stamp if self.frames and stamp > self.frames[0].stamp else 0.0
@@ -112,7 +110,7 @@ class CADRuntime:
                 log.warning("odom jumped %s: history cleared", jump)
                 self.frames.clear()
                 self.pose_jumps += 1
-        self.frames.appendleft(_Frame(stamp, crop_ego_body(points, self.ego_box), pose, model_frame))
+        self.frames.appendleft(_Frame(stamp, crop_ego_body(points, self.ego_box), pose, mount))
         return period
 
     def jumped_back(self, stamp: float) -> bool:
@@ -133,24 +131,22 @@ class CADRuntime:
         return ""
 
     def inputs(self) -> Inputs:
-        """The newest cloud with its history frames that are placed, and its model frame."""
+        """The newest cloud with its history frames that are placed, and its mount."""
         if not self.frames:
             raise ValueError("no cloud pushed yet")
         newest = self.frames[0]
-        model_frame = self.model_frame if newest.model_frame is None else newest.model_frame
+        mount = self.mount if newest.mount is None else newest.mount
         if newest.pose is None:
-            return Inputs([newest.points], [np.eye(4)], newest.stamp, model_frame)
+            return Inputs([newest.points], [np.eye(4)], newest.stamp, mount)
         placed = [f for f in self.frames if f.pose is not None]
-        return Inputs([f.points for f in placed], [f.pose for f in placed], newest.stamp, model_frame)
+        return Inputs([f.points for f in placed], [f.pose for f in placed], newest.stamp, mount)
 
     def predict(self, inputs: Inputs | None = None) -> RayResult:
-        frames, poses, _, model_frame = inputs or self.inputs()
+        frames, poses, _, mount = inputs or self.inputs()
         start = time.perf_counter()
-        depths, confidence = self.model.infer(frames, poses, model_frame=model_frame)
+        depths, confidence = self.model.infer(frames, poses, mount)
         return RayResult(depths, confidence, len(frames), 1e3 * (time.perf_counter() - start))
 
-    def step(
-        self, stamp: float, points: np.ndarray, pose: np.ndarray | None, model_frame: np.ndarray | None = None
-    ) -> RayResult:
-        self.push(stamp, points, pose, model_frame)
+    def step(self, stamp: float, points: np.ndarray, pose: np.ndarray | None, mount: Mount | None = None) -> RayResult:
+        self.push(stamp, points, pose, mount)
         return self.predict()

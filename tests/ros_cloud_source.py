@@ -25,7 +25,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import LaserScan, PointCloud2, PointField
 
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_train.common.ros_processes import in_flight
 from cad_train.sim.generate import SequenceConfig, frame_stream
 
@@ -60,7 +60,7 @@ class Source:
     def __init__(self, sensor: str, frames: int, seed: int = 3):
         config = SequenceConfig(scenario="street", seed=seed, frames=frames, sensor=sensor, sequence="s")
         self.height = config.resolved_vehicle().sensor_height
-        self.mount = ground_transform(self.height)  # base_footprint -> lidar
+        self.mount = Mount(self.height).model_frame()  # base_footprint -> lidar
         stream = [(scan.points, pose) for _, _, pose, scan, _, _ in frame_stream(config)]
         self.clouds = stream + stream[-2:0:-1]  # forward, then back: the pose never jumps
         self.k = 0

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_train.common.profiles import UGV
 from cad_train.methods.baselines import HeightBand, PolarGroundFit, baseline_from_dict
 
 N, R = 8, 10.0  # direction 4 looks along +x, direction 6 along +y
-MOUNT = ground_transform(UGV.sensor_height)  # the LiDAR 0.8 m above the ground, level
+MOUNT = Mount(UGV.sensor_height).model_frame()  # the LiDAR 0.8 m above the ground, level
 
 
 def cloud(*xyz):
@@ -47,7 +47,7 @@ def test_merged_height_band_moves_history_into_the_current_frame():
 
 
 def test_height_band_works_above_the_ground_of_a_tilted_mount():
-    mount = ground_transform(1.7, pitch_deg=5.0)
+    mount = Mount(1.7, pitch_deg=5.0).model_frame()
     ground = np.array([[x, y, 0.0, 1.0] for x in np.arange(-9, 9.5, 0.5) for y in (-3, 0, 3)])
     post = np.array([[6.0, 0.0, h, 1.0] for h in (0.5, 1.0)])  # 0.5-1.0 m above the road, 6 m ahead
     in_sensor = (np.linalg.inv(mount) @ np.vstack([ground, post]).T).T[:, :3]

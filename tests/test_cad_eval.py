@@ -8,6 +8,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from cad_layer.ground import Mount
 from cad_layer.model import CADModel
 from cad_train.cli.eval import app
 from cad_train.data.kitti import Sequence, sequence_vehicle
@@ -140,7 +141,7 @@ def test_an_exported_model_is_scored_with_its_history(tmp_path):
     assert code == 0, out
     model, seq = CADModel.load(SHIPPED), Sequence(tmp_path / "data" / "sequences" / "s")
     history = [2, 1, 0, 0, 0]
-    expected, _ = model.infer([seq.scan(i) for i in history], [seq.poses[i] for i in history], sensor_height=0.8)
+    expected, _ = model.infer([seq.scan(i) for i in history], [seq.poses[i] for i in history], Mount(0.8))
     np.testing.assert_allclose(read_depths(tmp_path / "pred" / "cad_cpu_sim" / "s" / "000002.data"), expected)
 
 
@@ -150,11 +151,11 @@ def test_a_study_model_is_trained_once_and_retrained_when_its_config_changes(ben
 
     run = StudyRun("tiny", budget_config(tiny_config(), 1, 4), groups=("B",))
     path = trained_model(run, bench, tmp_path)
-    assert CADModel.load(path).meta["training_data"]["study_run"]["groups"] == ["B"]
+    assert CADModel.load(path).meta.training_data["study_run"]["groups"] == ["B"]
     stamp = path.stat().st_mtime_ns
     assert trained_model(run, bench, tmp_path).stat().st_mtime_ns == stamp  # reused
     changed = StudyRun("tiny", budget_config(tiny_config(), 1, 4, fusion="merge"), groups=("B",))
-    assert CADModel.load(trained_model(changed, bench, tmp_path)).meta["fusion"] == "merge"
+    assert CADModel.load(trained_model(changed, bench, tmp_path)).meta.fusion == "merge"
 
 
 def test_the_report_verdict_names_the_categories_where_cad_is_not_above_the_height_band():

@@ -10,7 +10,7 @@ import torch
 from cad_layer import STAT_NAMES, GridSpec, pillar_stats
 from cad_layer.backends import BACKENDS
 from cad_layer.decode import decode, depth_to_class
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_layer.model import ONNX_FILE, CADModel
 from cad_train.data.kitti import find_sequences
 from cad_train.data.samples import CADDataset, mirrored_and_turned, relabel, thinned
@@ -112,7 +112,7 @@ def test_every_backend_gives_the_eager_networks_depths(cpu_run, backend):
     with torch.no_grad():
         logits = net(torch.from_numpy(stats[None]))
     expected_depth, _ = decode(logits, cfg.grid)
-    depth, confidence = model.infer(frames, poses, model_frame=seq.model_frame)
+    depth, confidence = model.infer(frames, poses, seq.mount)
     if model.backend_name in BACKENDS:  # float32: the same classes
         np.testing.assert_allclose(depth, expected_depth[0].numpy(), atol=1e-6)
     else:
@@ -165,7 +165,7 @@ def test_a_mirrored_and_turned_sample_is_the_same_scene_with_its_labels_moved():
     rng = np.random.default_rng(5)
     frames = [lidar_like_cloud(rng, 4000) for _ in range(2)]
     poses = [np.eye(4), random_rigid_pose(rng, 0.5)]
-    model_frame = ground_transform(1.0, roll_deg=2.0, pitch_deg=-1.0)
+    model_frame = Mount(1.0, roll_deg=2.0, pitch_deg=-1.0).model_frame()
     stats = pillar_stats(frames, poses, GRID, model_frame)
     for mirror, shift in [(True, 0), (False, 7), (True, 30)]:
         moved = mirrored_and_turned(frames, poses, model_frame, mirror, shift, GRID)

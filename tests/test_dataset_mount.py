@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_train.data.kitti import Sequence, find_sequences
 
 
@@ -24,21 +24,21 @@ def sequence_folder(root, meta=None, sensor_yaml=None):
 
 def test_sensor_yaml_gives_height_and_tilt(tmp_path):
     seq = Sequence(sequence_folder(tmp_path, sensor_yaml="sensor_height: 1.73\npitch_deg: 2.0\n"))
-    assert seq.mount == {"sensor_height": 1.73, "roll_deg": 0.0, "pitch_deg": 2.0}
-    np.testing.assert_allclose(seq.model_frame, ground_transform(1.73, pitch_deg=2.0))
+    assert seq.mount.as_mapping() == {"sensor_height": 1.73, "roll_deg": 0.0, "pitch_deg": 2.0}
+    np.testing.assert_allclose(seq.model_frame, Mount(1.73, pitch_deg=2.0).model_frame())
 
 
 def test_cad_sim_metadata_gives_the_mount_and_v1_sets_their_vehicle_height(tmp_path):
     v2 = {"format": "cad-sim/1", "mount": {"sensor_height": 2.0, "roll_deg": 1.0, "pitch_deg": -1.0}}
-    assert Sequence(sequence_folder(tmp_path / "a", v2)).mount["roll_deg"] == 1.0
+    assert Sequence(sequence_folder(tmp_path / "a", v2)).mount.roll_deg == 1.0
     v1 = {"format": "cad-sim/1", "vehicle": {"sensor_height": 0.8}}
-    assert Sequence(sequence_folder(tmp_path / "b", v1)).mount["sensor_height"] == 0.8
+    assert Sequence(sequence_folder(tmp_path / "b", v1)).mount.height == 0.8
 
 
 def test_the_override_wins_and_keeps_the_known_tilt(tmp_path):
     folder = sequence_folder(tmp_path, sensor_yaml="sensor_height: 1.73\nroll_deg: 3.0\n")
     (seq,) = find_sequences(tmp_path, sensor_height=1.5)
-    assert seq.mount == {"sensor_height": 1.5, "roll_deg": 3.0, "pitch_deg": 0.0} and seq.path == folder
+    assert seq.mount.as_mapping() == {"sensor_height": 1.5, "roll_deg": 3.0, "pitch_deg": 0.0} and seq.path == folder
 
 
 def test_contradicting_missing_and_impossible_heights_are_refused(tmp_path):

@@ -12,7 +12,6 @@ import yaml
 from typer.testing import CliRunner
 
 from cad_layer import GridSpec
-from cad_layer.ground import ground_transform
 from cad_train.cli.train import app
 from cad_train.data.kitti import resample_directions
 from cad_train.data.observability import observable_directions
@@ -84,7 +83,7 @@ def test_a_worlds_samples_hold_its_frames_labels_and_statistics():
         frames = [(pose, scan) for _, _, pose, scan, _, _ in frame_stream(config)]
         expected = observable_directions(
             [frames[j][1].points for j in window], [frames[j][0] for j in window], sample.depths.astype(np.float64),
-            GRID.radius, ground_transform(**config.mount()), (GRID.z_min, GRID.z_max),
+            GRID.radius, config.mount().model_frame(), (GRID.z_min, GRID.z_max),
         )  # fmt: skip
         np.testing.assert_array_equal(sample.observable, expected)
     assert 0 < np.mean([s.observable.mean() for s in samples]) <= 1

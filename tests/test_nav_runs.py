@@ -135,7 +135,7 @@ def test_the_oracle_refuses_to_answer_without_a_world():
 
 def test_a_recorded_run_is_a_training_sequence_with_the_worlds_exact_labels(tmp_path):
     from cad_layer import GridSpec
-    from cad_layer.ground import ground_transform
+    from cad_layer.ground import Mount
     from cad_train.data.kitti import find_sequences
     from cad_train.data.selection import select
     from cad_train.nav.record import record_run, write_index
@@ -144,8 +144,8 @@ def test_a_recorded_run_is_a_training_sequence_with_the_worlds_exact_labels(tmp_
     summary = record_run("stairhall", "static", 0, "height-band", tmp_path, limit_s=2.0)
     assert summary["outcome"] == "timeout" and summary["frames"] == 20  # 10 Hz for 2 s
     (sequence,) = find_sequences(tmp_path)
-    assert len(sequence) == 20 and sequence.mount["sensor_height"] == pytest.approx(0.8)
-    np.testing.assert_allclose(sequence.model_frame, ground_transform(0.8))
+    assert len(sequence) == 20 and sequence.mount.height == pytest.approx(0.8)
+    np.testing.assert_allclose(sequence.model_frame, Mount(0.8).model_frame())
     poses = sequence.poses
     assert np.all(np.diff(poses[:, 0, 3]) >= 0) and poses[-1, 0, 3] - poses[0, 0, 3] > 0.3  # it drove forward
     world = build_scenario("stairhall", "static", 0).world  # static: the same primitives at every t
@@ -168,7 +168,7 @@ def test_a_run_recorded_with_another_lidar_keeps_its_mount_and_sensor(tmp_path):
     summary = record_run("corridor", "static", 0, "truth", tmp_path, limit_s=1.0, sensor="os1-32", sensor_height=2.1)
     assert summary["sequence"].endswith("_os1-32") and summary["frames"] == 10
     (sequence,) = find_sequences(tmp_path)
-    assert sequence.mount["sensor_height"] == pytest.approx(2.1) and sequence.meta["sensor"]["name"] == "os1-32"
+    assert sequence.mount.height == pytest.approx(2.1) and sequence.meta["sensor"]["name"] == "os1-32"
     assert sequence.poses[0][2, 3] == pytest.approx(2.1, abs=0.05)  # the sensor 2.1 m over the corridor floor
     points = sequence.scan(0)
     floor = np.abs(points[:, 2] + 2.1) < 0.1  # the corridor's floor, 2.1 m below the sensor (no drops there)

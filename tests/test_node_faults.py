@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import pytest
 
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.ros.health import ERROR, OK, STALE, WARN
 from cad_train.common.ros_processes import free_port, node, roscore
@@ -132,7 +132,7 @@ def test_clouds_of_0_1_and_2_million_points(faults):
 def test_nan_and_inf_points_are_left_out_and_the_rest_predicted(faults):
     phases, _, clouds = faults
     model = CADModel.load(SHIPPED_MODEL)
-    mount = ground_transform(float(clouds["height"]))
+    mount = Mount(float(clouds["height"]))
     ranges = phases["nan_inf"]["ranges"]
     checked = 0
     for k, stamp in enumerate(phases["nan_inf"]["stamps"]):
@@ -141,7 +141,7 @@ def test_nan_and_inf_points_are_left_out_and_the_rest_predicted(faults):
         bad = clouds[f"cloud{k}"]
         good = bad[np.isfinite(bad).all(axis=1)]
         assert len(good) < 0.85 * len(bad)
-        depths, _ = model.infer([good], [np.eye(4)], model_frame=mount)  # no odom tf: single frame
+        depths, _ = model.infer([good], [np.eye(4)], mount)  # no odom tf: single frame
         published = np.minimum(np.asarray(ranges[str(stamp)], np.float64), model.grid.radius)
         assert np.isclose(published, depths, atol=1e-4).mean() >= 0.99
         checked += 1

@@ -195,12 +195,12 @@ def test_direction_angles_follow_the_laserscan_convention():
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_model_frame_moves_every_frame_into_the_ground_frame(seed):
-    from cad_layer.ground import ground_transform
+    from cad_layer.ground import Mount
 
     rng = np.random.default_rng(seed)
     frames = [lidar_like_cloud(rng, 4000) for _ in range(3)]
     poses = [random_rigid_pose(rng) for _ in range(3)]
-    model_frame = ground_transform(1.4, roll_deg=3.0, pitch_deg=-4.0)
+    model_frame = Mount(1.4, roll_deg=3.0, pitch_deg=-4.0).model_frame()
     result = pillarize(frames, poses, SMALL_GRID, model_frame)
     features, index, counts = reference_pillarize(frames, poses, SMALL_GRID, model_frame)
     # float64 products in another order natively: a point on a bin edge may fall either way.
@@ -213,13 +213,13 @@ def test_model_frame_moves_every_frame_into_the_ground_frame(seed):
 
 
 def test_ground_frame_puts_the_ground_at_zero_whatever_the_mount_height():
-    from cad_layer.ground import ground_transform
+    from cad_layer.ground import Mount
 
     ring = np.array([[5.0 * math.cos(a), 5.0 * math.sin(a), 0.0, 0.1] for a in np.linspace(-3, 3, 50)], np.float32)
     for height in (0.3, 0.8, 1.73, 2.2):
         cloud = ring.copy()
         cloud[:, 2] = -height  # the road, seen from a LiDAR `height` m above it
-        result = pillarize([cloud], [np.eye(4)], SMALL_GRID, ground_transform(height))
+        result = pillarize([cloud], [np.eye(4)], SMALL_GRID, Mount(height).model_frame())
         np.testing.assert_allclose(result.features[:, 2], 0.0, atol=1e-6)
         np.testing.assert_allclose(result.features[:, 4], 5.0, atol=1e-5)  # ranges from the LiDAR's axis
 
@@ -241,9 +241,9 @@ def test_pillar_stats_match_the_numpy_reference_over_frames_and_a_tilted_mount()
     frames = [lidar_like_cloud(rng, 5000) for _ in range(3)]
     frames[1][::50, 2] = np.nan  # dropped, as by pillarize
     poses = [np.eye(4)] + [random_rigid_pose(rng, 1.0) for _ in range(2)]
-    from cad_layer.ground import ground_transform
+    from cad_layer.ground import Mount
 
-    model_frame = ground_transform(1.2, roll_deg=2.0, pitch_deg=-3.0)
+    model_frame = Mount(1.2, roll_deg=2.0, pitch_deg=-3.0).model_frame()
     stats = pillar_stats(frames, poses, STATS_GRID, model_frame)
     assert stats.shape == (3, 32, 96, len(STAT_NAMES)) and stats.dtype == np.float32
     expected = reference_pillar_stats(frames, poses, STATS_GRID, model_frame)

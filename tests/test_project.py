@@ -64,10 +64,10 @@ def test_the_runtime_runs_without_the_tools_extras():
     """`pip install .` alone: the node's modules import, and the shipped model predicts."""
     code = (
         "import numpy as np, rospy, tf2_ros, cad_layer.ros.node\n"
-        "from cad_layer.model import CADModel, SHIPPED_MODEL\n"
+        "from cad_layer import Mount\nfrom cad_layer.model import CADModel, SHIPPED_MODEL\n"
         "m = CADModel.load(SHIPPED_MODEL, backend='torchscript')\n"
         "points = np.array([[5, 0, -0.8, 0], [5, 0.1, 0.2, 0]], np.float32)\n"
-        "print(m.infer([points], [np.eye(4)], sensor_height=0.8)[0].shape)"
+        "print(m.infer([points], [np.eye(4)], Mount(0.8))[0].shape)"
     )
     assert run_without(EXTRAS_ONLY, code).strip() == "(192,)"
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from rosbags.rosbag1 import Reader, Writer
 
+from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.outputs import FREE, OCCUPIED, UNKNOWN
 from cad_train.common.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
@@ -172,7 +173,7 @@ def test_missing_transforms_degrade_to_single_frame_without_stopping(world, tmp_
 
     clouds = {stamp_ns(m): m for m in read_messages(no_tf, "/points")}
     scan = scans[-1]
-    single, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scan)])], [np.eye(4)], sensor_height=0.8)
+    single, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scan)])], [np.eye(4)], Mount(0.8))
     ranges = np.minimum(np.asarray(scan.ranges, np.float64), model.grid.radius)
     assert np.isclose(ranges, single, atol=1e-4).mean() >= 0.99
 
@@ -196,7 +197,7 @@ def test_without_a_mount_in_tf_the_sensor_height_parameter_places_the_ground(wor
 
     clouds = {stamp_ns(m): m for m in read_messages(bare, "/points")}
     model = CADModel.load(SHIPPED_MODEL)
-    expected, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scans[-1])])], [np.eye(4)], sensor_height=0.8)
+    expected, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scans[-1])])], [np.eye(4)], Mount(0.8))
     ranges = np.minimum(np.asarray(scans[-1].ranges, np.float64), model.grid.radius)
     assert np.isclose(ranges, expected, atol=1e-4).mean() >= 0.99
     assert "the LiDAR's height is unknown" in logs["none"]

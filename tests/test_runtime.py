@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.outputs import (
     FREE,
@@ -22,7 +22,7 @@ from cad_layer.runtime import CADRuntime
 from cad_train.sim.generate import SequenceConfig, frame_stream
 from tests.damaged import damaged_copy
 
-MOUNT = ground_transform(0.8)  # cad-sim's UGV: the LiDAR 0.8 m above the ground, level
+MOUNT = Mount(0.8)  # cad-sim's UGV: the LiDAR 0.8 m above the ground, level
 
 
 @pytest.fixture(scope="module")
@@ -37,18 +37,18 @@ def clouds():
 
 
 def test_history_is_the_consecutive_clouds_newest_first(model, clouds):
-    runtime = CADRuntime(model, model_frame=MOUNT)
+    runtime = CADRuntime(model, mount=MOUNT)
     for k, (points, pose) in enumerate(clouds):
         runtime.push(0.1 * k, points, pose)
-    frames, poses, stamp, model_frame = runtime.inputs()
-    assert stamp == pytest.approx(0.5) and len(frames) == 5 and model_frame is MOUNT
+    frames, poses, stamp, mount = runtime.inputs()
+    assert stamp == pytest.approx(0.5) and len(frames) == 5 and mount is MOUNT
     assert frames[0] is clouds[5][0] and frames[4] is clouds[1][0]
-    expected, _ = model.infer([c[0] for c in clouds[5:0:-1]], [c[1] for c in clouds[5:0:-1]], sensor_height=0.8)
+    expected, _ = model.infer([c[0] for c in clouds[5:0:-1]], [c[1] for c in clouds[5:0:-1]], Mount(0.8))
     np.testing.assert_array_equal(runtime.predict().depths, expected)
 
 
 def test_clouds_without_a_pose_fall_back(model, clouds):
-    runtime = CADRuntime(model, model_frame=MOUNT)
+    runtime = CADRuntime(model, mount=MOUNT)
     runtime.push(0.0, clouds[0][0], clouds[0][1])
     runtime.push(0.1, clouds[1][0], None)  # a history frame tf could not place: left out
     runtime.push(0.2, clouds[2][0], clouds[2][1])
@@ -95,10 +95,10 @@ def test_each_cloud_may_bring_its_own_mount_and_none_is_refused(model, clouds):
     runtime.push(0.0, *clouds[0])
     with pytest.raises(ValueError, match="no sensor height"):
         runtime.predict()
-    tilted = ground_transform(0.8, pitch_deg=3.0)
+    tilted = Mount(0.8, pitch_deg=3.0)
     runtime.push(0.1, *clouds[1], tilted)
-    assert runtime.inputs().model_frame is tilted
-    expected, _ = model.infer([clouds[1][0], clouds[0][0]], [clouds[1][1], clouds[0][1]], model_frame=tilted)
+    assert runtime.inputs().mount is tilted
+    expected, _ = model.infer([clouds[1][0], clouds[0][0]], [clouds[1][1], clouds[0][1]], tilted)
     np.testing.assert_array_equal(runtime.predict().depths, expected)
 
 
@@ -182,14 +182,14 @@ def test_the_mailbox_keeps_only_the_newest_and_counts_drops():
 
 def test_the_runtime_crops_the_robots_own_returns_once_on_arrival(model, clouds):
     box = (1.0, 1.0, 1.0, 1.0)
-    runtime = CADRuntime(model, model_frame=MOUNT, ego_box=box)
+    runtime = CADRuntime(model, mount=MOUNT, ego_box=box)
     body = np.array([[0.5, 0.2, -0.3, 0.1], [-0.8, -0.9, -0.6, 0.1]], np.float32)  # on the robot's deck
     runtime.push(0.0, np.vstack([clouds[0][0], body]), clouds[0][1])
     stored = runtime.inputs().frames[0]
     assert len(stored) == len(clouds[0][0]) - int(
         ((np.abs(clouds[0][0][:, 0]) <= 1.0) & (np.abs(clouds[0][0][:, 1]) <= 1.0) & (clouds[0][0][:, 2] < 0)).sum()
     )
-    expected, _ = model.infer([clouds[0][0]], [clouds[0][1]], sensor_height=0.8, ego_box=box)
+    expected, _ = model.infer([clouds[0][0]], [clouds[0][1]], Mount(0.8), ego_box=box)
     np.testing.assert_array_equal(runtime.predict().depths, expected)
 
 

@@ -96,4 +96,4 @@ def test_cli_labels_a_sequence_and_records_the_cars_mount(tmp_path):
     result = CliRunner().invoke(app, ["label", "semantickitti", str(tmp_path)])
     assert result.exit_code == 0, result.output
     assert (seq / "cad" / "000000.data").exists() and "wrote sensor_height 1.73" in result.output
-    assert Sequence(seq).mount["sensor_height"] == 1.73
+    assert Sequence(seq).mount.height == 1.73

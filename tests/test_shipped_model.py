@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.data.kitti import resample_directions
 from cad_train.evaluation.real import read_scan
@@ -36,30 +36,30 @@ def model():
 
 
 def test_shipped_model_works_in_the_ground_frame(model):
-    assert model.meta["input_frame"] == "ground" and model.meta["use_intensity"] is False
-    assert model.num_frames == 5 and model.meta["preset"] == "cpu-v2-nav-random"
-    assert model.meta["training_data"]["blend"]["keep"] == 0.7
+    assert model.meta.input_frame == "ground" and model.meta.use_intensity is False
+    assert model.num_frames == 5 and model.meta.preset == "cpu-v2-nav-random"
+    assert model.meta.training_data["blend"]["keep"] == 0.7
 
 
 @pytest.mark.parametrize("street", OPEN_STREETS)
 def test_shipped_model_leaves_an_open_real_street_open(model, street):
     """The issue's target: at most 10% of the directions blocked within 2 m (a robot can move)."""
     scan = read_scan(sorted((REAL / street).glob("*.bin"))[-1], model.num_frames - 1)
-    depths, _ = model.infer(scan.frames, scan.poses, model_frame=scan.model_frame, ego_box=EGO_BOX.get(street))
+    depths, _ = model.infer(scan.frames, scan.poses, scan.mount, ego_box=EGO_BOX.get(street))
     assert (depths < 2.0).mean() <= 0.10
 
 
 def synthetic_accuracy(model, sensor, height, tilt=(0.0, 0.0), scenario="street", seed=999, frames=8):
     config = SequenceConfig(scenario=scenario, seed=seed, frames=frames, sensor=sensor, vehicle="ugv",
                             sensor_height=height, mount_tilt_deg=tilt, params={"clear_ego_track": True})  # fmt: skip
-    mount = ground_transform(**config.mount())
+    mount = config.mount()
     history, poses, errors = [], [], []
     for k, _, pose, scan, depths, _ in frame_stream(config):
         history.insert(0, scan.points)
         poses.insert(0, pose)
         if k >= model.num_frames - 1:
             n = model.num_frames
-            predicted, confidence = model.infer(history[:n], poses[:n], model_frame=mount)
+            predicted, confidence = model.infer(history[:n], poses[:n], mount)
             assert ((confidence > 0) & (confidence <= 1)).all()
             errors.append(np.abs(predicted - resample_directions(depths, model.grid.num_directions)[0]))
     return float((np.concatenate(errors) <= 0.5).mean())
@@ -71,13 +71,13 @@ def test_the_same_cloud_at_another_mount_gives_the_same_borders(model, height, r
     ground, moved to another height and tilt, with that mount given, gives the same depths."""
     config = SequenceConfig(scenario="street", seed=999, frames=1, sensor="vlp16", vehicle="ugv")
     _, _, _, scan, _, _ = next(frame_stream(config))
-    reference, _ = model.infer([scan.points], [np.eye(4)], sensor_height=0.8)
-    mount = ground_transform(height, roll_deg=roll, pitch_deg=pitch)
+    reference, _ = model.infer([scan.points], [np.eye(4)], Mount(0.8))
+    mount = Mount(height, roll_deg=roll, pitch_deg=pitch)
     # ground <- level 0.8 m mount, then sensor <- ground of the other mount
-    move = np.linalg.inv(mount) @ ground_transform(0.8)
+    move = np.linalg.inv(mount.model_frame()) @ Mount(0.8).model_frame()
     moved = scan.points.copy()
     moved[:, :3] = (scan.points[:, :3].astype(np.float64) @ move[:3, :3].T + move[:3, 3]).astype(np.float32)
-    depths, _ = model.infer([moved], [np.eye(4)], model_frame=mount)
+    depths, _ = model.infer([moved], [np.eye(4)], mount)
     assert (np.abs(depths - reference) < 1e-6).mean() >= 0.99  # float rounding may move a point across a bin
 
 
@@ -92,7 +92,7 @@ def test_shipped_model_finds_the_borders_from_every_mount(model, height, tilt):
 @pytest.mark.skipif(not KITTI.exists(), reason="../shared/data/semantickitti_sample is not here")
 def test_shipped_model_on_the_labelled_real_kitti_scan(model):
     scan = read_scan(KITTI, 0, sensor_height=1.73)
-    depths, _ = model.infer(scan.frames, scan.poses, model_frame=scan.model_frame)
+    depths, _ = model.infer(scan.frames, scan.poses, scan.mount)
     truth, _ = resample_directions(scan.labels, model.grid.num_directions)
     assert (np.abs(depths - np.minimum(truth, 15.0)) <= 0.5).mean() >= KITTI_ACCURACY
 

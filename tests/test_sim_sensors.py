@@ -137,14 +137,12 @@ def test_the_mount_and_every_drawn_value_go_into_the_sequence_metadata(tmp_path)
 
 
 def test_a_tilted_mount_is_levelled_by_the_recorded_transform():
-    from cad_layer.ground import ground_transform
-
     config = SequenceConfig(scenario="indoor_corridor", seed=2, frames=1, sensor="os1-64", sensor_height=1.0,
                             mount_tilt_deg=(3.0, -4.0), ego_tilt_deg=0.0)  # fmt: skip
     _, _, _, scan, _, _ = next(frame_stream(config))
     ground = (scan.label & 0xFFFF) != 0
     ground &= np.isin(scan.label & 0xFFFF, (40, 44, 48, 49, 60, 72))
-    p = np.c_[scan.points[:, :3], np.ones(len(scan.points))] @ ground_transform(**config.mount()).T
+    p = np.c_[scan.points[:, :3], np.ones(len(scan.points))] @ config.mount().model_frame().T
     near = ground & (np.hypot(p[:, 0], p[:, 1]) < 8)
     assert near.sum() > 100 and np.abs(np.median(p[near, 2])) < 0.03
 

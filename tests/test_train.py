@@ -12,6 +12,7 @@ import torch
 
 from cad_layer import pillarize
 from cad_layer.decode import decode
+from cad_layer.ground import Mount
 from cad_layer.model import METADATA_FILE, CADModel
 from cad_train.common.ros_processes import free_port
 from cad_train.data.kitti import find_sequences, resample_directions
@@ -77,7 +78,7 @@ def test_exported_model_equals_the_eager_model_and_carries_its_metadata(trained,
     net, cfg, _ = load_checkpoint(best)
     model = CADModel.load(path)
     assert model.grid == cfg.grid and model.num_frames == 3
-    assert model.meta["fusion"] == "sam" and model.meta["training_data"]["train_samples"] > 0
+    assert model.meta.fusion == "sam" and model.meta.training_data["train_samples"] > 0
     seq = find_sequences(data)[0]
     frames, poses = [seq.scan(i) for i in (4, 3, 2)], [seq.poses[i] for i in (4, 3, 2)]
     batch = pillarize(frames, poses, cfg.grid, seq.model_frame)
@@ -86,11 +87,11 @@ def test_exported_model_equals_the_eager_model_and_carries_its_metadata(trained,
         eager = net(features, index, 1)
         scripted = script(net)(features, index, 1)
     torch.testing.assert_close(scripted, eager, rtol=1e-5, atol=1e-5)
-    depth, confidence = model.infer(frames, poses, model_frame=seq.model_frame)
+    depth, confidence = model.infer(frames, poses, seq.mount)
     expected_depth, expected_confidence = decode(eager, cfg.grid)
     np.testing.assert_allclose(depth, expected_depth[0].numpy(), atol=1e-6)
     np.testing.assert_allclose(confidence, expected_confidence[0].numpy(), atol=1e-5)
-    depth_one, _ = model.infer(frames[:1], poses[:1], sensor_height=0.8)  # a missing history repeats the current frame
+    depth_one, _ = model.infer(frames[:1], poses[:1], Mount(0.8))  # a missing history repeats the current frame
     assert depth_one.shape == depth.shape
 
 
@@ -104,6 +105,8 @@ def test_models_that_do_not_match_the_runtime_refuse_to_load(trained, tmp_path):
         ({"feature_names": ["x", "y", "z"]}, "trained on features"),
         ({"format": "cad-model/0"}, "model format"),
         ({"input_frame": "sensor"}, "trained on points in the 'sensor' frame"),
+        ({"num_history": "four"}, "bad model metadata: num_history"),
+        ({"grid": {"radius": -1.0}}, "bad model metadata: GridSpec: radius"),
     ]:
         bad = tmp_path / "bad.pt"
         torch.jit.save(module, str(bad), _extra_files={METADATA_FILE: json.dumps({**meta, **change})})
@@ -152,7 +155,7 @@ def test_the_adaptation_preset_fine_tunes_the_shipped_network():
     from cad_layer.model import SHIPPED_MODEL
     from cad_train.training.config import CADConfig
 
-    shipped = CADModel.load(SHIPPED_MODEL, backend="torchscript").meta["config"]
+    shipped = CADModel.load(SHIPPED_MODEL, backend="torchscript").meta.config
     adapt = CADConfig.load("config/adapt.yaml")
     assert adapt.model.model_dump() == shipped["model"] and adapt.grid.as_dict() == shipped["grid"]
     assert adapt.loss.unlabeled_mode == "teacher" and adapt.train.labeled_share == 0.5
@@ -398,7 +401,7 @@ def test_a_blend_is_the_weighted_mean_of_the_fine_tune_and_its_init(trained, tmp
         "keep": 0.25,
     }
     model = CADModel.load(export(tmp_path / "b.pt", tmp_path / "b_model.pt"))
-    depths, _ = model.infer([np.zeros((0, 4), np.float32)], [np.eye(4)], sensor_height=0.8)
+    depths, _ = model.infer([np.zeros((0, 4), np.float32)], [np.eye(4)], Mount(0.8))
     assert np.all(np.isfinite(depths))
 
     with pytest.raises(ValueError, match="keep must be within"):

@@ -20,7 +20,6 @@ from pathlib import Path
 
 import numpy as np
 
-from cad_layer.ground import ground_transform
 from cad_layer.model import CADModel
 from cad_train.data.kitti import resample_directions
 from cad_train.data.metrics import CORRECT_WITHIN
@@ -43,13 +42,13 @@ def synthetic(model: CADModel, seed: int, body: tuple | None) -> str:
     config = SequenceConfig(scenario="street", seed=seed, frames=model.num_frames + 1, sensor="hdl64", vehicle="car",
                             sensor_height=1.73, effects=SensorEffects(ego_body=body),
                             params={"clear_ego_track": True, "ego_on": "road", "ego_speed": 5.0})  # fmt: skip
-    mount = ground_transform(**config.mount())
+    mount = config.mount()
     history, poses, depths = [], [], None
     for _, _, pose, scan, depths, _ in frame_stream(config):  # noqa: B007 (the last frame's depths are scored)
         history.insert(0, scan.points)
         poses.insert(0, pose)
     n = model.num_frames
-    predicted, _ = model.infer(history[:n], poses[:n], model_frame=mount)
+    predicted, _ = model.infer(history[:n], poses[:n], mount)
     return scores(predicted, resample_directions(depths, model.grid.num_directions)[0])
 
 
@@ -67,7 +66,7 @@ def main() -> None:
                 print(f"  synthetic street {seed}, {case}: {synthetic(model, seed, body)}")
         if args.kitti.is_file():
             scan = read_scan(args.kitti, 0, sensor_height=1.73)
-            predicted, _ = model.infer(scan.frames, scan.poses, model_frame=scan.model_frame)
+            predicted, _ = model.infer(scan.frames, scan.poses, scan.mount)
             truth, _ = resample_directions(scan.labels, model.grid.num_directions)
             print(f"  real SemanticKITTI scan:              {scores(predicted, truth)}")
 

@@ -21,7 +21,7 @@ from std_msgs.msg import Header
 
 from cad_layer import outputs
 from cad_layer.backends import shared_threads
-from cad_layer.ground import ground_transform, mount_of
+from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.pointcloud2 import pointcloud2_to_array
 from cad_layer.ros import messages
@@ -72,7 +72,7 @@ class CADCostmapNode:
         self.warned: dict[str, float] = {}  # refusal kind -> when it was last logged
         self.reported: dict[str, int] = {}  # the totals of the last /diagnostics summary
         self.last_arrival: float | None = None  # time.monotonic() of the last cloud, used or not
-        self.model_frames: dict[str, np.ndarray] = {}  # cloud frame -> sensor -> ground, while tf is static
+        self.mounts: dict[str, Mount] = {}  # cloud frame -> its mount, while tf is static
         self.mount_asked: set[str] = set()  # cloud frames whose mount was looked up once (with a wait)
         self.stale_reported = False
         self.lock = threading.Lock()
@@ -85,7 +85,7 @@ class CADCostmapNode:
         rospy.loginfo(
             "%s: model %s (%s, f=%d used of %d, %d x %d bins, R %.1f m, backend %s); directions below "
             "confidence %.2f are published unknown (NaN / -1)",
-            NAME, resolve_model_path(self.p.model_path), model.meta["fusion"], self.runtime.num_history,
+            NAME, resolve_model_path(self.p.model_path), model.meta.fusion, self.runtime.num_history,
             model.num_frames - 1, self.grid.num_radial, self.grid.num_directions, self.grid.radius,
             model.backend_name, self.p.min_confidence,
         )  # fmt: skip
@@ -149,11 +149,11 @@ class CADCostmapNode:
         stamp = msg.header.stamp.to_sec()
         if self.runtime.jumped_back(stamp):  # the runtime clears its history (and logs it) in push
             self.tf.clear()  # a bag started again: its transforms start again too
-            self.model_frames.clear()
+            self.mounts.clear()
             self.mount_asked.clear()
             rospy.logwarn("%s: time jumped back: tf buffer and mounts cleared", NAME)
-        model_frame = self.model_frame(frame)
-        if model_frame is None:
+        mount = self.mount(frame)
+        if mount is None:
             self.counts["no_sensor_height"] += 1
             rospy.logerr_throttle(
                 5.0, "%s: dropped a cloud: no tf %s <- %s and no ~sensor_height, so the LiDAR's height is unknown",
@@ -167,7 +167,7 @@ class CADCostmapNode:
                 5.0, "%s: no tf %s <- %s at %.3f: single-frame prediction", NAME, self.p.odom_frame, frame, stamp
             )
         with self.lock:
-            period = self.runtime.push(stamp, points, pose, model_frame)
+            period = self.runtime.push(stamp, points, pose, mount)
             inputs = self.runtime.inputs()
         self.slot.put((msg.header, frame, period, inputs), received)
 
@@ -195,29 +195,29 @@ class CADCostmapNode:
         self.latency_ms.append(1e3 * (time.monotonic() - received))
         self.counts["published"] += 1
 
-    def model_frame(self, frame: str) -> np.ndarray | None:
-        """Sensor -> ground from tf ground_frame <- frame (cached: mounts are static), else ~sensor_height."""
-        if frame in self.model_frames:
-            return self.model_frames[frame]
+    def mount(self, frame: str) -> Mount | None:
+        """The LiDAR's mount from tf ground_frame <- frame (cached: mounts are static), else ~sensor_height."""
+        if frame in self.mounts:
+            return self.mounts[frame]
         # The latest mount. Without a ~sensor_height to fall back on, the first cloud of a frame waits up
         # to MOUNT_FIRST_WAIT for it (a bag's or a driver's /tf_static can arrive just after the first
         # cloud, which would otherwise be dropped); later ones, and any with a fallback, do not wait.
         first = frame not in self.mount_asked and self.p.sensor_height <= 0
         self.mount_asked.add(frame)
-        mount = self.lookup(self.p.ground_frame, frame, rospy.Time(0), timeout=MOUNT_FIRST_WAIT if first else 0.0) \
+        transform = self.lookup(self.p.ground_frame, frame, rospy.Time(0), timeout=MOUNT_FIRST_WAIT if first else 0.0) \
             if self.p.ground_frame else None  # fmt: skip
         try:
-            if mount is not None:
-                values = mount_of(mount)
-                self.model_frames[frame] = ground_transform(**values)
-                rospy.loginfo("%s: LiDAR mount from tf %s <- %s: %s", NAME, self.p.ground_frame, frame, values)
-                return self.model_frames[frame]
+            if transform is not None:
+                self.mounts[frame] = Mount.from_tf(transform, f"tf {self.p.ground_frame} <- {frame}")
+                rospy.loginfo("%s: LiDAR mount from tf %s <- %s: %s", NAME, self.p.ground_frame, frame,
+                              self.mounts[frame])  # fmt: skip
+                return self.mounts[frame]
         except ValueError as error:
             rospy.logerr_throttle(5.0, "%s: tf %s <- %s is no mount: %s", NAME, self.p.ground_frame, frame, error)
         if self.p.sensor_height > 0:
             rospy.logwarn_once("%s: no tf %s <- %s: using ~sensor_height %.2f m, level", NAME, self.p.ground_frame,
                                frame, self.p.sensor_height)  # fmt: skip
-            return ground_transform(self.p.sensor_height)
+            return Mount(self.p.sensor_height, source="~sensor_height")
         return None
 
     def lookup(self, target: str, source: str, stamp, timeout: float | None = None) -> np.ndarray | None:

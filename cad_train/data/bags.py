@@ -18,7 +18,7 @@ from rosbags.rosbag1 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from cad_layer import pointcloud2_to_array
-from cad_layer.ground import mount_of
+from cad_layer.ground import Mount
 from cad_layer.transforms import transform_to_matrix
 from cad_train.data.labels import write_categories, write_depths
 
@@ -130,7 +130,7 @@ def bag_to_sequence(
         depths, _, range_max = next(iter(truths.values()))
         meta["grid"] = {"radius": range_max, "num_directions": len(depths)}
     if mount is not None:
-        meta["mount"] = mount_of(mount)
+        meta["mount"] = Mount.from_tf(mount).as_mapping()
     (out / "cad").mkdir(parents=True, exist_ok=True)
     (out / "cad" / "meta.json").write_text(json.dumps(meta, indent=1))
     return out

@@ -8,9 +8,8 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from cad_layer.ground import check_sensor_height, ground_transform
+from cad_layer.ground import Mount
 from cad_train.common.profiles import UGV, VehicleProfile
 from cad_train.data.labels import read_categories, read_depths
 
@@ -47,32 +46,26 @@ def read_poses(sequence: Path) -> np.ndarray:
     return np.linalg.inv(tr) @ poses @ tr
 
 
-def read_mount_file(folder: Path) -> dict | None:
+def read_mount_file(folder: Path) -> Mount | None:
     """The folder's sensor.yaml (sensor_height, optional roll_deg and pitch_deg), None when absent."""
     path = folder / SENSOR_FILE
-    if not path.exists():
-        return None
-    data = yaml.safe_load(path.read_text()) or {}
-    if not isinstance(data, dict) or "sensor_height" not in data:
-        raise ValueError(f"{path}: needs `sensor_height: <m of the LiDAR above the ground>`")
-    return data
+    return Mount.from_yaml(path) if path.exists() else None
 
 
-def resolve_mount(sources: dict[str, dict], override: float | None, where: Path) -> dict[str, float]:
+def resolve_mount(sources: dict[str, Mount], override: float | None, where: Path) -> Mount:
     """One mount from the sources that give one (name -> mount), or the override's height."""
-    heights = {name: float(m["sensor_height"]) for name, m in sources.items()}
+    heights = {name: m.height for name, m in sources.items()}
     if len(heights) == 2 and abs(np.subtract(*heights.values())) > HEIGHT_TOLERANCE:
         raise ValueError(f"{where}: contradicting sensor heights {heights}; fix one or pass --sensor-height")
-    mount = next(iter(sources.values()), {})
+    mount = next(iter(sources.values()), None)
     if override is not None:
-        mount = {**mount, "sensor_height": override}
-    if "sensor_height" not in mount:
+        return (mount or Mount(override, source="--sensor-height")).with_height(override, "--sensor-height")
+    if mount is None:
         raise ValueError(
             f"{where}: no sensor height known: write {SENSOR_FILE} beside the scans (sensor_height: <m>) "
             "or pass --sensor-height"
         )
-    check_sensor_height(mount["sensor_height"], f"{where}: sensor_height")
-    return {k: float(mount.get(k, 0.0)) for k in ("sensor_height", "roll_deg", "pitch_deg")}
+    return mount
 
 
 @dataclass(frozen=True)
@@ -113,7 +106,7 @@ class Sequence:
         return json.loads(path.read_text()) if path.exists() else {}
 
     @cached_property
-    def mount(self) -> dict:
+    def mount(self) -> Mount:
         """sensor_height, roll_deg, pitch_deg of the LiDAR over the ground, from sensor.yaml or cad-sim's
         meta.json (both may be present if they agree), or the override; ValueError when none is known."""
         sources = {}
@@ -124,13 +117,14 @@ class Sequence:
         if meta_mount is None and self.meta.get("format") == "cad-sim/1" and "vehicle" in self.meta:
             meta_mount = {"sensor_height": self.meta["vehicle"]["sensor_height"]}  # v1 sets: level mounts
         if meta_mount:
-            sources[str(self.path / "cad" / "meta.json")] = meta_mount
+            where = str(self.path / "cad" / "meta.json")
+            sources[where] = Mount.from_mapping(meta_mount, where)
         return resolve_mount(sources, self.sensor_height, self.path)
 
     @cached_property
     def model_frame(self) -> np.ndarray:
         """Sensor -> ground frame of this sequence's LiDAR (cad_layer.ground)."""
-        return ground_transform(**self.mount)
+        return self.mount.model_frame()
 
     def __len__(self) -> int:
         return len(self.scans)
@@ -159,7 +153,7 @@ def find_sequences(root: str | Path, sensor_height: float | None = None) -> list
     """A dataset root (with sequences/), or one sequence folder."""
     root = Path(root)
     if sensor_height is not None:
-        check_sensor_height(sensor_height, "--sensor-height")
+        Mount(sensor_height, source="--sensor-height")  # refuses a bad height before any folder is read
     if (root / "velodyne").is_dir() or any(root.glob("*.bin")):
         return [Sequence(root, sensor_height)]
     folders = sorted(p for p in (root / "sequences").glob("*") if (p / "velodyne").is_dir())

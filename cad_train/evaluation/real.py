@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from cad_layer import GridSpec
-from cad_layer.ground import crop_ego_body, ground_transform
+from cad_layer.ground import Mount, crop_ego_body
 from cad_layer.outputs import ray_angles
 from cad_train.common.profiles import CAR
 from cad_train.data.kitti import SENSOR_FILE, read_mount_file, read_poses, resample_directions, resolve_mount
@@ -32,12 +32,12 @@ class RealScan:
     name: str
     frames: list[np.ndarray]  # current first, then history
     poses: list[np.ndarray]
-    mount: dict
+    mount: Mount
     labels: np.ndarray | None  # CAD depths per direction (R = 15 m, 384 directions), when labelled
 
     @property
     def model_frame(self) -> np.ndarray:
-        return ground_transform(**self.mount)
+        return self.mount.model_frame()
 
 
 def read_scan(path: Path, num_history: int = 4, sensor_height: float | None = None) -> RealScan:
@@ -81,7 +81,7 @@ def crop_scan(scan: RealScan, ego_box: tuple[float, float, float, float] | None)
 
 
 def score_scan(method, scan: RealScan) -> dict:
-    depths, _ = method.predict(scan.frames, scan.poses, CAR, scan.model_frame)
+    depths, _ = method.predict(scan.frames, scan.poses, CAR, scan.mount)
     row = {"blocked_2m": float((depths < BLOCKED_WITHIN).mean()), "depths": depths}
     if scan.labels is not None:
         truth, _ = resample_directions(scan.labels, len(depths))
@@ -108,7 +108,7 @@ def top_view(scan: RealScan, rows: dict[str, dict], out: Path, radius: float = 1
     ax.set_aspect("equal")
     ax.set_xlim(-radius - 1, radius + 1)
     ax.set_ylim(-radius - 1, radius + 1)
-    ax.set_title(f"{scan.name} (sensor {scan.mount['sensor_height']:.2f} m above the ground)", fontsize=9)
+    ax.set_title(f"{scan.name} (sensor {scan.mount.height:.2f} m above the ground)", fontsize=9)
     ax.legend(fontsize=7, loc="lower left")
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110, bbox_inches="tight")

@@ -125,7 +125,7 @@ def evaluate(
         frames, poses = [cache.scan(j) for j in history], [seq.poses[j] for j in history]
         vehicle = sequence_vehicle(seq, default_vehicle)
         start = time.perf_counter()
-        depths, confidence = method.predict(frames, poses, vehicle, seq.model_frame)
+        depths, confidence = method.predict(frames, poses, vehicle, seq.mount)
         latency.append(1e3 * (time.perf_counter() - start))
         predicted += 1
         if save_dir is not None:

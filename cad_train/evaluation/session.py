@@ -183,7 +183,7 @@ def run_real(
         scan = crop_scan(read_scan(path, max(m.num_frames for m in methods) - 1, sensor_height), ego_box)
         rows = {m.name: score_scan(m, scan) for m in methods}
         for name, row in rows.items():
-            entry = {"scan": scan.name, "method": name, "sensor_height": scan.mount["sensor_height"]}
+            entry = {"scan": scan.name, "method": name, "sensor_height": scan.mount.height}
             entry |= {k: v for k, v in row.items() if k != "depths"}
             table.append(entry)
             acc = f"  accuracy {100 * row['accuracy']:5.1f}%" if "accuracy" in row else ""

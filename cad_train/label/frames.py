@@ -68,7 +68,7 @@ def _revision(data: bytes, categories: bytes) -> str:
 
 
 class LabelSession:
-    """One sequence under edit. `prefill(frames, poses, vehicle, model_frame) -> depths` (a cad-eval
+    """One sequence under edit. `prefill(frames, poses, vehicle, mount) -> depths` (a cad-eval
     method's predict) gives the border of frames that have no label file; None starts them free."""
 
     def __init__(
@@ -96,8 +96,9 @@ class LabelSession:
             raise ValueError(
                 f"{sequence.path}: its labels follow the {known.name} profile (cad/meta.json), not {vehicle.name}"
             )
-        self.model_frame = sequence.model_frame  # raises early when the mount is unknown
-        height = sequence.mount["sensor_height"]
+        self.mount = sequence.mount  # raises early when the mount is unknown
+        self.model_frame = self.mount.model_frame()
+        height = self.mount.height
         self.vehicle = (vehicle or known or UGV).model_copy(update={"sensor_height": height})
         self.poses = sequence.poses
         self.angles = ray_angles(self.num_directions)
@@ -212,7 +213,7 @@ class LabelSession:
             else:
                 history = self._history(index)
                 frames = [self._scan(j) for j in history]
-                out = self.prefill(frames, [self.poses[j] for j in history], self.vehicle, self.model_frame)
+                out = self.prefill(frames, [self.poses[j] for j in history], self.vehicle, self.mount)
                 depths = _resampled(np.asarray(out[0] if isinstance(out, tuple) else out), self.num_directions)
             self._prefills[index] = np.clip(depths.astype(np.float64), 0.0, self.radius)
         return self._prefills[index]

@@ -5,8 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-
+from cad_layer.ground import Mount
 from cad_layer.model import CADModel
 from cad_train.common.profiles import VehicleProfile
 from cad_train.methods.baselines import BaselineParams, HeightBand, PolarGroundFit, baseline_from_dict
@@ -30,10 +29,10 @@ class CADMethod:
         self.num_frames = self.model.num_frames
         self.num_directions = self.model.grid.num_directions
         self.radius = self.model.grid.radius
-        self.description = f"CADNet {self.model.meta['fusion']}/{self.model.meta['head']}, f={self.num_frames - 1}"
+        self.description = f"CADNet {self.model.meta.fusion}/{self.model.meta.head}, f={self.num_frames - 1}"
 
-    def predict(self, frames, poses, vehicle: VehicleProfile, model_frame: np.ndarray):
-        return self.model.infer(frames, poses, model_frame=model_frame)
+    def predict(self, frames, poses, vehicle: VehicleProfile, mount: Mount):
+        return self.model.infer(frames, poses, mount)
 
 
 class BaselineMethod:
@@ -43,8 +42,9 @@ class BaselineMethod:
         self.num_directions, self.radius = num_directions, radius
         self.description = f"{params.kind} {params.model_dump(exclude={'kind'})}"
 
-    def predict(self, frames, poses, vehicle: VehicleProfile, model_frame: np.ndarray):
-        """(depths, None): `model_frame` (sensor -> ground) gives the heights above the ground."""
+    def predict(self, frames, poses, vehicle: VehicleProfile, mount: Mount):
+        """(depths, None): the mount's sensor -> ground frame gives the heights above the ground."""
+        model_frame = mount.model_frame()
         return self.params.predict(frames, poses, vehicle, self.radius, self.num_directions, model_frame), None
 
 

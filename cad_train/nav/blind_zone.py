@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cad_layer.ground import Mount
 from cad_train.nav.robot import planar
 from cad_train.nav.scenarios import build_scenario
 from cad_train.sim.ground_truth import accessible_depth
@@ -44,7 +45,7 @@ def blind_zone_rows(model, distances=DISTANCES) -> list[BlindZoneRow]:
         x = STAIR_EDGE_X - distance
         poses = [planar(x, -0.5, 0.0, built.vehicle.sensor_height) for _ in range(model.num_frames)]
         frames = [simulate_scan(world, primitives, ground, sensor, p, rng).points for p in poses]
-        depths, confidence = model.infer(frames, poses, sensor_height=built.vehicle.sensor_height)
+        depths, confidence = model.infer(frames, poses, Mount(built.vehicle.sensor_height))
         truth, _ = accessible_depth(world.ground, primitives, poses[0], angles, built.vehicle, model.grid.radius)
         good = np.abs(depths[forward] - truth[forward]) <= 0.5
         rows.append(BlindZoneRow(distance, float(np.median(truth[forward])), float(np.median(depths[forward])),

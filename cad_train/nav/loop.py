@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_train.nav.contact import Contact
 from cad_train.nav.costmap import OdomRaster
 from cad_train.nav.planner import PlannerParams, RouteFollower
@@ -120,7 +120,7 @@ def _drive(scenario, perception, spec, params, sensor_name, record, result, traj
     raster = OdomRaster.around(scenario.route, margin=params.window + 16.0)
     planner = RouteFollower(scenario.route, spec, params)
     history: deque = deque(maxlen=perception.num_frames)
-    model_frame = ground_transform(vehicle.sensor_height)
+    mount = Mount(vehicle.sensor_height, source="the robot's LiDAR")
     if hasattr(perception, "bind"):  # methods that read the world itself (the oracle, the recorder)
         perception.bind(sim)
     pending: tuple[float, OdomRaster] | None = None
@@ -137,7 +137,7 @@ def _drive(scenario, perception, spec, params, sensor_name, record, result, traj
                 if t >= busy_until:
                     start = time.perf_counter()
                     frames, poses = [f for f, _ in history], [p for _, p in history]
-                    fresh = perception.process(frames, poses, model_frame, sim.odom.pose(), raster, t, vehicle)
+                    fresh = perception.process(frames, poses, mount, sim.odom.pose(), raster, t, vehicle)
                     elapsed = time.perf_counter() - start
                     compute.append(1e3 * elapsed)
                     busy_until = t + elapsed

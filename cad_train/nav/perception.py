@@ -38,8 +38,8 @@ class DepthPerception:
         self.name, self.method, self.layer = name, method, layer
         self.num_frames = method.num_frames
 
-    def process(self, frames, poses, model_frame, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
-        depths, _ = self.method.predict(frames, poses, vehicle, model_frame)
+    def process(self, frames, poses, mount, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
+        depths, _ = self.method.predict(frames, poses, vehicle, mount)
         return self.layer(raster, np.asarray(depths, np.float64), pose, self.method.radius)
 
 
@@ -50,7 +50,8 @@ class VoxelPerception:
     def __init__(self, params: VoxelParams | None = None):
         self.layer = VoxelLayer(params)
 
-    def process(self, frames, poses, model_frame, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
+    def process(self, frames, poses, mount, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
+        model_frame = mount.model_frame()
         points = frames[0][:, :3].astype(np.float64)
         level = points @ model_frame[:3, :3].T + model_frame[:3, 3]  # z above the ground
         x, y, yaw = pose
@@ -85,7 +86,7 @@ class TruthPerception:
         sim = self.sim
         return accessible_depth(sim.world.ground, sim.primitives, sim.last_pose, self.angles, sim.vehicle, self.radius)
 
-    def process(self, frames, poses, model_frame, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
+    def process(self, frames, poses, mount, pose, raster: OdomRaster, t: float, vehicle) -> OdomRaster:
         return obstacle_layer(raster, self.truth()[0], pose, self.radius)
 
 

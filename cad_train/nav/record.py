@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from cad_layer.ground import Mount
 from cad_train.nav.loop import run
 from cad_train.nav.perception import TruthPerception, make_perception
 from cad_train.nav.scenarios import build_scenario
@@ -50,8 +51,8 @@ class RecordingPerception:
             self.recorded += 1
         self.seen += 1
 
-    def process(self, frames, poses, model_frame, pose, raster, t, vehicle):
-        return self.inner.process(frames, poses, model_frame, pose, raster, t, vehicle)
+    def process(self, frames, poses, mount, pose, raster, t, vehicle):
+        return self.inner.process(frames, poses, mount, pose, raster, t, vehicle)
 
 
 def record_run(
@@ -114,7 +115,7 @@ def write_index(out: Path, summaries: list[dict], stride: int) -> Path:
 
 def _meta(built, method: str, every: int, summary: dict, sensor: str = "vlp16") -> dict:
     vehicle = built.vehicle
-    mount = {"sensor_height": vehicle.sensor_height, "roll_deg": 0.0, "pitch_deg": 0.0}
+    mount = Mount(vehicle.sensor_height, source="the robot's LiDAR")
     source = {"scenario": built.name, "mode": built.mode, "seed": built.seed, "method": method, "every": every,
               "outcome": summary["outcome"]}  # fmt: skip
     meta = world_meta(built.world, sensor_model(sensor), vehicle, mount, DIRECTIONS, RADIUS)

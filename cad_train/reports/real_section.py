@@ -49,7 +49,7 @@ def real_rows(model: Path, figures: Path) -> tuple[list[str], list[Path]]:
         accuracy = " | ".join(f"{100 * r['accuracy']:.1f}%" if "accuracy" in r else "-" for r in rows.values())
         label = "SemanticKITTI HDL-64E (labelled)" if key == "kitti" else scan.name
         before = f"{100 * V1_MODEL_BLOCKED[key]:.1f}%"
-        lines.append(f"| {label} | {scan.mount['sensor_height']:.2f} | {blocked} | {before} | {accuracy} |")
+        lines.append(f"| {label} | {scan.mount.height:.2f} | {blocked} | {before} | {accuracy} |")
         pictures.append(top_view(scan, rows, figures / f"{key}.png"))
     return lines, pictures
 
@@ -66,7 +66,7 @@ def section(model: Path | None, v2: Path, v1: Path | None, out: Path) -> str:
     model = model or SHIPPED_MODEL
     figures = out.parent / "figures" / "real"
     real, pictures = real_rows(model, figures)
-    preset = CADModel.load(model, backend="torchscript").meta.get("preset", "unknown")
+    preset = CADModel.load(model, backend="torchscript").meta.preset
     v2_table, v2_breakdown, v2_frames = dataset_tables(model, v2)
     parts = [
         BEGIN,

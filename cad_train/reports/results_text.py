@@ -86,8 +86,8 @@ def main_section(c: dict) -> list[str]:
     lines = [
         f"## CAD vs baselines ({c['test_frames']} test frames, every frame of the 5 test sequences)",
         "",
-        f"`{c['model'].name}` ({c['model_meta']['fusion']}, f = {c['model_meta']['num_history']}, "
-        f"{c['model_meta']['grid']['num_radial']} x {c['model_meta']['grid']['num_directions']} bins) against the "
+        f"`{c['model'].name}` ({c['model_meta'].fusion}, f = {c['model_meta'].num_history}, "
+        f"{c['model_meta'].grid.num_radial} x {c['model_meta'].grid.num_directions} bins) against the "
         "geometric baselines at the same 192 directions. Accuracy: share of directions within 0.5 m; "
         "MAE: over the correct directions (the paper's table), in metres.",
         "",

@@ -152,11 +152,11 @@ def speed_gates(model: CADModel, v2: Path, repeats: int = 15) -> dict[str, float
     for key, name in (("ms_hdl64", "test_street_hdl64"), ("ms_vlp16", "test_street_vlp16")):
         (sequence,) = find_sequences(v2 / "sequences" / name)
         frames, poses = [sequence.scan(i) for i in range(4, -1, -1)], [sequence.poses[i] for i in range(4, -1, -1)]
-        model.infer(frames, poses, model_frame=sequence.model_frame)  # warm-up
+        model.infer(frames, poses, sequence.mount)  # warm-up
         times = []
         for _ in range(repeats):
             start = time.perf_counter()
-            model.infer(frames, poses, model_frame=sequence.model_frame)
+            model.infer(frames, poses, sequence.mount)
             times.append(1e3 * (time.perf_counter() - start))
         out[key] = float(np.median(times))
     return out

@@ -101,7 +101,7 @@ def trained_model(run: StudyRun, data: Path, work: Path, device: str = "cpu") ->
     path = work / "models" / f"{run.slug}.pt"
     if path.exists():
         meta = CADModel.load(path).meta
-        if meta["config"] == run.cfg.model_dump() and meta["training_data"].get("study_run") == _summary(run):
+        if meta.config == run.cfg.model_dump() and meta.training_data.get("study_run") == _summary(run):
             log.info("reusing %s", path)
             return path
     train, val = run_refs(run, data)

@@ -38,7 +38,7 @@ def quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
 
 class BagWriter:
     def __init__(self, path: str | Path, mount: np.ndarray, num_directions: int, radius: float):
-        """`mount`: base_footprint -> sensor (height and tilt, cad_layer.ground.ground_transform)."""
+        """`mount`: base_footprint -> sensor (height and tilt, cad_layer.ground.Mount.model_frame)."""
         self.store = typestore()
         self.t = self.store.types
         path = Path(path)

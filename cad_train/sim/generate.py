@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cad_layer import GridSpec, __version__
-from cad_layer.ground import ground_transform
+from cad_layer.ground import Mount
 from cad_train.common.profiles import VehicleProfile, vehicle_profile
 from cad_train.common.progress import progress
 from cad_train.data.labels import CATEGORY_NAMES
@@ -63,11 +63,11 @@ class SequenceConfig(BaseModel):
     def grid(self) -> GridSpec:
         return GridSpec(radius=self.radius, num_directions=self.num_directions)
 
-    def mount(self) -> dict[str, float]:
+    def mount(self) -> Mount:
         """The mount as a user would record it (tf, sensor.yaml): height (with its error) and tilt."""
         roll, pitch = self.mount_tilt_deg
         height = self.resolved_vehicle().sensor_height + self.height_error
-        return {"sensor_height": round(height, 4), "roll_deg": roll, "pitch_deg": pitch}
+        return Mount(round(height, 4), roll, pitch, source="the sequence's mount")
 
 
 def check_margin(world: World, pose: np.ndarray, radius: float) -> None:
@@ -112,7 +112,7 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
 
 
 def world_meta(
-    world: World, sensor: SensorModel, vehicle: VehicleProfile, mount: dict, num_directions: int, radius: float
+    world: World, sensor: SensorModel, vehicle: VehicleProfile, mount: Mount, num_directions: int, radius: float
 ) -> dict:
     """cad/meta.json of a sequence recorded in `world`, whoever drove it (a cad-sim path, a cad-nav run)."""
     return {
@@ -120,7 +120,7 @@ def world_meta(
         "generator_version": __version__,
         "sensor": sensor.model_dump(),
         "vehicle": vehicle.model_dump(),
-        "mount": mount,
+        "mount": mount.as_mapping(),
         "grid": {"num_directions": num_directions, "radius": radius},
         "categories": list(CATEGORY_NAMES),
         "objects": [{"id": o.object_id, "name": o.name, "dynamic": o.dynamic, "thin": o.thin} for o in world.objects],
@@ -136,9 +136,7 @@ def sequence_meta(config: SequenceConfig, world: World) -> dict:
 def generate_sequence(config: SequenceConfig, out: str | Path, bag: str | Path | None = None) -> Path:
     world = build_world(config.scenario, config.seed, **config.params)
     writer = SequenceWriter(out, config.sequence)
-    bag_writer = (
-        BagWriter(bag, ground_transform(**config.mount()), config.num_directions, config.radius) if bag else None
-    )
+    bag_writer = BagWriter(bag, config.mount().model_frame(), config.num_directions, config.radius) if bag else None
     try:
         for k, t, pose, scan, depths, categories in progress(
             frame_stream(config, world), f"{config.scenario} {config.sequence}", total=config.frames

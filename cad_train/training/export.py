@@ -8,14 +8,14 @@ CPU. cad_layer.model picks the fastest backend present at load time (docs/cpu_re
 from __future__ import annotations
 
 import io
-import json
 from pathlib import Path
 
 import torch
 
 from cad_layer import FEATURE_NAMES, STAT_NAMES, __version__
 from cad_layer.ground import INPUT_FRAME
-from cad_layer.model import METADATA_FILE, MODEL_FORMAT, ONNX_FILE, check_metadata, quiet_torchscript
+from cad_layer.model import METADATA_FILE, ONNX_FILE, quiet_torchscript
+from cad_layer.model_meta import MODEL_FORMAT, ModelMeta
 from cad_train.training.config import CADConfig
 from cad_train.training.model import build_model, input_kind
 
@@ -33,7 +33,7 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, CADConfig, dict]
     return net.eval(), cfg, state
 
 
-def metadata(cfg: CADConfig, state: dict) -> dict:
+def metadata(cfg: CADConfig, state: dict) -> ModelMeta:
     meta = {
         "format": MODEL_FORMAT,
         "version": __version__,
@@ -53,8 +53,7 @@ def metadata(cfg: CADConfig, state: dict) -> dict:
         "training_data": state.get("data", {}),
         "config": cfg.model_dump(),
     }
-    check_metadata(meta)
-    return meta
+    return ModelMeta.read(meta)
 
 
 def script(net: torch.nn.Module) -> torch.jit.ScriptModule:
@@ -87,7 +86,7 @@ def to_onnx(net: torch.nn.Module, cfg: CADConfig) -> bytes:
 def export(checkpoint: str | Path, out: str | Path) -> Path:
     net, cfg, state = load_checkpoint(checkpoint)
     scripted = script(net)
-    extra = {METADATA_FILE: json.dumps(metadata(cfg, state), indent=1)}
+    extra = {METADATA_FILE: metadata(cfg, state).to_json()}
     if input_kind(cfg.model) == "pillar_stats":
         extra[ONNX_FILE] = to_onnx(net, cfg)
     out = Path(out)

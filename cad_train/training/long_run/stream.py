@@ -19,7 +19,6 @@ import torch
 
 from cad_layer import GridSpec, pillar_stats
 from cad_layer.decode import depth_to_class
-from cad_layer.ground import ground_transform
 from cad_train.data.kitti import resample_directions
 from cad_train.data.observability import observable_directions
 from cad_train.data.samples import collate, relabel
@@ -52,7 +51,7 @@ class StreamSpec:
         if stream == 0 and self.distinct_worlds is not None:
             index %= self.distinct_worlds
         config = drawn_world(self.run_seed, index, self.frames, stream)
-        model_frame = ground_transform(**config.mount())
+        model_frame = config.mount().model_frame()
         scans, poses, labels = [], [], []
         for _, _, pose, scan, depths, categories in frame_stream(config):
             scans.append(scan.points)
