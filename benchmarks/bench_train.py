@@ -24,7 +24,8 @@ from cad_train.data.samples import CADDataset, Collate
 from cad_train.data.selection import select
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from cad_train.training.config import CADConfig
-from cad_train.training.fit import make_loader, place, training_set
+from cad_train.training.devices import place
+from cad_train.training.loaders import make_loader, training_set
 from cad_train.training.losses import semi_supervised_loss
 from cad_train.training.model import build_model, input_kind, run_model
 

@@ -3,11 +3,14 @@
 import numpy as np
 import pytest
 
+from cad_layer import GridSpec
 from cad_layer.ground import Mount
 from cad_train.common.profiles import UGV
 from cad_train.methods.baselines import HeightBand, PolarGroundFit, baseline_from_dict
 
 N, R = 8, 10.0  # direction 4 looks along +x, direction 6 along +y
+GRID = GridSpec(radius=R, num_directions=N)
+GRID64 = GridSpec(radius=15.0, num_directions=64)
 MOUNT = Mount(UGV.sensor_height).model_frame()  # the LiDAR 0.8 m above the ground, level
 
 
@@ -32,7 +35,7 @@ def test_height_band_keeps_points_between_min_height_and_the_vehicle_height_abov
         (0, 7, z0 + 0.8),  # along +y
         (0, -30, 0),  # beyond R
     )
-    depths = HeightBand(min_height=0.3).predict([frame], [pose()], UGV, R, N, MOUNT)
+    depths = HeightBand(min_height=0.3).predict([frame], [pose()], UGV, GRID, MOUNT)
     expected = np.full(N, R)
     expected[4], expected[6] = 5.0, 7.0
     np.testing.assert_allclose(depths, expected)
@@ -42,8 +45,8 @@ def test_merged_height_band_moves_history_into_the_current_frame():
     current = cloud((5, 0, 0))
     history = cloud((2, 0, 0))  # seen from 1 m further along x: 3 m ahead of the current sensor
     band = HeightBand(min_height=0.3, merged_frames=1)
-    assert band.predict([current, history], [pose(0.0), pose(1.0)], UGV, R, N, MOUNT)[4] == pytest.approx(3.0)
-    assert HeightBand(min_height=0.3).predict([current, history], [pose(0.0), pose(1.0)], UGV, R, N, MOUNT)[4] == 5.0
+    assert band.predict([current, history], [pose(0.0), pose(1.0)], UGV, GRID, MOUNT)[4] == pytest.approx(3.0)
+    assert HeightBand(min_height=0.3).predict([current, history], [pose(0.0), pose(1.0)], UGV, GRID, MOUNT)[4] == 5.0
 
 
 def test_height_band_works_above_the_ground_of_a_tilted_mount():
@@ -51,7 +54,7 @@ def test_height_band_works_above_the_ground_of_a_tilted_mount():
     ground = np.array([[x, y, 0.0, 1.0] for x in np.arange(-9, 9.5, 0.5) for y in (-3, 0, 3)])
     post = np.array([[6.0, 0.0, h, 1.0] for h in (0.5, 1.0)])  # 0.5-1.0 m above the road, 6 m ahead
     in_sensor = (np.linalg.inv(mount) @ np.vstack([ground, post]).T).T[:, :3]
-    depths = HeightBand(min_height=0.3).predict([cloud(*in_sensor)], [pose()], UGV, R, N, mount)
+    depths = HeightBand(min_height=0.3).predict([cloud(*in_sensor)], [pose()], UGV, GRID, mount)
     expected = np.full(N, R)
     expected[4] = 6.0  # the pitched ground 9 m ahead would sit 0.8 m "high" without the levelling
     np.testing.assert_allclose(depths, expected, atol=1e-6)
@@ -59,7 +62,7 @@ def test_height_band_works_above_the_ground_of_a_tilted_mount():
 
 def test_height_band_ignores_nan_points():
     frame = cloud((np.nan, 0, 0), (5, 0, 0))
-    assert HeightBand().predict([frame], [pose()], UGV, R, N, MOUNT)[4] == pytest.approx(5.0)
+    assert HeightBand().predict([frame], [pose()], UGV, GRID, MOUNT)[4] == pytest.approx(5.0)
 
 
 def ray(angle, r0, r1, height_of_range, step=0.05):
@@ -73,7 +76,7 @@ def test_ground_fit_finds_a_drop_an_obstacle_and_leaves_a_gentle_slope_free():
     slope = ray(-np.pi / 2, 0.5, 9.5, lambda r: 0.01 * r)  # 1% rise: drivable
     frame = cloud(*np.vstack([drop, wall, slope]))
     fit = PolarGroundFit(obstacle_height=0.1, drop_height=0.15, max_slope=0.02)
-    depths = fit.predict([frame], [pose()], UGV, R, N, MOUNT)
+    depths = fit.predict([frame], [pose()], UGV, GRID, MOUNT)
     assert abs(depths[4] - 6.0) <= fit.bin_size + 0.05
     assert depths[6] == pytest.approx(4.0, abs=0.01)
     assert depths[2] == R  # the slope along -y
@@ -83,7 +86,7 @@ def test_ground_fit_finds_a_drop_an_obstacle_and_leaves_a_gentle_slope_free():
 def test_ground_fit_lets_overhangs_above_the_vehicle_pass():
     ground = ray(0.0, 0.5, 9.5, lambda r: 0 * r)
     canopy = ray(0.0, 3.0, 5.0, lambda r: 0 * r + 1.5)  # above the 1.0 m vehicle
-    depths = PolarGroundFit().predict([cloud(*np.vstack([ground, canopy]))], [pose()], UGV, R, N, MOUNT)
+    depths = PolarGroundFit().predict([cloud(*np.vstack([ground, canopy]))], [pose()], UGV, GRID, MOUNT)
     assert depths[4] == R
 
 
@@ -131,7 +134,9 @@ def _lidar_scene(ground_z, walls, sensor_height=0.8, beams=32, steps=720):
 
 def test_patchwork_finds_a_wall_on_flat_ground_and_nothing_where_the_way_is_clear():
     scan = _lidar_scene(lambda x, y: np.zeros_like(x), [(6.0, 28, 36, 1.5)])
-    depths = baseline_from_dict({"kind": "patchwork++"}).predict([scan], [pose()], UGV, 15.0, 64, MOUNT)
+    depths = baseline_from_dict({"kind": "patchwork++"}).predict(
+        [scan], [pose()], UGV, GridSpec(radius=15.0, num_directions=64), MOUNT
+    )
     np.testing.assert_allclose(depths[29:36], 6.0, atol=0.15)
     clear = np.r_[0:24, 41:64]
     assert (depths[clear] == 15.0).all()
@@ -140,8 +145,10 @@ def test_patchwork_finds_a_wall_on_flat_ground_and_nothing_where_the_way_is_clea
 def test_patchwork_follows_a_slope_a_height_band_calls_an_obstacle():
     rising = lambda x, y: np.clip(0.12 * (x - 3.0), 0.0, None)  # noqa: E731 (a 12% ramp from 3 m ahead)
     scan = _lidar_scene(rising, [])
-    patchwork = baseline_from_dict({"kind": "patchwork++"}).predict([scan], [pose()], UGV, 15.0, 64, MOUNT)
-    band = HeightBand(min_height=0.3).predict([scan], [pose()], UGV, 15.0, 64, MOUNT)
+    patchwork = baseline_from_dict({"kind": "patchwork++"}).predict(
+        [scan], [pose()], UGV, GridSpec(radius=15.0, num_directions=64), MOUNT
+    )
+    band = HeightBand(min_height=0.3).predict([scan], [pose()], UGV, GRID64, MOUNT)
     ahead = np.arange(28, 36)  # centred on +x
     assert (band[ahead] < 10.0).all()  # the ramp rises above 0.3 m from 5.5 m on
     assert (patchwork[ahead] == 15.0).mean() >= 0.75

@@ -8,6 +8,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from cad_layer import GridSpec
 from cad_layer.ground import Mount
 from cad_layer.model import CADModel
 from cad_train.cli.eval import app
@@ -57,7 +58,9 @@ def test_dataset_prints_the_table_and_writes_json_predictions_and_plots(bench, t
     # the saved prediction is the baseline's answer for that frame, at the labels' 64 directions
     seq = Sequence(bench / "sequences" / "test_street")
     band = HeightBand(**DEFAULT_BASELINES["height-band"])
-    expected = band.predict([seq.scan(2)], [seq.poses[2]], sequence_vehicle(seq), 8.0, 64, seq.model_frame)
+    expected = band.predict(
+        [seq.scan(2)], [seq.poses[2]], sequence_vehicle(seq), GridSpec(radius=8.0, num_directions=64), seq.model_frame
+    )
     np.testing.assert_allclose(read_depths(tmp_path / "pred" / "height-band" / "test_street" / "000002.data"), expected)
 
 

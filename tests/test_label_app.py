@@ -15,7 +15,7 @@ import pytest
 from rosbags.rosbag1 import Reader, Writer
 from typer.testing import CliRunner
 
-from cad_train.cli.label import Prefill, app, open_session
+from cad_train.cli.label import Prefill, SessionOptions, app, open_session
 from cad_train.data.labels import FREE, NEGATIVE, OTHER, THIN, read_categories, read_depths, write_depths
 from cad_train.label.frames import NO_REVISION, Conflict, carry_border, ground_plane, heights_over_the_way
 from cad_train.label.server import LabelServer
@@ -40,7 +40,7 @@ def sequence(tmp_path_factory):
 def session(sequence):
     for f in (sequence / "cad").glob("*.data"):
         f.unlink()
-    return open_session(sequence, Prefill.none, directions=N, radius=R)
+    return open_session(sequence, SessionOptions(Prefill.none, directions=N, radius=R))
 
 
 def _pose(x=0.0, y=0.0, yaw=0.0):
@@ -259,11 +259,11 @@ def test_a_bag_is_converted_once_and_a_bag_without_tf_or_clouds_is_refused(seque
     bag = sequence.parents[2] / "run.bag"
     copy = tmp_path / "run.bag"
     copy.write_bytes(bag.read_bytes())
-    labelled = open_session(copy, Prefill.none, directions=N)
+    labelled = open_session(copy, SessionOptions(Prefill.none, directions=N))
     assert len(labelled) == 4 and labelled.sequence.path == tmp_path / "run.cad-label"
     _copy_bag(bag, tmp_path / "no_tf.bag", lambda c: c.topic not in ("/tf", "/tf_static"))
     with pytest.raises(ValueError, match="no cloud could be placed"):
-        open_session(tmp_path / "no_tf.bag", Prefill.none)
+        open_session(tmp_path / "no_tf.bag", SessionOptions(Prefill.none))
     _copy_bag(bag, tmp_path / "no_clouds.bag", lambda c: c.msgtype != "sensor_msgs/msg/PointCloud2")
     with pytest.raises(ValueError, match="no PointCloud2 topic"):
-        open_session(tmp_path / "no_clouds.bag", Prefill.none)
+        open_session(tmp_path / "no_clouds.bag", SessionOptions(Prefill.none))

@@ -16,7 +16,7 @@ from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
-from cad_train.cli.label import Prefill, open_session
+from cad_train.cli.label import Prefill, SessionOptions, open_session
 from cad_train.data.labels import DYNAMIC, OTHER, THIN, read_categories, read_depths
 from cad_train.label.server import LabelServer
 from tests.tiny import tiny_dataset
@@ -32,7 +32,7 @@ def app(tmp_path_factory):
     folder = tiny_dataset(tmp_path_factory.mktemp("browser") / "data", frames=4)
     for f in list((folder / "cad").glob("*.data")) + list((folder / "cad").glob("*.category")):
         f.unlink()
-    session = open_session(folder, Prefill.ground_fit, directions=N, radius=R)
+    session = open_session(folder, SessionOptions(Prefill.ground_fit, directions=N, radius=R))
     server = LabelServer(session, port=0)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     options = webdriver.ChromeOptions()

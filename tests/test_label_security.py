@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cad_train.cli.label import Prefill, open_session
+from cad_train.cli.label import Prefill, SessionOptions, open_session
 from cad_train.data.labels import OTHER, UMASK
 from cad_train.label import server as server_module
 from cad_train.label.frames import NO_REVISION, Conflict
@@ -35,7 +35,7 @@ def sequence(tmp_path_factory):
 def session(sequence):
     for f in list((sequence / "cad").glob("*.data")) + list((sequence / "cad").glob("*.category")):
         f.unlink()
-    return open_session(sequence, Prefill.none, directions=N, radius=R)
+    return open_session(sequence, SessionOptions(Prefill.none, directions=N, radius=R))
 
 
 def serving(session, **kwargs) -> LabelServer:
@@ -293,7 +293,7 @@ requests = st.fixed_dictionaries(
 @pytest.fixture(scope="module")
 def fuzz_target(tmp_path_factory):
     folder = tiny_dataset(tmp_path_factory.mktemp("fuzz") / "data", frames=3)
-    session = open_session(folder, Prefill.none, directions=N, radius=R)
+    session = open_session(folder, SessionOptions(Prefill.none, directions=N, radius=R))
     server_module._Handler.timeout, saved = 0.3, server_module._Handler.timeout
     srv = serving(session)
     before = {p for p in folder.rglob("*")}

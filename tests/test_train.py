@@ -162,7 +162,7 @@ def test_the_adaptation_preset_fine_tunes_the_shipped_network():
 
 
 def test_a_labelled_share_per_batch_and_a_fixed_epoch_length(data):
-    from cad_train.training.fit import epoch_sampler
+    from cad_train.training.loaders import epoch_sampler
 
     refs, _ = select([data], [], labeled_fraction=0.2, seed=0, rest_unlabeled=True)
     labeled = np.array([r.labeled for r in refs])
@@ -174,7 +174,7 @@ def test_a_labelled_share_per_batch_and_a_fixed_epoch_length(data):
 
 
 def test_the_mean_teacher_follows_the_model_slowly_and_trains_unlabelled_frames(data, tmp_path):
-    from cad_train.training.fit import Run
+    from cad_train.training.loop import Run
 
     cfg = tiny_config(loss={"unlabeled_mode": "teacher", "teacher_decay": 0.9})
     student, teacher = torch.nn.BatchNorm1d(2), torch.nn.BatchNorm1d(2)
@@ -363,7 +363,7 @@ def test_fit_can_start_from_another_checkpoints_weights(tmp_path):
 
 
 def test_an_exported_model_gives_the_same_initial_weights_as_its_checkpoint(tmp_path):
-    from cad_train.training.fit import initial_weights
+    from cad_train.training.checkpoint import initial_weights
     from cad_train.training.model import CADNet
 
     data = tiny_dataset(tmp_path / "data", frames=4)
@@ -447,7 +447,7 @@ def test_training_killed_mid_epoch_resumes_from_an_intact_checkpoint(data, tmp_p
 def test_a_full_disk_at_a_checkpoint_keeps_the_last_one_and_says_so(trained, tmp_path, monkeypatch):
     import errno
 
-    from cad_train.training.fit import write_checkpoint
+    from cad_train.training.checkpoint import write_checkpoint
 
     path = tmp_path / "last.pt"
     write_checkpoint({"epoch": 1}, path)

@@ -18,8 +18,8 @@ from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
 from cad_train.methods.registry import CADMethod
 from cad_train.reports.scorecard import CONFIGS, test_split
+from cad_train.training.devices import resolve_device
 from cad_train.training.export import export
-from cad_train.training.fit import resolve_device
 from cad_train.training.long_run.run import LongRun, open_run, train
 
 SECTION = "world-curve"

@@ -145,11 +145,13 @@ def tune(
     radius: Annotated[float, typer.Option(help="R (m).")] = 15.0,
 ) -> None:
     """Choose each baseline's parameters on the training split."""
+    from cad_layer import GridSpec
     from cad_train.evaluation.session import dataset_selection
     from cad_train.evaluation.tune import tune as run_tune
 
     with reported_errors():
-        best, tried = run_tune(dataset_selection(data, "train", None, stride), directions, radius)
+        grid = GridSpec(radius=radius, num_directions=directions)
+        best, tried = run_tune(dataset_selection(data, "train", None, stride), grid)
     out.write_text(json.dumps(best, indent=1) + "\n")
     out.with_suffix(".candidates.json").write_text(json.dumps(tried, indent=1) + "\n")
     typer.echo(json.dumps(best, indent=1))

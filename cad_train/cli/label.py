@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import webbrowser
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -27,6 +28,23 @@ class Prefill(StrEnum):
     model = "model"
     ground_fit = "ground-fit"
     none = "none"
+
+
+@dataclass(frozen=True)
+class SessionOptions:
+    """The command line's choices for one labelling session (see `main` for each)."""
+
+    prefill: Prefill = Prefill.model
+    model: Path | None = None
+    sequence: str | None = None  # which sequence of a dataset root
+    directions: int | None = None
+    radius: float | None = None
+    history: int = 2
+    sensor_height: float | None = None
+    points_topic: str | None = None  # a bag's PointCloud2 topic
+    odom_frame: str = "odom"  # a bag's fixed frame
+    vehicle: str | None = None
+    ego_box: tuple[float, float, float, float] | None = None
 
 
 @app.command()
@@ -64,8 +82,7 @@ def main(
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     with reported_errors():
         box = parse_ego_box(ego_box)
-        session = open_session(
-            data,
+        options = SessionOptions(
             prefill=prefill,
             model=model,
             sequence=sequence,
@@ -78,6 +95,7 @@ def main(
             vehicle=vehicle,
             ego_box=box,
         )
+        session = open_session(data, options)
         from cad_train.label.server import LabelServer
 
         server = LabelServer(session, host, port, tuple(allow_origin))
@@ -104,21 +122,9 @@ def main(
         server.server_close()
 
 
-def open_session(
-    data: Path,
-    prefill: Prefill = Prefill.model,
-    model: Path | None = None,
-    sequence: str | None = None,
-    directions: int | None = None,
-    radius: float | None = None,
-    history: int = 2,
-    sensor_height: float | None = None,
-    points_topic: str | None = None,
-    odom_frame: str = "odom",
-    vehicle: str | None = None,
-    ego_box: tuple[float, float, float, float] | None = None,
-):
+def open_session(data: Path, options: SessionOptions = SessionOptions()):
     """The LabelSession for the command line's arguments (raises with a message that says what to fix)."""
+    from cad_layer import GridSpec
     from cad_layer.ground import crop_ego_body
     from cad_train.common.profiles import vehicle_profile
     from cad_train.data.kitti import find_sequences
@@ -129,35 +135,37 @@ def open_session(
     if data.is_file():
         if data.suffix != ".bag":
             raise ValueError(f"{data}: give a sequence folder, a dataset root or a ROS 1 bag (.bag)")
-        data = _converted_bag(data, points_topic, odom_frame)
-    found = find_sequences(data, sensor_height)
-    if sequence is not None:
-        found = [s for s in found if s.name == sequence]
+        data = _converted_bag(data, options.points_topic, options.odom_frame)
+    found = find_sequences(data, options.sensor_height)
+    if options.sequence is not None:
+        found = [s for s in found if s.name == options.sequence]
         if not found:
-            raise ValueError(f"{data}: no sequence {sequence!r}")
+            raise ValueError(f"{data}: no sequence {options.sequence!r}")
     if len(found) > 1:
         names = ", ".join(s.name for s in found[:8])
         raise ValueError(f"{data}: {len(found)} sequences ({names}...); pick one with --sequence")
     seq = found[0]
     method, name, grid = None, "free", None
+    prefill = options.prefill
     if prefill is Prefill.model:
         from cad_layer.model import SHIPPED_MODEL
         from cad_train.methods.registry import CADMethod
 
-        path = model or SHIPPED_MODEL
+        path = options.model or SHIPPED_MODEL
         cad = CADMethod(Path(path))
         method, name, grid = cad.predict, f"model {Path(path).name}", (cad.num_directions, cad.radius)
-    directions = directions or _label_directions(seq) or DEFAULT_DIRECTIONS  # a model's grid may be coarser
-    radius = radius or (grid[1] if grid else seq.meta.get("grid", {}).get("radius", DEFAULT_RADIUS))
+    directions = options.directions or _label_directions(seq) or DEFAULT_DIRECTIONS  # a model's grid may be coarser
+    radius = options.radius or (grid[1] if grid else seq.meta.get("grid", {}).get("radius", DEFAULT_RADIUS))
     if prefill is Prefill.ground_fit:
         from cad_train.methods.registry import make_method
 
-        fit = make_method("ground-fit", directions, radius)
+        fit = make_method("ground-fit", GridSpec(radius=radius, num_directions=directions))
         method, name = fit.predict, "ground-fit"
-    profile = None if vehicle is None else vehicle_profile(vehicle)
-    if ego_box is not None:
-        crop_ego_body(np.zeros((0, 4)), ego_box)  # refuses a bad box now, not at the first frame
-    return LabelSession(seq, directions, radius, method, name, history, profile, ego_box)
+    profile = None if options.vehicle is None else vehicle_profile(options.vehicle)
+    if options.ego_box is not None:
+        crop_ego_body(np.zeros((0, 4)), options.ego_box)  # refuses a bad box now, not at the first frame
+    grid = GridSpec(radius=radius, num_directions=directions)
+    return LabelSession(seq, grid, method, name, options.history, profile, options.ego_box)
 
 
 def _label_directions(seq) -> int | None:

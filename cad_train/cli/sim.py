@@ -71,6 +71,7 @@ def preview(
     frame: Annotated[list[int], typer.Option(help="Frame index, repeatable.")] = [0],  # noqa: B006
 ) -> None:
     """Top view of frames: points, the ground-truth CAD border and its categories."""
+    from cad_layer import GridSpec
     from cad_train.sim.preview import preview as draw
 
     folder = dataset if (dataset / "cad" / "meta.json").exists() else dataset / "sequences" / sequence
@@ -83,8 +84,7 @@ def preview(
             folder,
             list(frame),
             out,
-            meta["grid"]["radius"],
-            meta["grid"]["num_directions"],
+            GridSpec(radius=meta["grid"]["radius"], num_directions=meta["grid"]["num_directions"]),
             f"{meta['config']['scenario']} / {meta['sensor']['name']}",
         )
     typer.echo(f"wrote {out}")

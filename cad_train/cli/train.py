@@ -143,7 +143,7 @@ def run(
 
 
 def torch_device(name: str):
-    from cad_train.training.fit import resolve_device
+    from cad_train.training.devices import resolve_device
 
     return resolve_device(name)
 
@@ -190,8 +190,8 @@ def evaluate(
     from cad_train.data.samples import CADDataset
     from cad_train.data.selection import benchmark_refs
     from cad_train.training.export import load_checkpoint
-    from cad_train.training.fit import evaluate as run_evaluate
-    from cad_train.training.fit import make_loader
+    from cad_train.training.loaders import make_loader
+    from cad_train.training.loop import evaluate as run_evaluate
 
     with reported_errors():
         net, cfg, _ = load_checkpoint(checkpoint)

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from cad_train.common.strict import Strict
 
 
-class VehicleProfile(BaseModel):
+class VehicleProfile(Strict):
     """A ground vehicle for the CAD semantics (design.md).
 
     Anything between ``step_height`` above the local ground and ``vehicle_height`` blocks; a step
     up or down larger than ``step_height`` blocks; overhangs above ``vehicle_height`` do not.
     ``sensor_height`` is the LiDAR's height above the ground under the robot.
     """
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     name: str
     vehicle_height: float = Field(gt=0.0, description="m; obstacles above this height are passable")

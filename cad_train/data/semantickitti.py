@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from cad_layer import GridSpec
+from cad_layer.outputs import polar
 from cad_train.common.profiles import VehicleProfile
 from cad_train.data.labels import DYNAMIC, FREE, OTHER, THIN, write_categories, write_depths
 
@@ -46,8 +47,7 @@ def frame_labels(
     obstacle = ~drivable & ~np.isin(classes, BORDER)
     in_band = (height > vehicle.step_height) & (height < vehicle.vehicle_height)
     blocking = (obstacle & in_band) | np.isin(classes, BORDER)
-    j = np.floor((np.arctan2(points[:, 1], points[:, 0]) + np.pi) / grid.direction_step).astype(np.int64)
-    j %= grid.num_directions
+    j, _ = polar(points, grid.num_directions)
     depths = np.full(grid.num_directions, grid.radius)
     np.minimum.at(depths, j[blocking], r[blocking])
     categories = np.full(grid.num_directions, FREE, np.uint8)
@@ -137,8 +137,7 @@ def first_objects(
     height = points[:, 2] - _local_ground(points, drivable, -vehicle.sensor_height)
     physical = (np.isin(classes, PHYSICAL) | (classes >= 252)) & (height > vehicle.step_height)
     physical &= height < vehicle.vehicle_height
-    j = np.floor((np.arctan2(points[:, 1], points[:, 0]) + np.pi) / grid.direction_step).astype(np.int64)
-    j %= grid.num_directions
+    j, _ = polar(points, grid.num_directions)
     first = np.full(grid.num_directions, grid.radius)
     np.minimum.at(first, j[physical], r[physical])
     before = (r < first[j]) & (height < vehicle.vehicle_height)  # the way, without what hangs over it

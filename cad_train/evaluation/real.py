@@ -25,6 +25,8 @@ from cad_train.data.labels import read_depths
 from cad_train.data.semantickitti import frame_labels
 
 BLOCKED_WITHIN = 2.0  # m
+# The baselines' grid on real scans when no model gives one (the shipped model's 192 directions).
+REAL_GRID = GridSpec(radius=15.0, num_directions=192)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cad_layer.grid import GridSpec
 from cad_layer.outputs import polar
 from cad_train.common.profiles import UGV, VehicleProfile
 from cad_train.common.progress import progress
@@ -84,9 +85,7 @@ class FrameCache:
         return np.fromfile(path, dtype="<u4") if path.exists() else None
 
 
-def history_dynamic_points(
-    cache: FrameCache, history: list[int], dynamic: np.ndarray, num_directions: int, radius: float
-):
+def history_dynamic_points(cache: FrameCache, history: list[int], dynamic: np.ndarray, grid: GridSpec):
     """(direction index, range) in the current frame of the history frames' dynamic-object points."""
     current, frames, poses = history[0], [], []
     for index in sorted(set(history[1:]) - {current}):
@@ -101,8 +100,8 @@ def history_dynamic_points(
     if not frames:
         return np.zeros(0, np.int64), np.zeros(0)
     moved = to_current_frame([np.zeros((0, 4)), *frames], [cache.sequence.poses[current], *poses])[1:]
-    index, ranges = polar(np.concatenate(moved), num_directions)
-    near = ranges < radius
+    index, ranges = polar(np.concatenate(moved), grid.num_directions)
+    near = ranges < grid.radius
     return index[near], ranges[near]
 
 
@@ -146,7 +145,7 @@ def evaluate(
         dynamic = dynamic_ids(seq)
         if dynamic.size:
             window = [max(i - k, 0) for k in range(IHD_HISTORY + 1)]
-            hist = history_dynamic_points(cache, window, dynamic, method.num_directions, method.radius)
+            hist = history_dynamic_points(cache, window, dynamic, method.grid)
             if hist is not None:
                 scores.add_ihd(*ihd_hits(depths, truth, *hist))
         if keep_records:

@@ -9,10 +9,12 @@ from pathlib import Path
 import typer
 import yaml
 
+from cad_layer import GridSpec
 from cad_train.common.profiles import UGV, VehicleProfile
 from cad_train.data.bags import bag_to_sequence
 from cad_train.data.kitti import Sequence, find_sequences
 from cad_train.evaluation import plots as plotting
+from cad_train.evaluation.real import REAL_GRID
 from cad_train.evaluation.runner import EvalResult, evaluate
 from cad_train.evaluation.tables import breakdown_table, comparison_table
 from cad_train.methods.registry import load_baseline_params, methods_on_one_grid
@@ -94,13 +96,14 @@ def bag_selection(
     return [(seq, list(range(len(seq))))]
 
 
-def _default_grid(selection: Selection) -> tuple[int, float]:
+def _default_grid(selection: Selection) -> GridSpec:
     """The labels' directions and R, for baselines scored without a model."""
     for seq, frames in selection:
         for i in frames:
             if seq.has_label(i):
-                return len(seq.depths(i)), float(seq.meta.get("grid", {}).get("radius", 15.0))
-    return 384, 15.0
+                radius = float(seq.meta.get("grid", {}).get("radius", 15.0))
+                return GridSpec(radius=radius, num_directions=len(seq.depths(i)))
+    return GridSpec(radius=15.0, num_directions=384)
 
 
 def score_methods(
@@ -177,7 +180,7 @@ def run_real(
     for path in files:
         if path.suffix != ".bin":
             raise ValueError(f"{path}: not a .bin scan (float32 x y z intensity) nor a folder of them")
-    methods = methods_on_one_grid(specs, load_baseline_params(baseline_params), (192, 15.0))
+    methods = methods_on_one_grid(specs, load_baseline_params(baseline_params), REAL_GRID)
     table = []
     for path in files:
         scan = crop_scan(read_scan(path, max(m.num_frames for m in methods) - 1, sensor_height), ego_box)

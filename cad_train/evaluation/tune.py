@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 import logging
 
+from cad_layer.grid import GridSpec
 from cad_train.evaluation.runner import evaluate
 from cad_train.methods.baselines import HeightBand, PatchworkPlusPlus, PolarGroundFit
 from cad_train.methods.registry import BaselineMethod
@@ -27,13 +28,13 @@ GRIDS = {
 }
 
 
-def tune(selection, num_directions: int, radius: float) -> tuple[dict[str, dict], dict[str, list]]:
+def tune(selection, grid: GridSpec) -> tuple[dict[str, dict], dict[str, list]]:
     """(best parameters per baseline, every candidate's training-split accuracy)."""
     best, tried = {}, {}
     for name, candidates in GRIDS.items():
         rows = []
         for params in candidates:
-            method = BaselineMethod(name, params, num_directions, radius)
+            method = BaselineMethod(name, params, grid)
             accuracy = evaluate(method, selection).scores["total_accuracy"]
             rows.append({"params": params.model_dump(), "train_accuracy": accuracy})
         winner = max(rows, key=lambda r: r["train_accuracy"])

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cad_layer import GridSpec
 from cad_layer.ground import crop_ego_body
 from cad_layer.outputs import polar, ray_angles
 from cad_train.common.profiles import UGV, VehicleProfile
@@ -74,20 +75,17 @@ class LabelSession:
     def __init__(
         self,
         sequence: Sequence,
-        num_directions: int,
-        radius: float,
+        grid: GridSpec,
         prefill=None,
         prefill_name: str = "free",
         history: int = 2,
         vehicle: VehicleProfile | None = None,
         ego_box: tuple[float, float, float, float] | None = None,
     ):
-        if num_directions < 8:
-            raise ValueError(f"num_directions must be at least 8, got {num_directions}")
-        if radius <= 0:
-            raise ValueError(f"radius must be positive, got {radius}")
+        if grid.num_directions < 8:
+            raise ValueError(f"num_directions must be at least 8, got {grid.num_directions}")
         self.sequence = sequence
-        self.num_directions, self.radius = int(num_directions), float(radius)
+        self.num_directions, self.radius = grid.num_directions, float(grid.radius)
         self.prefill, self.prefill_name = prefill, prefill_name if prefill is not None else "free"
         self.history = history
         self.ego_box = ego_box  # the vehicle's own returns, cropped from every scan (cad_layer.ground)

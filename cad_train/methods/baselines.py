@@ -21,16 +21,16 @@ import os
 import sys
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from cad_layer.grid import GridSpec
 from cad_layer.outputs import polar
 from cad_train.common.profiles import VehicleProfile
+from cad_train.common.strict import Strict
 from cad_train.data.frames import to_current_frame
 
 
-class BaselineParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
+class BaselineParams(Strict):
     merged_frames: int = Field(0, ge=0, description="history clouds merged into the current one")
 
     @property
@@ -44,9 +44,9 @@ class BaselineParams(BaseModel):
         return xyz[np.isfinite(xyz).all(axis=1)]
 
 
-def nearest_per_direction(index: np.ndarray, ranges: np.ndarray, num_directions: int, radius: float) -> np.ndarray:
-    depths = np.full(num_directions, radius)
-    np.minimum.at(depths, index, np.minimum(ranges, radius))
+def nearest_per_direction(index: np.ndarray, ranges: np.ndarray, grid: GridSpec) -> np.ndarray:
+    depths = np.full(grid.num_directions, grid.radius)
+    np.minimum.at(depths, index, np.minimum(ranges, grid.radius))
     return depths
 
 
@@ -56,13 +56,13 @@ class HeightBand(BaselineParams):
     max_height: float | None = Field(None, description="m above the ground; the vehicle height when None")
     range_min: float = Field(0.0, ge=0)
 
-    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int, model_frame):
+    def predict(self, frames, poses, vehicle: VehicleProfile, grid: GridSpec, model_frame):
         xyz = self.merged_points(frames, poses, model_frame)
         height = xyz[:, 2]
         top = vehicle.vehicle_height if self.max_height is None else self.max_height
-        index, ranges = polar(xyz, num_directions)
+        index, ranges = polar(xyz, grid.num_directions)
         keep = (height >= self.min_height) & (height <= top) & (ranges >= self.range_min)
-        return nearest_per_direction(index[keep], ranges[keep], num_directions, radius)
+        return nearest_per_direction(index[keep], ranges[keep], grid)
 
 
 class PolarGroundFit(BaselineParams):
@@ -72,7 +72,8 @@ class PolarGroundFit(BaselineParams):
     max_slope: float = Field(0.15, ge=0, description="ground rise or fall per metre still followed")
     bin_size: float = Field(0.25, gt=0, description="radial bin (m)")
 
-    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int, model_frame):
+    def predict(self, frames, poses, vehicle: VehicleProfile, grid: GridSpec, model_frame):
+        radius, num_directions = grid.radius, grid.num_directions
         xyz = self.merged_points(frames, poses, model_frame)
         direction, ranges = polar(xyz, num_directions)
         keep = ranges < radius
@@ -116,7 +117,8 @@ class PatchworkPlusPlus(BaselineParams):
     obstacle_height: float = Field(0.15, gt=0, description="m above the local Patchwork++ ground that blocks")
     min_range: float = Field(0.3, ge=0, description="Patchwork++'s min_range (m; its default 2.7 suits cars only)")
 
-    def predict(self, frames, poses, vehicle: VehicleProfile, radius: float, num_directions: int, model_frame):
+    def predict(self, frames, poses, vehicle: VehicleProfile, grid: GridSpec, model_frame):
+        radius, num_directions = grid.radius, grid.num_directions
         xyz = self.merged_points(frames, poses, model_frame)
         height = float(np.asarray(model_frame)[2, 3])  # the sensor above the ground frame's origin
         level = np.c_[xyz[:, :2], xyz[:, 2] - height, np.zeros(len(xyz))]  # Patchwork++: a level sensor at 0
@@ -136,7 +138,7 @@ class PatchworkPlusPlus(BaselineParams):
         local = np.where(last >= 0, np.take_along_axis(np.nan_to_num(local), np.maximum(last, 0), axis=1), 0.0)
         above = xyz[:, 2] - local.reshape(-1)[cell]
         keep = ~ground & (above > self.obstacle_height) & (above < vehicle.vehicle_height)
-        return nearest_per_direction(index[keep], ranges[keep], num_directions, radius)
+        return nearest_per_direction(index[keep], ranges[keep], grid)
 
 
 @functools.lru_cache(maxsize=8)

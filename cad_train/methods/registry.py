@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from cad_layer.grid import GridSpec
 from cad_layer.ground import Mount
 from cad_layer.model import CADModel
 from cad_train.common.profiles import VehicleProfile
@@ -27,8 +28,8 @@ class CADMethod:
         self.model = CADModel.load(path, device)
         self.name = path.stem
         self.num_frames = self.model.num_frames
-        self.num_directions = self.model.grid.num_directions
-        self.radius = self.model.grid.radius
+        self.grid = self.model.grid
+        self.num_directions, self.radius = self.grid.num_directions, self.grid.radius
         self.description = f"CADNet {self.model.meta.fusion}/{self.model.meta.head}, f={self.num_frames - 1}"
 
     def predict(self, frames, poses, vehicle: VehicleProfile, mount: Mount):
@@ -36,16 +37,16 @@ class CADMethod:
 
 
 class BaselineMethod:
-    def __init__(self, name: str, params: BaselineParams, num_directions: int, radius: float):
-        self.name, self.params = name, params
+    def __init__(self, name: str, params: BaselineParams, grid: GridSpec):
+        self.name, self.params, self.grid = name, params, grid
         self.num_frames = params.num_frames
-        self.num_directions, self.radius = num_directions, radius
+        self.num_directions, self.radius = grid.num_directions, grid.radius
         self.description = f"{params.kind} {params.model_dump(exclude={'kind'})}"
 
     def predict(self, frames, poses, vehicle: VehicleProfile, mount: Mount):
         """(depths, None): the mount's sensor -> ground frame gives the heights above the ground."""
         model_frame = mount.model_frame()
-        return self.params.predict(frames, poses, vehicle, self.radius, self.num_directions, model_frame), None
+        return self.params.predict(frames, poses, vehicle, self.grid, model_frame), None
 
 
 def load_baseline_params(path: Path | None) -> dict[str, dict]:
@@ -61,12 +62,15 @@ def load_baseline_params(path: Path | None) -> dict[str, dict]:
 
 
 def make_method(
-    spec: str, num_directions: int, radius: float, baseline_params: dict[str, dict] | None = None, device: str = "cpu"
+    spec: str, grid: GridSpec | None = None, baseline_params: dict[str, dict] | None = None, device: str = "cpu"
 ):
-    """`height-band`, `height-band-merged`, `ground-fit`, or the path of an exported model (.pt)."""
+    """`height-band`, `height-band-merged`, `ground-fit`, `patchwork++` (on `grid`), or the path of an
+    exported model (.pt, on its own grid)."""
     params = baseline_params or DEFAULT_BASELINES
     if spec in params:
-        return BaselineMethod(spec, baseline_from_dict(params[spec]), num_directions, radius)
+        if grid is None:
+            raise ValueError(f"the baseline {spec!r} needs a grid (directions and R) to answer on")
+        return BaselineMethod(spec, baseline_from_dict(params[spec]), grid)
     path = Path(spec)
     if path.suffix == ".pt" or path.exists():
         return CADMethod(path, device)
@@ -76,18 +80,18 @@ def make_method(
 def methods_on_one_grid(
     specs: list[str],
     params: dict[str, dict],
-    fallback_grid: tuple[int, float],
+    fallback_grid: GridSpec,
     baseline_directions: int | None = None,
     device: str = "cpu",
 ) -> list:
     """Methods for specs, in their order: the models first, then the baselines at the first model's
-    directions and R (so CAD and the baselines answer the same question), or at `fallback_grid`
-    (directions, R) without a model; `baseline_directions` overrides the baselines' directions."""
-    models = {s: make_method(s, 0, 0.0, params, device) for s in specs if s not in params}
+    directions and R (so CAD and the baselines answer the same question), or on `fallback_grid`
+    without a model; `baseline_directions` overrides the baselines' directions."""
+    models = {s: make_method(s, None, params, device) for s in specs if s not in params}
     first = next(iter(models.values()), None)
-    directions, radius = (first.num_directions, first.radius) if first else fallback_grid
-    directions = baseline_directions or directions
-    return [models[s] if s in models else make_method(s, directions, radius, params) for s in specs]
+    grid = first.grid if first else fallback_grid
+    grid = GridSpec(radius=grid.radius, num_directions=baseline_directions or grid.num_directions)
+    return [models[s] if s in models else make_method(s, grid, params) for s in specs]
 
 
 __all__ = [

@@ -9,13 +9,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 from scipy import ndimage
 
+from cad_train.common.strict import Strict
 
-class MotionParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
+class MotionParams(Strict):
     max_extent: float = Field(1.2, gt=0, description="m; a blob larger than this is a wall or a car, never tracked")
     max_speed: float = Field(2.0, gt=0, description="m/s; a match implying more is a different blob")
     gate: float = Field(0.4, ge=0, description="m a blob may move beyond max_speed * dt and still match")

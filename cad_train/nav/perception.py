@@ -28,7 +28,7 @@ LABELS = {
     "patchwork++": "Patchwork++ ground segmentation into an ObstacleLayer",
     "truth": "exact CAD from the world's geometry into an ObstacleLayer (the planner's ceiling)",
 }
-BASELINE_DIRECTIONS, BASELINE_RADIUS = 384, 15.0  # the paper's grid, as the CAD outputs
+BASELINE_GRID = GridSpec()  # the paper's grid (384 directions to 15 m), as the CAD outputs
 
 
 class DepthPerception:
@@ -71,9 +71,10 @@ class TruthPerception:
     name = "truth"
     num_frames = 1
 
-    def __init__(self, radius: float = BASELINE_RADIUS, num_directions: int = BASELINE_DIRECTIONS):
-        self.radius = radius
-        self.angles = GridSpec(radius=radius, num_directions=num_directions).direction_angles()
+    def __init__(self, grid: GridSpec | None = None):
+        grid = grid or BASELINE_GRID
+        self.radius = grid.radius
+        self.angles = grid.direction_angles()
         self.sim = None
 
     def bind(self, sim) -> None:
@@ -105,12 +106,12 @@ def make_perception(spec: str, model: Path | None = None):
         if not path.is_file():
             raise FileNotFoundError(f"no CAD model at {path}")
         layer = cad_grid if spec == "cad-grid" else obstacle_layer
-        return DepthPerception(spec, make_method(str(path), 0, 0.0), layer)
+        return DepthPerception(spec, make_method(str(path)), layer)
     if spec == "stvl":
         return VoxelPerception()
     if spec == "truth":
         return TruthPerception()
     if spec in ("height-band", "ground-fit", "patchwork++"):
-        method = make_method(spec, BASELINE_DIRECTIONS, BASELINE_RADIUS, DEFAULT_BASELINES)
+        method = make_method(spec, BASELINE_GRID, DEFAULT_BASELINES)
         return DepthPerception(spec, method, obstacle_layer)
     raise ValueError(f"unknown navigation method {spec!r}; known: {', '.join(METHODS)}")

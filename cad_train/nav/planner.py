@@ -17,20 +17,19 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from cad_train.common.strict import Strict
 from cad_train.nav.contact import MOVING
 from cad_train.nav.costmap import OdomRaster
 from cad_train.nav.motion import MotionTracker, Moving
 from cad_train.nav.robot import RobotSpec, RobotState
 
 
-class PlannerParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
+class PlannerParams(Strict):
     window: float = Field(7.0, gt=1.0, description="m, half side of the planning window")
     lookahead: float = Field(5.0, gt=0.5, description="m along the route to the local goal")
     horizon: float = Field(2.5, gt=0.2, description="s of forward simulation per arc")
@@ -57,6 +56,23 @@ class Plan:
     w: float
     admissible: int  # arcs that kept the footprint clear
     local_goal: np.ndarray
+
+
+@dataclass(frozen=True)
+class Window:
+    """One control period's view: the costmap window around the robot (`rows`, `cols` of `raster`),
+    each cell's clearance from lethal cells (m), and the footprint's circles (`offsets` along the
+    heading) with the clearance they need (`needed`: circle radius plus margin)."""
+
+    raster: OdomRaster
+    rows: slice
+    cols: slice
+    clearance: np.ndarray
+    offsets: np.ndarray
+    needed: float
+
+    def cell_of(self, xy: np.ndarray) -> tuple[int, int]:
+        return _cell_of(xy, self.raster, self.rows, self.cols)
 
 
 class RouteFollower:
@@ -87,24 +103,26 @@ class RouteFollower:
         clearance = ndimage.distance_transform_edt(~lethal) * raster.resolution
         offsets, radius = spec.circles()
         needed = radius + p.margin
+        view = Window(raster, rows, cols, clearance, offsets, needed)
         graph, free = _graph(clearance, raster.resolution, needed, p.inflation)
-        reach = dijkstra(graph, indices=_nearest_free(free, _cell_of(here, raster, rows, cols)))
-        local = self._local_goal(route, raster, rows, cols, clearance, needed, here, reach.reshape(free.shape))
-        field = dijkstra(graph, indices=_nearest_free(free, _cell_of(local, raster, rows, cols))).reshape(free.shape)
+        reach = dijkstra(graph, indices=_nearest_free(free, view.cell_of(here)))
+        local = self._local_goal(route, view, here, reach.reshape(free.shape))
+        field = dijkstra(graph, indices=_nearest_free(free, view.cell_of(local))).reshape(free.shape)
         moving = None
         if p.track_motion:
             self.motion.update(raster, rows, cols, centres, t)
             moving = self.motion.moving()
             moving = moving if len(moving.radii) else None
         near = route[self.progress : self.progress + int(2 * p.window / 0.1)]  # the route in the window
-        v, w, count = self._search(state, raster, rows, cols, clearance, field, offsets, needed, moving, t, near)
+        v, w, count = self._search(state, view, field, moving, t, near)
         return Plan(v, w, count, local)
 
-    def _local_goal(self, route, raster, rows, cols, clearance, needed, here, reach) -> np.ndarray:
+    def _local_goal(self, route, view: Window, here, reach) -> np.ndarray:
         """The route point `lookahead` ahead, or the next one beyond it that has room for the robot
         and a way to it; with none, the reachable cell nearest the last route point in the window
         (the way round a stairwell the route runs over)."""
-        p = self.p
+        p, raster, rows, cols = self.p, view.raster, view.rows, view.cols
+        clearance, needed = view.clearance, view.needed
         ahead = route[self.progress :]
         inside = np.all(np.abs(ahead - here) < p.window - 0.5, axis=1)
         ahead = ahead[: np.argmin(inside)] if not inside.all() else ahead
@@ -124,8 +142,10 @@ class RouteFollower:
             slice(rows.start + best[0], rows.start + best[0] + 1), slice(cols.start + best[1], cols.start + best[1] + 1)
         )[0, 0]
 
-    def _search(self, state, raster, rows, cols, clearance, field, offsets, needed, moving: Moving | None, t, near):
+    def _search(self, state, view: Window, field, moving: Moving | None, t, near):
         p, spec = self.p, self.spec
+        raster, rows, cols, clearance = view.raster, view.rows, view.cols, view.clearance
+        offsets, needed = view.offsets, view.needed
         # Trajectory rollout (base_local_planner without dwa): targets over the whole range, each
         # reached at the acceleration limits. Arcs of constant velocity cannot brake: at speed they
         # all run into a walker's way, and the robot would have no choice but to run beside them.

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from cad_layer import GridSpec
 from cad_layer.ground import Mount
 from cad_train.nav.loop import run
 from cad_train.nav.perception import TruthPerception, make_perception
@@ -23,7 +24,7 @@ from cad_train.sim.generate import world_meta
 from cad_train.sim.randomise import HEIGHTS, ROBOT_SENSORS
 from cad_train.sim.sensors import sensor_model
 
-DIRECTIONS, RADIUS = 384, 15.0  # cad-sim's label resolution
+LABEL_GRID = GridSpec(radius=15.0, num_directions=384)  # cad-sim's label resolution
 
 
 class RecordingPerception:
@@ -33,7 +34,7 @@ class RecordingPerception:
     def __init__(self, inner, writer: SequenceWriter, every: int = 1):
         self.inner, self.writer, self.every = inner, writer, every
         self.name, self.num_frames = inner.name, inner.num_frames
-        self.truth = TruthPerception(RADIUS, DIRECTIONS)
+        self.truth = TruthPerception(LABEL_GRID)
         self.seen = self.recorded = 0
 
     def bind(self, sim) -> None:
@@ -118,5 +119,5 @@ def _meta(built, method: str, every: int, summary: dict, sensor: str = "vlp16") 
     mount = Mount(vehicle.sensor_height, source="the robot's LiDAR")
     source = {"scenario": built.name, "mode": built.mode, "seed": built.seed, "method": method, "every": every,
               "outcome": summary["outcome"]}  # fmt: skip
-    meta = world_meta(built.world, sensor_model(sensor), vehicle, mount, DIRECTIONS, RADIUS)
+    meta = world_meta(built.world, sensor_model(sensor), vehicle, mount, LABEL_GRID)
     return meta | {"source": {"cad-nav": source}}

@@ -10,12 +10,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from cad_train.common.strict import Strict
 
 
-class RobotSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
+class RobotSpec(Strict):
     length: float = Field(0.9, gt=0, description="m, footprint along x")
     width: float = Field(0.7, gt=0, description="m, footprint along y")
     wheel_base: float = Field(0.5, gt=0, description="m between front and rear axles")

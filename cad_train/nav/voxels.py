@@ -11,17 +11,16 @@ STVL.
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from cad_train.common.strict import Strict
 from cad_train.nav.costmap import OdomRaster
 
 _BITS = 21  # per axis in the packed voxel key
 _OFFSET = 1 << (_BITS - 1)
 
 
-class VoxelParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
+class VoxelParams(Strict):
     voxel_size: float = Field(0.1, gt=0)
     min_obstacle_height: float = Field(0.3, description="m above the ground; the tuned height band's")
     max_obstacle_height: float = Field(1.0, description="m; the vehicle height")

@@ -84,14 +84,14 @@ def picture(out: Path, seq, frame: int, published: np.ndarray, band: np.ndarray,
 def run(out: Path, frames: int, seed: int, model_path: Path, rate: float) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     model = CADModel.load(model_path)
-    n, radius = model.grid.num_directions, model.grid.radius
+    radius = model.grid.radius
     bag = out / "street.bag"
     generate_sequence(SequenceConfig(scenario="street", seed=seed, frames=frames, sequence="street"), out / "data", bag)
     recorded = play_through_node(bag, out, model_path, rate)
     seq = bag_selection(bag, out / "from_bag", None, "/cad/ground_truth", None, "odom")[0][0]
     node_row, published = score_node(recorded, seq, radius)
     scored = sorted(published)
-    band = evaluate(make_method("height-band", n, radius), [(seq, scored)], keep_records=True)
+    band = evaluate(make_method("height-band", model.grid), [(seq, scored)], keep_records=True)
     middle = scored[len(scored) // 2]
     picture(out, seq, middle, published[middle], band.records[len(scored) // 2].depths, radius)
     write_report(out, model_path, frames, seed, rate, node_row, band.as_dict())

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.common.doc_sections import markers, replace_section
-from cad_train.evaluation.real import read_scan, score_scan, top_view
+from cad_train.evaluation.real import REAL_GRID, read_scan, score_scan, top_view
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
 from cad_train.evaluation.tables import breakdown_table, comparison_table
@@ -30,7 +30,7 @@ V1_MODEL_BLOCKED = {"ouster_os1_128_street": 0.630, "ouster_os1_32": 0.786, "vel
 
 
 def model_and_baselines(model: Path) -> list:
-    return methods_on_one_grid([str(model), *BASELINES], load_baseline_params(None), (192, 15.0))
+    return methods_on_one_grid([str(model), *BASELINES], load_baseline_params(None), REAL_GRID)
 
 
 def real_rows(model: Path, figures: Path) -> tuple[list[str], list[Path]]:

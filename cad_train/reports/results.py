@@ -17,6 +17,7 @@ from pathlib import Path
 
 import torch
 
+from cad_layer import GridSpec
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.common.doc_sections import keep_sections
 from cad_train.evaluation.runner import evaluate
@@ -44,8 +45,8 @@ class StudyBudget:
 class ScoreCache:
     """Scores of (method file or parameters, frame selection), kept in work/scores."""
 
-    def __init__(self, folder: Path, num_directions: int, radius: float):
-        self.folder, self.num_directions, self.radius = folder, num_directions, radius
+    def __init__(self, folder: Path, grid: GridSpec):
+        self.folder, self.grid = folder, grid
         folder.mkdir(parents=True, exist_ok=True)
 
     def score(self, spec: str, params: dict, selection, name: str, tag: str, keep_records: bool = False):
@@ -55,7 +56,7 @@ class ScoreCache:
         path = self.folder / f"{name}-{tag}-{key}.json"
         if path.exists() and not keep_records:
             return json.loads(path.read_text())
-        method = make_method(spec, self.num_directions, self.radius, params)
+        method = make_method(spec, self.grid, params)
         result = evaluate(method, selection, keep_records=keep_records)
         row = result.as_dict() | {"method": name}
         path.write_text(json.dumps(row, indent=1))
@@ -72,10 +73,10 @@ def write_report(data: Path, out: Path, work: Path, model: Path | None, budget: 
     model = model or SHIPPED
     figures = out.parent / "figures"
     shipped = CADModel.load(model)
-    n, radius = shipped.grid.num_directions, shipped.grid.radius
-    cache = ScoreCache(work / "scores", n, radius)
+    grid = GridSpec(radius=shipped.grid.radius, num_directions=shipped.grid.num_directions)
+    cache = ScoreCache(work / "scores", grid)
 
-    params, tried = tune(dataset_selection(data, "train", None, TUNE_STRIDE), n, radius)
+    params, tried = tune(dataset_selection(data, "train", None, TUNE_STRIDE), grid)
     (work / "baseline_params.json").write_text(json.dumps(params, indent=1) + "\n")
     test = dataset_selection(data, "test", None, 1)
     main, results = [], []

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from rosbags.rosbag1 import Writer
 
+from cad_layer import GridSpec
 from cad_train.data.bags import typestore
 
 POINTS_TOPIC, GROUND_TRUTH_TOPIC = "/points", "/cad/ground_truth"
@@ -37,7 +38,7 @@ def quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
 
 
 class BagWriter:
-    def __init__(self, path: str | Path, mount: np.ndarray, num_directions: int, radius: float):
+    def __init__(self, path: str | Path, mount: np.ndarray, grid: GridSpec):
         """`mount`: base_footprint -> sensor (height and tilt, cad_layer.ground.Mount.model_frame)."""
         self.store = typestore()
         self.t = self.store.types
@@ -52,7 +53,7 @@ class BagWriter:
             "/tf_static", "tf2_msgs/msg/TFMessage", typestore=self.store, latching=1
         )
         self.truth = self.writer.add_connection(GROUND_TRUTH_TOPIC, "sensor_msgs/msg/LaserScan", typestore=self.store)
-        self.num_directions, self.radius = num_directions, radius
+        self.num_directions, self.radius = grid.num_directions, grid.radius
         self.mount = np.asarray(mount, np.float64)
         self.seq = 0
 

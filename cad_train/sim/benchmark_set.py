@@ -9,8 +9,9 @@ import shutil
 from pathlib import Path
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
+from cad_train.common.strict import Strict
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from cad_train.sim.randomise import randomised
 
@@ -23,8 +24,7 @@ class BenchmarkEntry(SequenceConfig):
     labeled: bool = True
 
 
-class BenchmarkSet(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class BenchmarkSet(Strict):
     name: str
     sequences: list[BenchmarkEntry] = Field(min_length=1)
 

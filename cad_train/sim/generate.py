@@ -5,12 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from cad_layer import GridSpec, __version__
 from cad_layer.ground import Mount
 from cad_train.common.profiles import VehicleProfile, vehicle_profile
 from cad_train.common.progress import progress
+from cad_train.common.strict import Strict
 from cad_train.data.labels import CATEGORY_NAMES
 from cad_train.sim.bag import BagWriter
 from cad_train.sim.dataset import SequenceWriter
@@ -24,10 +25,8 @@ DEFAULT_VEHICLE = {"hdl64": "car"}  # every other sensor rides on the UGV by def
 SWEEP_STEPS = 8  # poses per sweep when the effects ask for sweep motion
 
 
-class SequenceConfig(BaseModel):
+class SequenceConfig(Strict):
     """One generated sequence. The same config gives the same files, byte for byte."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     scenario: str
     seed: int = Field(0, ge=0)
@@ -111,9 +110,7 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
         yield k, t, pose, scan, depths, categories
 
 
-def world_meta(
-    world: World, sensor: SensorModel, vehicle: VehicleProfile, mount: Mount, num_directions: int, radius: float
-) -> dict:
+def world_meta(world: World, sensor: SensorModel, vehicle: VehicleProfile, mount: Mount, grid: GridSpec) -> dict:
     """cad/meta.json of a sequence recorded in `world`, whoever drove it (a cad-sim path, a cad-nav run)."""
     return {
         "format": "cad-sim/1",
@@ -121,7 +118,7 @@ def world_meta(
         "sensor": sensor.model_dump(),
         "vehicle": vehicle.model_dump(),
         "mount": mount.as_mapping(),
-        "grid": {"num_directions": num_directions, "radius": radius},
+        "grid": {"num_directions": grid.num_directions, "radius": grid.radius},
         "categories": list(CATEGORY_NAMES),
         "objects": [{"id": o.object_id, "name": o.name, "dynamic": o.dynamic, "thin": o.thin} for o in world.objects],
     }
@@ -129,14 +126,14 @@ def world_meta(
 
 def sequence_meta(config: SequenceConfig, world: World) -> dict:
     sensor, vehicle = config.resolved_sensor(), config.resolved_vehicle()
-    meta = world_meta(world, sensor, vehicle, config.mount(), config.num_directions, config.radius)
+    meta = world_meta(world, sensor, vehicle, config.mount(), config.grid())
     return meta | {"config": config.model_dump()}
 
 
 def generate_sequence(config: SequenceConfig, out: str | Path, bag: str | Path | None = None) -> Path:
     world = build_world(config.scenario, config.seed, **config.params)
     writer = SequenceWriter(out, config.sequence)
-    bag_writer = BagWriter(bag, config.mount().model_frame(), config.num_directions, config.radius) if bag else None
+    bag_writer = BagWriter(bag, config.mount().model_frame(), config.grid()) if bag else None
     try:
         for k, t, pose, scan, depths, categories in progress(
             frame_stream(config, world), f"{config.scenario} {config.sequence}", total=config.frames

@@ -8,8 +8,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from cad_train.common.strict import Strict
 from cad_train.sim.ground import ABSORBED, MATERIAL_IDS, MATERIALS, VEGETATION
 from cad_train.sim.raycast import HeightField, cast_rays
 from cad_train.sim.sensors import SensorModel
@@ -22,10 +23,8 @@ EGO_HIT = 4
 INTENSITY_SCALE = {"unit": 1.0, "byte": 255.0, "reflectivity": 255.0, "none": 0.0}
 
 
-class SensorEffects(BaseModel):
+class SensorEffects(Strict):
     """What differs between a clean beam model and a real driver's cloud (drawn per sequence)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     intensity: Literal["unit", "byte", "reflectivity", "none"] = Field(
         "unit", description="0..1 remission (KITTI), 0..255, Ouster-style reflectivity, or no intensity (zeros)"

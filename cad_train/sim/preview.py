@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from cad_layer.grid import GridSpec, ray_angles
 from cad_train.data.labels import CATEGORY_NAMES  # noqa: E402
 
 CATEGORY_COLOURS = {
@@ -32,7 +33,7 @@ def draw_frame(
 ) -> None:
     """Points by height (grey), the border coloured by category, optional other borders as lines."""
     n = len(depths)
-    angles = -np.pi + (np.arange(n) + 0.5) * 2 * np.pi / n
+    angles = ray_angles(n)
     near = np.hypot(points[:, 0], points[:, 1]) < radius * 1.35
     p = points[near]
     ax.scatter(p[:, 0], p[:, 1], s=1.0, c=p[:, 2], cmap="Greys_r", vmin=-2.5, vmax=2.5, linewidths=0, rasterized=True)
@@ -72,14 +73,12 @@ def load_frame(sequence_dir: Path, frame: int, num_directions: int):
     return points, depths, categories
 
 
-def preview(
-    sequence_dir: str | Path, frames: list[int], out: str | Path, radius: float, num_directions: int, title: str = ""
-) -> Path:
+def preview(sequence_dir: str | Path, frames: list[int], out: str | Path, grid: GridSpec, title: str = "") -> Path:
     sequence_dir = Path(sequence_dir)
     fig, axes = plt.subplots(1, len(frames), figsize=(5.2 * len(frames), 5.4), squeeze=False)
     for ax, frame in zip(axes[0], frames, strict=True):
-        points, depths, categories = load_frame(sequence_dir, frame, num_directions)
-        draw_frame(ax, points, depths, categories, radius, f"{title} frame {frame}".strip())
+        points, depths, categories = load_frame(sequence_dir, frame, grid.num_directions)
+        draw_frame(ax, points, depths, categories, grid.radius, f"{title} frame {frame}".strip())
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)

@@ -11,8 +11,9 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from cad_train.common.strict import Strict
 from cad_train.sim import objects as ob
 from cad_train.sim.ground import MATERIAL_IDS, Ground
 from cad_train.sim.objects import Path
@@ -22,8 +23,7 @@ from cad_train.sim.world import World
 MARGIN = 20.0
 
 
-class FamilyParams(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class FamilyParams(Strict):
     ego_speed: float = Field(1.2, gt=0.0, le=30.0, description="m/s along the ego path")
     pedestrians: int = Field(6, ge=0, le=60)
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from cad_train.common.strict import Strict
 
 
-class SensorModel(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
+class SensorModel(Strict):
     name: str
     elevations_deg: tuple[float, ...] = Field(min_length=1)
     azimuth_steps: int = Field(ge=16, le=8192)

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cad_train.training.checkpoint import initial_weights, write_checkpoint
 from cad_train.training.export import load_checkpoint
-from cad_train.training.fit import initial_weights, write_checkpoint
 
 
 def blend_weights(fine_tuned: dict, init: dict, keep: float) -> dict:

@@ -26,12 +26,15 @@ import yaml
 from pydantic import Field
 
 from cad_layer import __version__
+from cad_train.common.strict import Strict
 from cad_train.data.labels import write_atomic
 from cad_train.data.metrics import MetricAccumulator
 from cad_train.sim.draw import VALIDATION_STREAM
-from cad_train.training.config import CADConfig, Strict
-from cad_train.training.fit import moving_average, place, predict_depths, resolve_device, to_device, write_checkpoint
+from cad_train.training.checkpoint import write_checkpoint
+from cad_train.training.config import CADConfig
+from cad_train.training.devices import place, resolve_device, to_device
 from cad_train.training.long_run.stream import SamplePool, StreamSpec, WorldProducers, as_training_sample
+from cad_train.training.loop import moving_average, predict_depths
 from cad_train.training.losses import semi_supervised_loss
 from cad_train.training.model import build_model, input_kind, run_model
 

@@ -1,0 +1,102 @@
+"""What a training run leaves on disk and picks up again: checkpoints (whole or not at all), initial
+weights for fine-tuning, the per-epoch metrics.csv and TensorBoard scalars."""
+
+from __future__ import annotations
+
+import csv
+import io
+import zipfile
+from pathlib import Path
+
+import torch
+
+from cad_layer import __version__
+from cad_layer.model import jit_load
+from cad_train.data.labels import write_atomic
+from cad_train.training.loop import Run
+
+METRICS_FIELDS = [
+    "epoch",
+    "train_loss",
+    "labeled",
+    "unlabeled",
+    "samples_per_s",
+    "seconds",
+    "lr",
+    "val_total_accuracy",
+    "val_total_mae",
+    "val_total_mae_correct",
+    "val_confidence",
+]
+
+
+def write_checkpoint(state: dict, path: Path) -> None:
+    """Whole or not at all (write_atomic): a kill -9 or a full disk leaves the previous checkpoint."""
+    buffer = io.BytesIO()
+    torch.save(state, buffer)
+    write_atomic(path, buffer.getvalue())
+
+
+def save_checkpoint(path: Path, run: Run, epoch: int, best: float, data_summary: dict) -> None:
+    write_checkpoint(
+        {
+            "model": run.net.state_dict(),
+            "optimizer": run.optimizer.state_dict(),
+            "scheduler": run.scheduler.state_dict(),
+            "epoch": epoch,
+            "best_val_mae": best,
+            "config": run.config.model_dump(),
+            "data": data_summary,
+            "version": __version__,
+        },
+        path,
+    )
+
+
+def initial_weights(path: Path, model: torch.nn.Module) -> dict:
+    """The weights of a cad-train checkpoint, or of an exported model (TorchScript, `cad-train export`):
+    its parameters and persistent buffers under the names this model has."""
+    if not path.is_file():
+        raise FileNotFoundError(f"no checkpoint or model at {path}")
+    with zipfile.ZipFile(path) as archive:
+        scripted = any(name.endswith("constants.pkl") for name in archive.namelist())
+    if not scripted:
+        return torch.load(path, map_location="cpu", weights_only=False)["model"]
+    exported = jit_load(path, {}, torch.device("cpu")).state_dict()
+    return {name: exported[name] for name in model.state_dict()}
+
+
+def forget_epochs_after(path: Path, epoch: int) -> None:
+    """metrics.csv without the rows of epochs after the checkpoint (a kill between an epoch's row
+    and its checkpoint would log that epoch twice)."""
+    if not path.exists():
+        return
+    with path.open(newline="") as f:
+        rows = [r for r in csv.DictReader(f) if int(r["epoch"]) <= epoch]
+    buffer = io.StringIO()
+    w = csv.DictWriter(buffer, fieldnames=METRICS_FIELDS, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    write_atomic(path, buffer.getvalue().encode())
+
+
+def log_row(path: Path, row: dict, writer) -> None:
+    new = not path.exists()
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=METRICS_FIELDS, extrasaction="ignore")
+        if new:
+            w.writeheader()
+        w.writerow(row)
+    if writer is not None:
+        for key, value in row.items():
+            if key != "epoch" and isinstance(value, int | float):
+                writer.add_scalar(key, value, row["epoch"])
+        writer.flush()
+
+
+def tensorboard(out: Path):
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:  # tensorboard is optional
+        return None
+    return SummaryWriter(str(out / "tensorboard"))
