@@ -78,7 +78,7 @@ def _points(rays, ranges, z):
 
 def test_the_first_physical_object_and_a_way_that_is_all_road():
     grid = GridSpec(radius=15.0, num_radial=8, num_directions=N)
-    car = CAR.model_copy(update={"sensor_height": 1.73})
+    car = CAR.with_sensor_height(1.73)
     ground = -1.73
     rays_a, rays_b = np.arange(0, 8), np.arange(20, 28)
     parts = [

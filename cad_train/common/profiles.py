@@ -26,6 +26,10 @@ class VehicleProfile(Strict):
             raise ValueError("step_height must be below vehicle_height")
         return self
 
+    def with_sensor_height(self, height: float) -> VehicleProfile:
+        """The same vehicle with its LiDAR `height` m above the ground (validated, unlike model_copy)."""
+        return VehicleProfile(**{**self.model_dump(), "sensor_height": float(height)})
+
 
 # The paper's UGV carries a VLP-16 at about 0.8 m; the default step sits below a low curb, so that
 # curbs block in both directions.

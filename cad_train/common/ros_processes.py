@@ -20,7 +20,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-PACKAGE_ROOT = Path(__file__).resolve().parents[1]  # the folder with package.xml
+PACKAGE_ROOT = Path(__file__).resolve().parents[2]  # the folder with package.xml
 
 
 def package_env(base) -> dict:

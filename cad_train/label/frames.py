@@ -97,7 +97,7 @@ class LabelSession:
         self.mount = sequence.mount  # raises early when the mount is unknown
         self.model_frame = self.mount.model_frame()
         height = self.mount.height
-        self.vehicle = (vehicle or known or UGV).model_copy(update={"sensor_height": height})
+        self.vehicle = (vehicle or known or UGV).with_sensor_height(height)
         self.poses = sequence.poses
         self.angles = ray_angles(self.num_directions)
         self.cad_dir = sequence.path / "cad"

@@ -78,7 +78,7 @@ def record_run(
     if limit_s is not None:
         built.time_limit = min(built.time_limit, limit_s)
     if sensor_height is not None:
-        built.vehicle = built.vehicle.model_copy(update={"sensor_height": float(sensor_height)})
+        built.vehicle = built.vehicle.with_sensor_height(sensor_height)
     name = f"{scenario}_{mode}_{method}_{seed}" + ("" if (sensor, sensor_height) == ("vlp16", None) else f"_{sensor}")
     writer = SequenceWriter(out, name)
     recorder = RecordingPerception(make_perception(method, model), writer, every)

@@ -134,7 +134,7 @@ def kitti_gates(method: CADMethod, scan_path: Path = KITTI) -> dict[str, float]:
     row = score_scan(method, scan)
     depths = row["depths"]
     classes = (np.fromfile(scan_path.with_suffix(".label"), "<u4") & 0xFFFF).astype(np.int64)
-    vehicle = CAR.model_copy(update={"sensor_height": 1.73})
+    vehicle = CAR.with_sensor_height(1.73)
     grid = GridSpec(radius=method.radius, num_radial=8, num_directions=len(depths))
     first, road = first_objects(scan.frames[0][:, :3].astype(np.float64), classes, grid, vehicle)
     ahead = first < method.radius

@@ -57,7 +57,7 @@ class SequenceConfig(Strict):
 
     def resolved_vehicle(self) -> VehicleProfile:
         profile = vehicle_profile(self.vehicle or DEFAULT_VEHICLE.get(self.sensor, "ugv"))
-        return profile.model_copy(update={"sensor_height": self.sensor_height}) if self.sensor_height else profile
+        return profile.with_sensor_height(self.sensor_height) if self.sensor_height else profile
 
     def grid(self) -> GridSpec:
         return GridSpec(radius=self.radius, num_directions=self.num_directions)

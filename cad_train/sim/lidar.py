@@ -57,6 +57,23 @@ class Scan:
     world_xyz: np.ndarray  # (N, 3) float64 noise-free hit points in the world, for checks
 
 
+@dataclass
+class _Returns:
+    """The rays of one sweep that returned, as parallel arrays, filtered together."""
+
+    ranges: np.ndarray
+    cos_incidence: np.ndarray
+    primitive_id: np.ndarray
+    kind: np.ndarray
+    directions: np.ndarray  # sensor frame
+    world_dirs: np.ndarray
+    world_xyz: np.ndarray
+
+    def keep(self, mask: np.ndarray) -> None:
+        for name, values in vars(self).items():
+            setattr(self, name, values[mask])
+
+
 def simulate_scan(
     world: World,
     primitives: Primitives,
@@ -74,8 +91,43 @@ def simulate_scan(
     `sweep_poses` (S, 4, 4), oldest first, are the sensor poses over the sweep when the effects ask
     for sweep motion: azimuth column c is fired from pose floor(c S / steps), and its returns are
     reported in that pose's frame, as a driver without deskewing does.
+
+    The steps draw from `rng` in a fixed order (a config gives the same bytes): fire and cast,
+    drop, soft ground, remission, dark dropout, range noise.
     """
     effects = effects or SensorEffects()
+    returns = _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, sweep_poses)
+    is_object = returns.kind == OBJECT_HIT
+    row = np.where(is_object, returns.primitive_id.astype(np.int64) - 1, 0)
+    material = world.ground.material_at(returns.world_xyz[:, 0], returns.world_xyz[:, 1])
+    lost = _soft_ground(returns, material, rng)
+    if lost.any():
+        keep = ~lost
+        returns.keep(keep)
+        is_object, row, material = is_object[keep], row[keep], material[keep]
+    remission, intensity = _remission(returns, primitives, is_object, row, material, rng)
+    object_id = np.where(is_object, primitives.object_id[row] if len(primitives.object_id) else 0, 0).astype(np.uint32)
+    semantic = np.where(
+        is_object, primitives.semantic[row] if len(primitives.semantic) else 0, _MATERIAL_CLASS[material]
+    ).astype(np.uint32)
+    ego = returns.kind == EGO_HIT
+    semantic[ego], intensity[ego] = 0, 0.1
+    ranges, directions, world_xyz = returns.ranges, returns.directions, returns.world_xyz
+    if effects.dark_dropout > 0:  # dark paint and wet asphalt return too little light
+        lost = (remission < 0.15) & ~ego & (rng.random(len(ranges)) < effects.dark_dropout)
+        keep = ~lost
+        ranges, directions, world_xyz, intensity = ranges[keep], directions[keep], world_xyz[keep], intensity[keep]
+        object_id, semantic = object_id[keep], semantic[keep]
+    noisy = ranges + rng.normal(0, sensor.range_noise * effects.range_noise_scale, len(ranges))
+    scaled = np.clip(intensity, 0.0, 1.0) * INTENSITY_SCALE[effects.intensity]
+    if effects.intensity != "unit":
+        scaled = np.round(scaled)  # 8-bit and 16-bit drivers send integers
+    points = np.column_stack([directions * noisy[:, None], scaled]).astype(np.float32)
+    return Scan(points, object_id, semantic | (object_id << np.uint32(16)), world_xyz)
+
+
+def _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, sweep_poses) -> _Returns:
+    """Fires the sweep and keeps the rays that return: hits within range that dropout spares."""
     directions = sensor.directions(rng.uniform(0, 2 * np.pi / sensor.azimuth_steps), beam_offsets_deg, rng)
     if sensor.angle_noise_deg > 0:
         directions = directions + rng.normal(0, np.deg2rad(sensor.angle_noise_deg), directions.shape)
@@ -94,56 +146,43 @@ def simulate_scan(
     hit = ((kind == GROUND_HIT) | (kind == OBJECT_HIT) | (kind == EGO_HIT)) & (ranges >= sensor.min_range)
     loss = sensor.dropout + sensor.far_dropout * (np.where(hit, ranges, 0.0) / sensor.max_range) ** 2
     keep = hit & (rng.random(len(ranges)) >= loss)
-    ranges, cos_incidence, primitive_id, kind = ranges[keep], cos_incidence[keep], primitive_id[keep], kind[keep]
-    directions, world_dirs, origins = directions[keep], world_dirs[keep], origins[keep]
+    ranges, world_dirs, origins = ranges[keep], world_dirs[keep], origins[keep]
     world_xyz = origins + world_dirs * ranges[:, None]
+    return _Returns(
+        ranges, cos_incidence[keep], primitive_id[keep], kind[keep], directions[keep], world_dirs, world_xyz
+    )
 
-    is_object = kind == OBJECT_HIT
-    row = np.where(is_object, primitive_id.astype(np.int64) - 1, 0)
-    material = world.ground.material_at(world_xyz[:, 0], world_xyz[:, 1])
-    on_ground = kind == GROUND_HIT
-    # Soft materials draw random numbers only where they are hit: worlds without them (the v1 and v2
-    # benchmark sets) keep their random streams, and so their bytes.
-    for name, top in VEGETATION.items():  # rays that end in the blades above the surface
+
+def _soft_ground(returns: _Returns, material: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Rays that end in vegetation's blades come back early (returns is moved); the mask of rays
+    that water and glass swallow. Soft materials draw random numbers only where they are hit:
+    worlds without them (the v1 and v2 benchmark sets) keep their random streams, and so their bytes."""
+    on_ground = returns.kind == GROUND_HIT
+    n = len(returns.ranges)
+    for name, top in VEGETATION.items():
         cover = on_ground & (material == MATERIAL_IDS[name])
         if cover.any():
-            rise = rng.uniform(0.0, top, len(ranges)) * (cover & (rng.random(len(ranges)) < 0.8))
-            back = np.minimum(rise / np.maximum(-world_dirs[:, 2], 0.05), 1.5)
-            ranges = ranges - back
-            world_xyz = world_xyz - world_dirs * back[:, None]
-    lost = np.zeros(len(ranges), bool)
+            rise = rng.uniform(0.0, top, n) * (cover & (rng.random(n) < 0.8))
+            back = np.minimum(rise / np.maximum(-returns.world_dirs[:, 2], 0.05), 1.5)
+            returns.ranges = returns.ranges - back
+            returns.world_xyz = returns.world_xyz - returns.world_dirs * back[:, None]
+    lost = np.zeros(n, bool)
     for name, share in ABSORBED.items():
         wet = on_ground & (material == MATERIAL_IDS[name])
         if wet.any():
-            lost |= wet & (rng.random(len(ranges)) < share)
-    if lost.any():
-        keep = ~lost
-        ranges, cos_incidence, primitive_id, kind = ranges[keep], cos_incidence[keep], primitive_id[keep], kind[keep]
-        directions, world_dirs, world_xyz = directions[keep], world_dirs[keep], world_xyz[keep]
-        is_object, row, material = is_object[keep], row[keep], material[keep]
+            lost |= wet & (rng.random(n) < share)
+    return lost
+
+
+def _remission(returns: _Returns, primitives, is_object, row, material, rng) -> tuple[np.ndarray, np.ndarray]:
+    """(remission, intensity before the driver's scale) of each return."""
+    n = len(returns.ranges)
     low, high = _MATERIAL_REMISSION[material, 0], _MATERIAL_REMISSION[material, 1]
-    ground_remission = low + (high - low) * rng.random(len(ranges), dtype=np.float32)
+    ground_remission = low + (high - low) * rng.random(n, dtype=np.float32)
     remission = np.where(is_object, primitives.remission[row] if len(primitives.remission) else 0, ground_remission)
     # KITTI remission is close to incidence-independent (calibrated); keep a mild falloff.
-    intensity = remission * (0.85 + 0.15 * cos_incidence) + rng.normal(0, 0.05, len(ranges))
-
-    object_id = np.where(is_object, primitives.object_id[row] if len(primitives.object_id) else 0, 0).astype(np.uint32)
-    semantic = np.where(
-        is_object, primitives.semantic[row] if len(primitives.semantic) else 0, _MATERIAL_CLASS[material]
-    ).astype(np.uint32)
-    ego = kind == EGO_HIT
-    semantic[ego], intensity[ego] = 0, 0.1
-    if effects.dark_dropout > 0:  # dark paint and wet asphalt return too little light
-        lost = (remission < 0.15) & ~ego & (rng.random(len(ranges)) < effects.dark_dropout)
-        keep = ~lost
-        ranges, directions, world_xyz, intensity = ranges[keep], directions[keep], world_xyz[keep], intensity[keep]
-        object_id, semantic = object_id[keep], semantic[keep]
-    noisy = ranges + rng.normal(0, sensor.range_noise * effects.range_noise_scale, len(ranges))
-    scaled = np.clip(intensity, 0.0, 1.0) * INTENSITY_SCALE[effects.intensity]
-    if effects.intensity != "unit":
-        scaled = np.round(scaled)  # 8-bit and 16-bit drivers send integers
-    points = np.column_stack([directions * noisy[:, None], scaled]).astype(np.float32)
-    return Scan(points, object_id, semantic | (object_id << np.uint32(16)), world_xyz)
+    intensity = remission * (0.85 + 0.15 * returns.cos_incidence) + rng.normal(0, 0.05, n)
+    return remission, intensity
 
 
 def _ray_poses(pose: np.ndarray, sweep: np.ndarray | None, steps: int, rays: int) -> np.ndarray:

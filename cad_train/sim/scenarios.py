@@ -105,9 +105,27 @@ def _walker(world, rng, a, b, factory=ob.pedestrian, speed=(0.9, 1.6)):
 
 
 def street(p: StreetParams, rng: np.random.Generator) -> World:
+    """A road between curbed sidewalks with curb cuts; front yards and buildings; lamps, trees and
+    street furniture; parked and moving cars, cyclists, pedestrians. The draws keep one order."""
     half, road, walk = p.length / 2, p.road_half_width, p.sidewalk_width
-    curb = float(rng.uniform(*p.curb_height))
     edge = road + walk
+    g = _street_ground(p, rng, half, road, edge)
+    # On the road the ego keeps a lane beside the parked cars (at +-(road - 1.1)), clear of them.
+    if p.ego_on == "sidewalk":
+        ego_y = road + walk / 2
+    elif p.ego_lane_offset is not None:
+        ego_y = min(-road + p.ego_lane_offset, road - 1.0)
+    else:
+        ego_y = min(-road + 4.0, 0.5) if p.clear_ego_track else -road / 2
+    world = World("street", g, Path(np.array([[-half + 5, ego_y], [half - 5, ego_y]]), p.ego_speed))
+    _street_sides(world, rng, half, road, edge)
+    _street_traffic(world, p, rng, half, road, edge, ego_y)
+    return world
+
+
+def _street_ground(p: StreetParams, rng: np.random.Generator, half: float, road: float, edge: float) -> Ground:
+    """The crowned road, the sidewalks a curb above it with drivable curb cuts, terrain behind."""
+    curb = float(rng.uniform(*p.curb_height))
     g = Ground.flat(-half - MARGIN, -edge - MARGIN, half + MARGIN, edge + MARGIN, material="terrain", height=curb)
     g.fill(-half - MARGIN, -road, half + MARGIN, road, 0.0, "road")
     for sign in (1, -1):
@@ -128,14 +146,12 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
     _, ys = g.cell_centres(rows, cols)
     g.surface[rows, cols] = 0.06 * (1 - (ys / road) ** 2)  # the road's crown
     g.roughen(rng)
-    # On the road the ego keeps a lane beside the parked cars (at +-(road - 1.1)), clear of them.
-    if p.ego_on == "sidewalk":
-        ego_y = road + walk / 2
-    elif p.ego_lane_offset is not None:
-        ego_y = min(-road + p.ego_lane_offset, road - 1.0)
-    else:
-        ego_y = min(-road + 4.0, 0.5) if p.clear_ego_track else -road / 2
-    world = World("street", g, Path(np.array([[-half + 5, ego_y], [half - 5, ego_y]]), p.ego_speed))
+    return g
+
+
+def _street_sides(world: World, rng: np.random.Generator, half: float, road: float, edge: float) -> None:
+    """Both sides: buildings behind front yards, lamp posts, trees, and poles, signs, bollards,
+    barriers and benches on the sidewalk."""
     for sign in (1, -1):
         x = -half - MARGIN
         while x < half + MARGIN:  # buildings set back behind front yards, with gaps between them
@@ -168,6 +184,12 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
                 rng.uniform(-math.pi, math.pi) if factory is not ob.barrier else 0.0,
             )
 
+
+def _street_traffic(
+    world: World, p: StreetParams, rng: np.random.Generator, half: float, road: float, edge: float, ego_y: float
+) -> None:
+    """Parked and moving cars, cyclists and pedestrians (a third of them crossing)."""
+
     # With clear_ego_track nothing drives or walks along the ego's own track (it would pass through
     # the ego); without, the v1 draws are kept as they were.
     def clear_of_ego(y: float, gap: float) -> bool:
@@ -195,7 +217,6 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
             y = float(rng.choice([-1, 1]) * rng.uniform(road + 0.6, edge - 0.6))
             if clear_of_ego(y, 1.0):
                 _walker(world, rng, (-half + 3, y), (half - 3, y))
-    return world
 
 
 def canal(p: CanalParams, rng: np.random.Generator) -> World:
