@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 from pydantic import Field
@@ -109,7 +110,8 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
     street furniture; parked and moving cars, cyclists, pedestrians. The draws keep one order."""
     half, road, walk = p.length / 2, p.road_half_width, p.sidewalk_width
     edge = road + walk
-    g = _street_ground(p, rng, half, road, edge)
+    size = _StreetSize(half, road, edge)
+    g = _street_ground(p, rng, size)
     # On the road the ego keeps a lane beside the parked cars (at +-(road - 1.1)), clear of them.
     if p.ego_on == "sidewalk":
         ego_y = road + walk / 2
@@ -118,13 +120,20 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
     else:
         ego_y = min(-road + 4.0, 0.5) if p.clear_ego_track else -road / 2
     world = World("street", g, Path(np.array([[-half + 5, ego_y], [half - 5, ego_y]]), p.ego_speed))
-    _street_sides(world, rng, half, road, edge)
-    _street_traffic(world, p, rng, half, road, edge, ego_y)
+    _street_sides(world, rng, size)
+    _street_traffic(world, p, rng, size, ego_y)
     return world
 
 
-def _street_ground(p: StreetParams, rng: np.random.Generator, half: float, road: float, edge: float) -> Ground:
+class _StreetSize(NamedTuple):
+    half: float  # half the street's length (m)
+    road: float  # half the road's width
+    edge: float  # the sidewalks' outer edge from the centre line
+
+
+def _street_ground(p: StreetParams, rng: np.random.Generator, size: _StreetSize) -> Ground:
     """The crowned road, the sidewalks a curb above it with drivable curb cuts, terrain behind."""
+    half, road, edge = size
     curb = float(rng.uniform(*p.curb_height))
     g = Ground.flat(-half - MARGIN, -edge - MARGIN, half + MARGIN, edge + MARGIN, material="terrain", height=curb)
     g.fill(-half - MARGIN, -road, half + MARGIN, road, 0.0, "road")
@@ -149,9 +158,10 @@ def _street_ground(p: StreetParams, rng: np.random.Generator, half: float, road:
     return g
 
 
-def _street_sides(world: World, rng: np.random.Generator, half: float, road: float, edge: float) -> None:
+def _street_sides(world: World, rng: np.random.Generator, size: _StreetSize) -> None:
     """Both sides: buildings behind front yards, lamp posts, trees, and poles, signs, bollards,
     barriers and benches on the sidewalk."""
+    half, road, edge = size
     for sign in (1, -1):
         x = -half - MARGIN
         while x < half + MARGIN:  # buildings set back behind front yards, with gaps between them
@@ -185,10 +195,9 @@ def _street_sides(world: World, rng: np.random.Generator, half: float, road: flo
             )
 
 
-def _street_traffic(
-    world: World, p: StreetParams, rng: np.random.Generator, half: float, road: float, edge: float, ego_y: float
-) -> None:
+def _street_traffic(world: World, p: StreetParams, rng: np.random.Generator, size: _StreetSize, ego_y: float) -> None:
     """Parked and moving cars, cyclists and pedestrians (a third of them crossing)."""
+    half, road, edge = size
 
     # With clear_ego_track nothing drives or walks along the ego's own track (it would pass through
     # the ego); without, the v1 draws are kept as they were.
