@@ -18,7 +18,7 @@ from cad_train.data.observability import observable_directions
 from cad_train.sim.draw import WORLD_SEED_BASE, car_body, drawn_world
 from cad_train.sim.generate import frame_stream
 from cad_train.sim.lidar import _ego_body_returns
-from cad_train.training.long_run.run import RunSettings, open_run, train
+from cad_train.training.long_run.run import RunSettings, SessionLimits, open_run, train
 from cad_train.training.long_run.stream import SamplePool, StreamSpec, as_training_sample
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -126,12 +126,12 @@ def _grid_dict(grid: GridSpec) -> dict:
 def test_a_run_checkpoints_resumes_where_it_stopped_and_refuses_another_grid(tmp_path):
     config = _settings(tmp_path, _grid_dict(GRID), unobservable_weight=0.5)
     root = tmp_path / "training"
-    first = train("tiny", config, hours=8 / 3600, threads=1, root=root)
+    first = train("tiny", config, SessionLimits(hours=8 / 3600, threads=1), root)
     folder = root / "tiny"
     assert (folder / "state.pt").exists() and (folder / "run.yaml").exists()
     assert first["steps"] > 0 and first["worlds"] >= 1 and math.isfinite(first["val_mae"])
     assert 0.0 <= first["val_observable_accuracy"] <= 1.0
-    second = train("tiny", None, hours=8 / 3600, threads=1, root=root)  # resumes from run.yaml + state.pt
+    second = train("tiny", None, SessionLimits(hours=8 / 3600, threads=1), root)  # resumes from run.yaml + state.pt
     assert second["steps"] > first["steps"] and second["samples"] > first["samples"]
     assert second["worlds"] >= first["worlds"] and second["hours"] > first["hours"]
     with open(folder / "metrics.csv") as f:
@@ -185,5 +185,5 @@ def test_a_stream_of_a_few_distinct_worlds_cycles_through_them():
 
 def test_a_run_stops_at_its_sample_budget_and_reports_its_distinct_worlds(tmp_path):
     config = _settings(tmp_path, _grid_dict(GRID), distinct_worlds=1, checkpoint_minutes=5.0)
-    row = train("budget", config, hours=1.0, threads=1, root=tmp_path / "training", max_samples=6)
+    row = train("budget", config, SessionLimits(hours=1.0, threads=1, max_samples=6), tmp_path / "training")
     assert 6 <= row["samples"] <= 8 and row["worlds"] == 1  # batches of 2: it stops at the first past 6

@@ -138,10 +138,10 @@ def test_a_recorded_run_is_a_training_sequence_with_the_worlds_exact_labels(tmp_
     from cad_layer.ground import Mount
     from cad_train.data.kitti import find_sequences
     from cad_train.data.selection import select
-    from cad_train.nav.record import record_run, write_index
+    from cad_train.nav.record import Recording, record_run, write_index
     from cad_train.sim.ground_truth import accessible_depth
 
-    summary = record_run("stairhall", "static", 0, "height-band", tmp_path, limit_s=2.0)
+    summary = record_run("stairhall", "static", 0, "height-band", tmp_path, Recording(limit_s=2.0))
     assert summary["outcome"] == "timeout" and summary["frames"] == 20  # 10 Hz for 2 s
     (sequence,) = find_sequences(tmp_path)
     assert len(sequence) == 20 and sequence.mount.height == pytest.approx(0.8)
@@ -162,10 +162,12 @@ def test_a_recorded_run_is_a_training_sequence_with_the_worlds_exact_labels(tmp_
 
 def test_a_run_recorded_with_another_lidar_keeps_its_mount_and_sensor(tmp_path):
     from cad_train.data.kitti import find_sequences
-    from cad_train.nav.record import drawn_mount, record_run
+    from cad_train.nav.record import Recording, drawn_mount, record_run
     from cad_train.sim.sensors import sensor_model
 
-    summary = record_run("corridor", "static", 0, "truth", tmp_path, limit_s=1.0, sensor="os1-32", sensor_height=2.1)
+    summary = record_run(
+        "corridor", "static", 0, "truth", tmp_path, Recording(limit_s=1.0, sensor="os1-32", sensor_height=2.1)
+    )
     assert summary["sequence"].endswith("_os1-32") and summary["frames"] == 10
     (sequence,) = find_sequences(tmp_path)
     assert sequence.mount.height == pytest.approx(2.1) and sequence.meta["sensor"]["name"] == "os1-32"
@@ -177,7 +179,7 @@ def test_a_run_recorded_with_another_lidar_keeps_its_mount_and_sensor(tmp_path):
     lowest = min(sensor_model("os1-32").elevations_deg)
     assert lowest < -16 and elevation.min() < -16 and elevation.min() > lowest - 1  # not the VLP-16's -15 deg
     with pytest.raises(ValueError, match="unknown sensor"):
-        record_run("corridor", "static", 0, "truth", tmp_path, sensor="laser-eyes")
+        record_run("corridor", "static", 0, "truth", tmp_path, Recording(sensor="laser-eyes"))
     assert drawn_mount("stairhall", "static", 3, "cad") == drawn_mount("stairhall", "static", 3, "cad")
     assert len({drawn_mount("stairhall", "static", k, "cad") for k in range(6)}) == 6
 

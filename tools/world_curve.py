@@ -20,7 +20,7 @@ from cad_train.methods.registry import CADMethod
 from cad_train.reports.scorecard import CONFIGS, test_split
 from cad_train.training.devices import resolve_device
 from cad_train.training.export import export
-from cad_train.training.long_run.run import LongRun, open_run, train
+from cad_train.training.long_run.run import LongRun, SessionLimits, open_run, train
 
 SECTION = "world-curve"
 
@@ -32,7 +32,7 @@ def curve_point(worlds: int, samples: int, out: Path, v2: Path, threads: int) ->
     out.mkdir(parents=True, exist_ok=True)
     config.write_text(yaml.safe_dump(settings, sort_keys=False))
     name = f"worlds_{worlds}"
-    train(name, config, hours=1e6, threads=threads, root=out, max_samples=samples)
+    train(name, config, SessionLimits(hours=1e6, threads=threads, max_samples=samples), out)
     folder, stored, _ = open_run(name, None, out)
     run = LongRun(folder, stored, resolve_device("cpu"))
     run.load()

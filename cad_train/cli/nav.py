@@ -170,7 +170,7 @@ def record(
     """Navigation runs recorded as labelled training sequences (cad-sim's KITTI layout)."""
     from cad_train.common.progress import progress
     from cad_train.nav.perception import METHODS, make_perception
-    from cad_train.nav.record import drawn_mount, record_run, write_index
+    from cad_train.nav.record import Recording, drawn_mount, record_run, write_index
     from cad_train.nav.scenarios import LAYOUTS, MODES
     from cad_train.sim.sensors import sensor_model
 
@@ -186,7 +186,7 @@ def record(
     summaries = []
     for scenario, mode, seed, method in progress(jobs, "cad-nav record", total=len(jobs)):
         lidar, height = drawn_mount(scenario, mode, seed, method) if sensor == "random" else (sensor, sensor_height)
-        summary = record_run(scenario, mode, seed, method, out, every, model, limit, lidar, height)
+        summary = record_run(scenario, mode, seed, method, out, Recording(every, model, limit, lidar, height))
         summaries.append(summary)
         write_index(out, summaries, train_stride)  # after each run: an interrupted call keeps its sequences
         typer.echo(f"{summary['sequence']}: {summary['frames']} frames, {summary['outcome']}")

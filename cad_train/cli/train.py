@@ -120,7 +120,7 @@ def run(
     ] = None,
 ) -> None:
     """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
-    from cad_train.training.long_run.run import CURVE_SECTION, LongRun, curve_table, open_run, train
+    from cad_train.training.long_run.run import CURVE_SECTION, LongRun, SessionLimits, curve_table, open_run, train
 
     with reported_errors():
         if curve_into is not None:
@@ -138,7 +138,8 @@ def run(
             held.load()
             typer.echo(f"wrote {held.candidate(candidate)} (then cad-train export it)")
             return
-        row = train(name, config, hours, device, threads, world_workers, nice, root, max_samples)
+        limits = SessionLimits(hours, device, threads, world_workers, nice, max_samples)
+        row = train(name, config, limits, root)
         typer.echo(f"{root / name}: {row}")
 
 

@@ -9,6 +9,7 @@ edge). Recording such runs gives the model those views, with labels from the wor
 from __future__ import annotations
 
 import zlib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -56,23 +57,25 @@ class RecordingPerception:
         return self.inner.process(frames, poses, mount, pose, raster, t, vehicle)
 
 
-def record_run(
-    scenario: str,
-    mode: str,
-    seed: int,
-    method: str,
-    out: Path,
-    every: int = 1,
-    model=None,
-    limit_s: float | None = None,
-    sensor: str = "vlp16",
-    sensor_height: float | None = None,
-) -> dict:
+@dataclass(frozen=True)
+class Recording:
+    """How a run is recorded: every `every`-th sweep; `model` for the CAD methods (default the
+    shipped one); `limit_s` ends the run earlier (a timeout) than the scenario's own limit; `sensor`
+    and `sensor_height` put another LiDAR on the robot (its body, and so the outcome's geometry, stay
+    the SCOUT's)."""
+
+    every: int = 1
+    model: Path | None = None
+    limit_s: float | None = None
+    sensor: str = "vlp16"
+    sensor_height: float | None = None
+
+
+def record_run(scenario: str, mode: str, seed: int, method: str, out: Path, how: Recording = Recording()) -> dict:
     """One run of `method` recorded into out/sequences/<scenario>_<mode>_<method>_<seed>[_<sensor>];
-    returns the run's summary with the sequence's name and frame count. `limit_s` ends the run
-    earlier (a timeout) than the scenario's own limit. Every sweep (every=1) keeps the history's
-    spacing the runtime sees (the node's 10 Hz). `sensor` and `sensor_height` put another LiDAR on
-    the robot (its body, and so the outcome's geometry, stay the SCOUT's)."""
+    returns the run's summary with the sequence's name and frame count. Every sweep (every=1) keeps
+    the history's spacing the runtime sees (the node's 10 Hz)."""
+    every, model, limit_s, sensor, sensor_height = how.every, how.model, how.limit_s, how.sensor, how.sensor_height
     sensor_model(sensor)  # an unknown name stops here
     built = build_scenario(scenario, mode, seed)
     if limit_s is not None:

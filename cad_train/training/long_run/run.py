@@ -11,12 +11,14 @@ resume needs to go on with worlds it has not seen.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
 import io
 import logging
 import signal
 import time
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -231,23 +233,26 @@ def open_run(name: str, config: Path | None, root: Path = RUNS) -> tuple[Path, R
     return folder, given, False
 
 
-def train(
-    name: str,
-    config: Path | None = None,
-    hours: float = 1.0,
-    device_name: str = "cpu",
-    threads: int | None = None,
-    world_workers: int = 1,
-    nice: int = 0,
-    root: Path = RUNS,
-    max_samples: int | None = None,
-) -> dict:
-    """Trains `name` for up to `hours` (or until SIGINT / SIGTERM, or until it has seen `max_samples`
-    samples in all), checkpointing every few minutes and at the end; returns the last metrics row."""
+@dataclass(frozen=True)
+class SessionLimits:
+    """How this session trains a run; none of it is the run's state (run.yaml), so each session
+    may choose its own: a GPU one day, two cores beside other work the next."""
+
+    hours: float = 1.0  # wall time for this session, stopping at the next checkpoint after it
+    device: str = "cpu"
+    threads: int | None = None  # the trainer's torch threads
+    world_workers: int = 1  # processes drawing and simulating worlds
+    nice: int = 0  # the world workers' niceness
+    max_samples: int | None = None  # stop once the run has seen this many samples in all
+
+
+def train(name: str, config: Path | None = None, limits: SessionLimits = SessionLimits(), root: Path = RUNS) -> dict:
+    """Trains `name` within `limits` (or until SIGINT / SIGTERM), checkpointing every few minutes
+    and at the end; returns the last metrics row."""
     folder, settings, resuming = open_run(name, config, root)
-    if threads:
-        torch.set_num_threads(threads)
-    run = LongRun(folder, settings, resolve_device(device_name))
+    if limits.threads:
+        torch.set_num_threads(limits.threads)
+    run = LongRun(folder, settings, resolve_device(limits.device))
     if resuming:
         run.load()
         log.info("resumed %s: %s", name, run.counters)
@@ -255,7 +260,42 @@ def train(
         stale.unlink()
     cfg = settings.preset
     pool = SamplePool(settings.pool, cfg.grid, cfg.model.num_history, seed=settings.run_seed + run.counters["steps"])
-    producers = WorldProducers(settings.spec(), run.counters["cursor"], world_workers, nice)
+    producers = WorldProducers(settings.spec(), run.counters["cursor"], limits.world_workers, limits.nice)
+    row: dict = {}
+    with _stop_on_signals() as stop:
+        try:
+            val = validation_samples(settings)
+            log.info("%d validation samples from %d held-out worlds", len(val), settings.val_worlds)
+            end = time.monotonic() + limits.hours * 3600
+
+            def go_on(until: float) -> bool:
+                enough = limits.max_samples is not None and run.counters["samples"] >= limits.max_samples
+                return not stop["now"] and time.monotonic() < until and not enough
+
+            while go_on(end):
+                losses, seen, started = [], 0, time.monotonic()
+                while go_on(min(started + settings.checkpoint_minutes * 60, end)):
+                    pool.add(producers.take(timeout=0.0 if len(pool) >= settings.start_pool else 5.0))
+                    if len(pool) < settings.start_pool:
+                        continue
+                    losses.append(run.step(pool.batch(cfg.train.batch_size)))
+                    seen += cfg.train.batch_size
+                elapsed = time.monotonic() - started
+                run.counters["seconds"] += elapsed
+                run.counters["cursor"] = producers.done_below()
+                row = _metrics_row(run, settings, run.validate(val), losses, seen / max(elapsed, 1e-9), limits.device)
+                run.save()
+                _append_metrics(folder / "metrics.csv", row)
+                log.info("checkpoint: %s", row)
+        finally:
+            producers.close()
+    return row
+
+
+@contextlib.contextmanager
+def _stop_on_signals():
+    """A flag that SIGINT and SIGTERM raise (the loop then checkpoints and stops); the previous
+    handlers come back after."""
     stop = {"now": False}
 
     def ask_stop(signum, _frame):
@@ -263,50 +303,29 @@ def train(
         stop["now"] = True
 
     previous = {s: signal.signal(s, ask_stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    row: dict = {}
     try:
-        val = validation_samples(settings)
-        log.info("%d validation samples from %d held-out worlds", len(val), settings.val_worlds)
-        end = time.monotonic() + hours * 3600
-
-        def enough() -> bool:
-            return max_samples is not None and run.counters["samples"] >= max_samples
-
-        while not stop["now"] and time.monotonic() < end and not enough():
-            losses, seen, started = [], 0, time.monotonic()
-            next_checkpoint = started + settings.checkpoint_minutes * 60
-            while not stop["now"] and time.monotonic() < min(next_checkpoint, end) and not enough():
-                pool.add(producers.take(timeout=0.0 if len(pool) >= settings.start_pool else 5.0))
-                if len(pool) < settings.start_pool:
-                    continue
-                losses.append(run.step(pool.batch(cfg.train.batch_size)))
-                seen += cfg.train.batch_size
-            elapsed = time.monotonic() - started
-            run.counters["seconds"] += elapsed
-            run.counters["cursor"] = producers.done_below()
-            scores = run.validate(val)
-            row = {
-                "utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-                "hours": round(run.counters["seconds"] / 3600, 3),
-                "steps": run.counters["steps"],
-                "samples": run.counters["samples"],
-                "worlds": min(run.counters["cursor"], settings.distinct_worlds or run.counters["cursor"]),
-                "train_loss": round(float(np.mean(losses)), 5) if losses else "",
-                "samples_per_s": round(seen / max(elapsed, 1e-9), 2),
-                "device": device_name,
-                "val_accuracy": round(scores["total_accuracy"], 4),
-                "val_mae": round(scores["total_mae"], 4),
-                "val_confidence": round(scores.get("confidence", float("nan")), 4),
-                "val_observable_accuracy": round(scores.get("observable_accuracy", float("nan")), 4),
-            }
-            run.save()
-            _append_metrics(folder / "metrics.csv", row)
-            log.info("checkpoint: %s", row)
+        yield stop
     finally:
-        producers.close()
         for s, handler in previous.items():
             signal.signal(s, handler)
-    return row
+
+
+def _metrics_row(run: LongRun, settings: RunSettings, scores: dict, losses: list, rate: float, device: str) -> dict:
+    c = run.counters
+    return {
+        "utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "hours": round(c["seconds"] / 3600, 3),
+        "steps": c["steps"],
+        "samples": c["samples"],
+        "worlds": min(c["cursor"], settings.distinct_worlds or c["cursor"]),
+        "train_loss": round(float(np.mean(losses)), 5) if losses else "",
+        "samples_per_s": round(rate, 2),
+        "device": device,
+        "val_accuracy": round(scores["total_accuracy"], 4),
+        "val_mae": round(scores["total_mae"], 4),
+        "val_confidence": round(scores.get("confidence", float("nan")), 4),
+        "val_observable_accuracy": round(scores.get("observable_accuracy", float("nan")), 4),
+    }
 
 
 CURVE_SECTION = "run-curve"
