@@ -143,6 +143,58 @@ def run(
         typer.echo(f"{root / name}: {row}")
 
 
+@app.command()
+def autolabel(
+    recording: Annotated[
+        Path, typer.Argument(help="A ROS 1 bag (PointCloud2 + tf) or a KITTI-layout sequence with poses.txt.")
+    ],
+    out: Annotated[Path, typer.Option(help="Sequence folder to write: velodyne/, poses.txt, sensor.yaml, cad/.")],
+    vehicle: Annotated[str, typer.Option(help="Vehicle profile whose step and height decide what blocks.")] = "ugv",
+    sensor_height: Annotated[
+        float | None, typer.Option(help="m of the LiDAR above the ground, if not in the data.")
+    ] = None,
+    ego_box: Annotated[
+        str | None, typer.Option(help="front,back,left,right (m): crop the vehicle's own returns.")
+    ] = None,
+    points_topic: Annotated[str | None, typer.Option(help="A bag's PointCloud2 topic (when it has several).")] = None,
+    odom_frame: Annotated[str, typer.Option(help="A bag's fixed frame for the poses.")] = "odom",
+    window: Annotated[int, typer.Option(min=1, help="Frames labelled from one map.")] = 100,
+    margin: Annotated[int, typer.Option(min=0, help="Frames before and after a window in its map.")] = 60,
+    overwrite: Annotated[bool, typer.Option(help="Replace --out if it exists.")] = False,
+) -> None:
+    """Label a recording offline from its own past and future (a static map per window of frames):
+    cad/<frame>.data and .category by cad-sim's rules, and a .confidence per direction."""
+    import tempfile
+
+    from cad_train.common.cli import parse_ego_box
+    from cad_train.common.profiles import vehicle_profile
+    from cad_train.data.bags import bag_to_sequence
+    from cad_train.data.kitti import find_sequences
+    from cad_train.label.autolabel import AutolabelSettings
+    from cad_train.label.autolabel import autolabel as run_autolabel
+
+    with reported_errors(), tempfile.TemporaryDirectory(prefix="cad-autolabel-") as tmp:
+        box = parse_ego_box(ego_box)
+        if out.exists() and not overwrite:
+            raise FileExistsError(f"{out} exists: choose another --out or pass --overwrite")
+        if recording.is_file():
+            if recording.suffix != ".bag":
+                raise ValueError(f"{recording}: give a ROS 1 bag (.bag) or a sequence folder")
+            source = bag_to_sequence(recording, Path(tmp) / recording.stem, points_topic=points_topic,
+                                     odom_frame=odom_frame)  # fmt: skip
+            poses = f"tf ({odom_frame} <- the cloud's frame)"
+        elif recording.is_dir():
+            source, poses = recording, "poses.txt"
+        else:
+            raise FileNotFoundError(f"{recording}: no such bag or folder")
+        found = find_sequences(source, sensor_height)
+        if len(found) != 1:
+            raise ValueError(f"{recording}: {len(found)} sequences; give one sequence folder")
+        settings = AutolabelSettings(window=window, margin=margin, ego_box=box)
+        written = run_autolabel(found[0], out, vehicle_profile(vehicle), settings, overwrite)
+    typer.echo(f"autolabel: poses from {poses}; wrote {len(found[0])} labelled frames to {written}")
+
+
 def torch_device(name: str):
     from cad_train.training.devices import resolve_device
 

@@ -52,8 +52,9 @@ def _box_entry(ox, oy, dx, dy, cx, cy, yaw, hx, hy):
     return np.where(hit, np.maximum(t_in, 0.0), np.inf)
 
 
-def _ground_block(ground: Ground, ox, oy, dx, dy, radius, base, vehicle):
-    """First ground step or void edge along each ray: (distance, is_down)."""
+def ground_block(ground: Ground, ox, oy, dx, dy, radius, base, vehicle):
+    """First ground step or void edge along each ray: (distance, is_down). `ground` is anything with
+    height_at(x, y) (NaN: a void): a cad-sim Ground, or an offline labeller's map."""
     r = np.arange(0, radius + SAMPLE_STEP, SAMPLE_STEP)
     h = ground.height_at(ox + dx[:, None] * r[None, :], oy + dy[:, None] * r[None, :])
     h[:, 0] = base
@@ -78,7 +79,7 @@ def accessible_depth(
     dx, dy = np.cos(yaw + angles), np.sin(yaw + angles)
     base = ground.height_at(np.array([ox]), np.array([oy]))[0]
     base = pose[2, 3] - vehicle.sensor_height if np.isnan(base) else base
-    depth, down = _ground_block(ground, ox, oy, dx, dy, radius, base, vehicle)
+    depth, down = ground_block(ground, ox, oy, dx, dy, radius, base, vehicle)
     category = np.where(np.isfinite(depth), np.where(down, NEGATIVE, OTHER), FREE).astype(np.uint8)
 
     b, c = primitives.boxes, primitives.cylinders

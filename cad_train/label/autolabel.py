@@ -1,0 +1,234 @@
+"""Offline CAD labels for a robot's own recording, with no hand work (`cad-train autolabel`).
+
+The labeller sees what the online model never can: the future and the past of the recording. A
+static map of a window of frames around each frame (label/static_map.py) gives the ground inside
+the blind ring, seen on the way in, and a drop seen from metres before the robot reached it. Each
+frame's label follows cad-sim's ground-truth rules (cad_train.sim.ground_truth) on that map: the
+first obstacle in the vehicle's band, step up or down beyond its step height, or void edge. Each
+direction gets a confidence from how often, and how near, what ends it was seen.
+
+Output: the project's KITTI layout (velodyne/, poses.txt, sensor.yaml) with cad/<frame>.data,
+.category and the sidecar .confidence (float32 per direction), and cad/meta.json saying how the
+labels were made. Nothing is written half: the folder appears whole or not at all.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from cad_layer import GridSpec, __version__
+from cad_layer.ground import Mount, crop_ego_body
+from cad_train.common.profiles import VehicleProfile
+from cad_train.common.progress import progress
+from cad_train.data.kitti import SENSOR_FILE, Sequence
+from cad_train.data.labels import CATEGORY_NAMES, FREE, NEGATIVE, OTHER, write_atomic, write_categories, write_depths
+from cad_train.label.static_map import MapSettings, StaticMap, build_static_map
+
+log = logging.getLogger(__name__)
+FORMAT = "cad-autolabel/1"
+CONFIDENCE_SUFFIX = ".confidence"
+MIN_TRAVEL = 0.5  # m; a recording that moves less sees one viewpoint: nothing to learn offline
+MARCH_STEP = 0.05  # m between samples along each ray
+SEEN_ENOUGH = 3  # frames that saw what ends a direction before it is trusted fully
+
+
+@dataclass(frozen=True)
+class AutolabelSettings:
+    grid: GridSpec = field(default_factory=lambda: GridSpec(radius=15.0, num_directions=384))
+    window: int = 100  # frames labelled from one map
+    margin: int = 60  # frames before and after a window that its map also holds
+    map: MapSettings = MapSettings()
+    ego_box: tuple[float, float, float, float] | None = None  # the vehicle's own returns, cropped
+
+
+@dataclass
+class FrameLabel:
+    depths: np.ndarray  # m per direction
+    categories: np.ndarray  # uint8, cad_train.data.labels
+    confidence: np.ndarray  # float32 in [0, 1]
+
+
+def autolabel(
+    sequence: Sequence, out: Path, vehicle: VehicleProfile, settings: AutolabelSettings, overwrite: bool = False
+) -> Path:
+    """Labels every frame of `sequence` (its poses place the frames) into out/ (a sequence folder)."""
+    out = Path(out)
+    if out.exists() and not overwrite:
+        raise FileExistsError(f"{out} exists: choose another --out or pass --overwrite")
+    if (out.resolve() == sequence.path.resolve()) or sequence.path.resolve() in out.resolve().parents:
+        raise ValueError(f"{out}: write the labels beside the recording, not into it ({sequence.path})")
+    poses = sequence.poses
+    travel = float(np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=1).sum()) if len(poses) > 1 else 0.0
+    if travel < MIN_TRAVEL:
+        raise ValueError(
+            f"{sequence.path}: the recording moves {travel:.2f} m in all: an offline labeller needs the robot "
+            f"to move (at least {MIN_TRAVEL} m) to see more than one viewpoint"
+        )
+    mount = sequence.mount
+    vehicle = vehicle.with_sensor_height(mount.height)
+    partial = out.with_name(f".{out.name}.partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    (partial / "cad").mkdir(parents=True)
+    try:
+        stats = _label_all(sequence, partial, vehicle, mount, settings)
+        _copy_recording(sequence, partial, mount)
+        meta = {
+            "format": FORMAT,
+            "generator_version": __version__,
+            "source": str(sequence.path),
+            "poses": "poses.txt",
+            "vehicle": vehicle.model_dump(),
+            "mount": mount.as_mapping(),
+            "grid": {"num_directions": settings.grid.num_directions, "radius": settings.grid.radius},
+            "categories": list(CATEGORY_NAMES),
+            "settings": {
+                "window": settings.window,
+                "margin": settings.margin,
+                "map": asdict(settings.map),
+                "ego_box": settings.ego_box,
+            },  # fmt: skip
+            "summary": stats,
+        }
+        write_atomic(partial / "cad" / "meta.json", (json.dumps(meta, indent=1) + "\n").encode())
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(partial, out)
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    return out
+
+
+def _label_all(sequence: Sequence, folder: Path, vehicle, mount: Mount, s: AutolabelSettings) -> dict:
+    n, poses = len(sequence), sequence.poses
+    confident, dynamic = [], 0
+    bar = progress(range(n), "autolabel", total=n)
+    for start in range(0, n, s.window):
+        span = range(max(0, start - s.margin), min(n, start + s.window + s.margin))
+        clouds = [_placed(sequence, k, s.ego_box) for k in span]
+        static = build_static_map([poses[k] for k in span], clouds, vehicle, s.grid.radius, s.map)
+        dynamic += static.dynamic_points
+        for k in range(start, min(n, start + s.window)):
+            label = label_frame(static, poses[k], s.grid, vehicle, mount, k - span.start)
+            name = sequence.scans[k].stem
+            write_depths(folder / "cad" / f"{name}.data", label.depths)
+            write_categories(folder / "cad" / f"{name}.category", label.categories)
+            write_atomic(folder / "cad" / f"{name}{CONFIDENCE_SUFFIX}", label.confidence.astype("<f4").tobytes())
+            confident.append(float((label.confidence >= 0.5).mean()))
+            next(bar, None)
+    return {"frames": n, "confident_share": float(np.mean(confident)), "dynamic_points_carved": int(dynamic)}
+
+
+def _placed(sequence: Sequence, k: int, ego_box) -> np.ndarray:
+    """Frame k's points in the odom frame (the vehicle's own returns cropped)."""
+    points = crop_ego_body(sequence.scan(k), ego_box)
+    points = points[np.isfinite(points[:, :3]).all(axis=1)]
+    pose = sequence.poses[k]
+    return points[:, :3].astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
+
+
+def label_frame(
+    static: StaticMap, pose: np.ndarray, grid: GridSpec, vehicle: VehicleProfile, mount: Mount, index: int = -1
+):
+    """One frame's label on the map, by cad-sim's rules, with a confidence per direction; `index`
+    (the frame's place among the mapped ones) adds what moved in that frame as its obstacles."""
+    radius = grid.radius
+    angles = grid.direction_angles()
+    ox, oy = pose[0, 3], pose[1, 3]
+    yaw = np.arctan2(pose[1, 0], pose[0, 0])
+    dx, dy = np.cos(yaw + angles), np.sin(yaw + angles)
+    base = static.height_at(np.array([ox]), np.array([oy]))[0]
+    base = pose[2, 3] - mount.height if np.isnan(base) else base
+    r = np.arange(0.0, radius + MARCH_STEP, MARCH_STEP)
+    xs, ys = ox + dx[:, None] * r[None, :], oy + dy[:, None] * r[None, :]
+    ground_depth, down = _ground_steps(static.height_at(xs, ys), base, r, vehicle.step_height, static.cell)
+    obstacles = static.obstacle | static.moving_cells(index) if index >= 0 else static.obstacle
+    blocked = static.value_at(obstacles, xs, ys, False)
+    first = np.argmax(blocked, axis=1)
+    obstacle_depth = np.where(blocked[np.arange(len(angles)), first], r[first], np.inf)
+    depth = np.minimum(np.minimum(ground_depth, obstacle_depth), radius)
+    free = ~(depth < radius)
+    is_obstacle = obstacle_depth <= ground_depth
+    category = np.where(free, FREE, np.where(is_obstacle, OTHER, np.where(down, NEGATIVE, OTHER))).astype(np.uint8)
+    depth = np.where(free, radius, depth)
+    confidence = _confidence(static, ox, oy, dx, dy, depth, free, is_obstacle, down, r)
+    return FrameLabel(depth, category, confidence.astype(np.float32))
+
+
+def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float):
+    """cad-sim's ground rule on a map of `cell` m: the first void (NaN) or change of height beyond
+    `step_height` along each ray (rows of h, sampled at ranges r). A curb inside a cell leaves that
+    cell half way up (two, where the ray crosses the curb's line at a slant), so heights are compared
+    across three cells, not sample to sample; the step is
+    placed half a cell before where the difference first shows. Returns (distance, is_down)."""
+    h = h.copy()
+    h[:, 0] = base
+    lag = max(1, int(round(2 * cell / (r[1] - r[0]))))
+    behind = np.concatenate([np.repeat(h[:, :1], lag, axis=1), h[:, :-lag]], axis=1)
+    with np.errstate(invalid="ignore"):
+        void = np.isnan(h)
+        rise = h - behind
+        down = void | (rise < -step_height)
+        blocked = down | (rise > step_height)
+    first = np.argmax(blocked, axis=1)
+    rows = np.arange(len(h))
+    hit = blocked[rows, first]
+    distance = np.where(void[rows, first], r[first], r[first] - cell / 2)
+    return np.where(hit, np.maximum(distance, 0.0), np.inf), down[rows, first] & hit
+
+
+def _confidence(static: StaticMap, ox, oy, dx, dy, depth, free, is_obstacle, down, r) -> np.ndarray:
+    """How often what ends each direction was seen (obstacles, steps), looked at and found empty
+    (voids), or, for free directions, how much of the way was seen rather than filled in."""
+    ex, ey = ox + dx * depth, oy + dy * depth
+    just_before = depth - 2 * static.cell
+    bx, by = ox + dx * just_before, oy + dy * just_before
+    ahead = depth + static.cell
+    ax, ay = ox + dx * ahead, oy + dy * ahead
+    obstacle_seen = _near_max(static, static.obstacle_frames, ex, ey)
+    ground_seen = np.minimum(
+        static.value_at(static.ground_frames, bx, by), _near_max(static, static.ground_frames, ax, ay)
+    )
+    void = np.isnan(static.height_at(ax, ay))
+    void_seen = static.value_at(static.looked, ax, ay)
+    seen = np.where(is_obstacle, obstacle_seen, np.where(down & void, void_seen, ground_seen))
+    confidence = np.minimum(seen / SEEN_ENOUGH, 1.0)
+    path = static.value_at(static.ground_frames, ox + dx[:, None] * r[None, ::10], oy + dy[:, None] * r[None, ::10])
+    observed = (path > 0).mean(axis=1)
+    return np.where(free, observed, confidence)
+
+
+def _near_max(static: StaticMap, grid: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The largest value of `grid` in the 3 x 3 cells around positions (a border sits on a cell edge)."""
+    c = static.cell
+    return np.max([static.value_at(grid, x + i * c, y + j * c) for i in (-1, 0, 1) for j in (-1, 0, 1)], axis=0)
+
+
+def _copy_recording(sequence: Sequence, folder: Path, mount: Mount) -> None:
+    """The scans (hard links where the file system allows), poses and mount beside the labels."""
+    (folder / "velodyne").mkdir()
+    for scan in sequence.scans:
+        target = folder / "velodyne" / scan.name
+        try:
+            os.link(scan, target)
+        except OSError:
+            shutil.copyfile(scan, target)
+    lines = [" ".join(f"{v:.9e}" for v in pose[:3].reshape(-1)) for pose in sequence.poses]
+    (folder / "poses.txt").write_text("\n".join(lines) + "\n")
+    (folder / SENSOR_FILE).write_text(yaml.safe_dump(mount.as_mapping(), sort_keys=False))
+
+
+def read_confidence(path: Path, num_directions: int | None = None) -> np.ndarray:
+    """A .confidence sidecar (float32 per direction)."""
+    values = np.fromfile(path, "<f4")
+    if num_directions is not None and len(values) != num_directions:
+        raise ValueError(f"{path}: {len(values)} confidences, expected {num_directions}")
+    return values.astype(np.float64)

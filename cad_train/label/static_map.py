@@ -1,0 +1,375 @@
+"""The static world of a recording, as an offline labeller sees it: every frame's points placed by
+their poses, moving things carved out, the ground fitted per cell, and what blocks a vehicle.
+
+The map is 2.5-D on cells of `cell` m in the odom frame (z up):
+- `ground`: the ground height (m) per cell, NaN where no ground was ever seen (a void, or unknown);
+- `obstacle`: cells with static points in the vehicle's band above the local ground;
+- `ground_frames` / `obstacle_frames`: how many frames saw that ground or that obstacle;
+- `looked`: how many frames had the cell where the sensor's beams reach the ground reliably (so a
+  cell seen by many and returning nothing is a void, not a gap between rings).
+
+Moving things: a voxel in the band that rays of other frames passed through more often than points
+landed in it is dynamic (free-space carving), and its points leave the map.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cad_train.common.profiles import VehicleProfile
+
+VOID_LOOKS = 3  # frames whose rings crossed a cell without a return before it is a void
+
+
+@dataclass(frozen=True)
+class MapSettings:
+    cell: float = 0.2  # m, the 2-D cells and the carving voxels
+    ground_percentile: float = 10.0  # of a cell's heights: the ground under grass blades and noise
+    min_band_points: int = 2  # points in a cell's band before it blocks (single returns are noise)
+    reliable_range: float = 12.0  # m; beyond, a missing ground return says little
+    carve_rays: int = 20_000  # rays per frame used to carve moving things (subsampled)
+    margin: float = 2.0  # m of map beyond the labelled circle
+    fill_cells: int = 20  # how far unseen ground is filled in from seen ground (cells)
+
+
+@dataclass
+class StaticMap:
+    x0: float
+    y0: float
+    cell: float
+    ground: np.ndarray  # (ny, nx) float64, NaN: no ground seen
+    filled: np.ndarray  # (ny, nx) bool: ground filled from neighbours, not seen
+    obstacle: np.ndarray  # (ny, nx) bool
+    ground_frames: np.ndarray  # (ny, nx) int32
+    obstacle_frames: np.ndarray  # (ny, nx) int32
+    looked: np.ndarray  # (ny, nx) int32
+    dynamic_points: int = 0  # points carved out as moving
+    moving: list[np.ndarray] = field(default_factory=list)  # per mapped frame: xy of its moving points
+
+    def cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(row, col, inside) of positions; row and col are clipped where outside."""
+        col = np.floor((np.asarray(x) - self.x0) / self.cell).astype(np.int64)
+        row = np.floor((np.asarray(y) - self.y0) / self.cell).astype(np.int64)
+        ny, nx = self.ground.shape
+        inside = (row >= 0) & (row < ny) & (col >= 0) & (col < nx)
+        return np.clip(row, 0, ny - 1), np.clip(col, 0, nx - 1), inside
+
+    def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The ground height at positions, NaN outside the map or where none was seen (a void for
+        cad_train.sim.ground_truth, whose rules label the map)."""
+        row, col, inside = self.cells(x, y)
+        return np.where(inside, self.ground[row, col], np.nan)
+
+    def moving_cells(self, k: int) -> np.ndarray:
+        """(ny, nx) bool: cells holding frame k's moving points (in band), obstacles of that frame only."""
+        out = np.zeros(self.ground.shape, bool)
+        if k < len(self.moving) and len(self.moving[k]):
+            row, col, inside = self.cells(self.moving[k][:, 0], self.moving[k][:, 1])
+            out[row[inside], col[inside]] = True
+        return out
+
+    def value_at(self, grid: np.ndarray, x: np.ndarray, y: np.ndarray, outside=0):
+        row, col, inside = self.cells(x, y)
+        return np.where(inside, grid[row, col], outside)
+
+
+def build_static_map(
+    poses: list[np.ndarray], clouds: list[np.ndarray], vehicle: VehicleProfile, radius: float, settings: MapSettings
+) -> StaticMap:
+    """The map of frames whose sensor poses (4x4 sensor -> odom) and points (N, 3, odom frame) are given."""
+    origins = [p[:3, 3] for p in poses]
+    if not clouds:
+        raise ValueError("no frames to map")
+    s = settings
+    centres = np.array([o[:2] for o in origins])
+    lo = centres.min(axis=0) - radius - s.margin
+    hi = centres.max(axis=0) + radius + s.margin
+    nx, ny = (np.ceil((hi - lo) / s.cell).astype(int) + 1).tolist()
+    empty = np.zeros((ny, nx))
+    m = StaticMap(lo[0], lo[1], s.cell, empty + np.nan, empty.astype(bool), empty.astype(bool),
+                  empty.astype(np.int32), empty.astype(np.int32), empty.astype(np.int32))  # fmt: skip
+    keep = [_inside(m, c) for c in clouds]
+    clouds = [c[k] for c, k in zip(clouds, keep, strict=True)]
+    points = np.concatenate(clouds)
+    frame_of = np.concatenate([np.full(len(c), k) for k, c in enumerate(clouds)])
+    row, col, _ = m.cells(points[:, 0], points[:, 1])
+    flat = row * nx + col
+    first_ground = _percentile_per_cell(flat, points[:, 2], s.ground_percentile, ny * nx)
+    lowest_near = _neighbour_min(first_ground.reshape(ny, nx)).reshape(-1)
+    around = _neighbour_median(first_ground.reshape(ny, nx)).reshape(-1)
+    # The band starts at the cell's own ground, unless the cell's lowest points stand more than a
+    # step above the ground around it (legs, a bin: not ground) or hang more than the vehicle's
+    # height over it (a canopy, a sign): those measure from the ground around.
+    overhang_only = first_ground > lowest_near + vehicle.vehicle_height
+    raised = first_ground > around + vehicle.step_height
+    floor = np.where(np.isfinite(around), around, lowest_near)
+    band_floor = np.where(overhang_only | raised | np.isnan(first_ground), floor, first_ground).reshape(ny, nx)
+    above = points[:, 2] - band_floor.reshape(-1)[flat]
+    in_band = (above > vehicle.step_height) & (above < vehicle.vehicle_height)
+    dynamic = _carved(m, origins, clouds, frame_of, points, in_band, band_floor, vehicle, s)
+    m.dynamic_points = int(dynamic.sum())
+    m.moving = [points[dynamic & (frame_of == k), :2] for k in range(len(clouds))]
+    static = ~dynamic
+    not_ground = (overhang_only | raised)[flat]
+    ground_point = static & (np.abs(points[:, 2] - first_ground[flat]) <= vehicle.step_height) & ~not_ground
+    ground = _percentile_per_cell(flat[ground_point], points[ground_point, 2], s.ground_percentile, ny * nx)
+    m.ground = ground.reshape(ny, nx)
+    m.ground_frames = _frames_per_cell(flat[ground_point], frame_of[ground_point], ny * nx).reshape(ny, nx)
+    obstacle_point = static & in_band
+    counts = np.bincount(flat[obstacle_point], minlength=ny * nx).reshape(ny, nx)
+    m.obstacle_frames = _frames_per_cell(flat[obstacle_point], frame_of[obstacle_point], ny * nx).reshape(ny, nx)
+    m.obstacle = counts >= s.min_band_points
+    m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height)
+    m.ground, m.filled = _fill_unseen(m.ground, _voids(m.ground, m.looked), s.fill_cells)
+    return m
+
+
+def _inside(m: StaticMap, cloud: np.ndarray) -> np.ndarray:
+    ny, nx = m.ground.shape
+    x, y = cloud[:, 0], cloud[:, 1]
+    ok = np.isfinite(cloud).all(axis=1)
+    return ok & (x >= m.x0) & (x < m.x0 + nx * m.cell) & (y >= m.y0) & (y < m.y0 + ny * m.cell)
+
+
+def _percentile_per_cell(flat: np.ndarray, z: np.ndarray, percentile: float, size: int) -> np.ndarray:
+    """The `percentile` of z per cell index (nearest rank), NaN for cells without points."""
+    out = np.full(size, np.nan)
+    if not len(flat):
+        return out
+    order = np.lexsort((z, flat))
+    cells, start, count = np.unique(flat[order], return_index=True, return_counts=True)
+    rank = start + np.floor(percentile / 100.0 * (count - 1)).astype(np.int64)
+    out[cells] = z[order][rank]
+    return out
+
+
+def _frames_per_cell(flat: np.ndarray, frame: np.ndarray, size: int) -> np.ndarray:
+    """How many distinct frames put a point in each cell."""
+    if not len(flat):
+        return np.zeros(size, np.int32)
+    pairs = np.unique(flat.astype(np.int64) * 1_000_003 + frame)
+    return np.bincount(pairs // 1_000_003, minlength=size).astype(np.int32)
+
+
+def _neighbour_min(grid: np.ndarray) -> np.ndarray:
+    padded = np.pad(grid, 1, constant_values=np.nan)
+    stack = [padded[1 + dy : 1 + dy + grid.shape[0], 1 + dx : 1 + dx + grid.shape[1]]
+             for dy in (-1, 0, 1) for dx in (-1, 0, 1)]  # fmt: skip
+    with np.errstate(all="ignore"), _quiet_nan():
+        return np.nanmin(np.stack(stack), axis=0)
+
+
+def _voids(ground: np.ndarray, looked: np.ndarray) -> np.ndarray:
+    """Cells without ground that rings crossed in several frames, in patches of at least 3 x 3:
+    single missing cells among seen ground are dropouts or occlusion, not water or a drop."""
+    candidate = np.isnan(ground) & (looked >= VOID_LOOKS)
+    core = _all_around(candidate)
+    grown = np.zeros_like(core)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            grown |= np.roll(np.roll(core, dy, axis=0), dx, axis=1)
+    return candidate & grown
+
+
+def _all_around(mask: np.ndarray) -> np.ndarray:
+    padded = np.pad(mask, 1, constant_values=False)
+    out = np.ones_like(mask)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            out &= padded[1 + dy : 1 + dy + mask.shape[0], 1 + dx : 1 + dx + mask.shape[1]]
+    return out
+
+
+def _neighbour_median(grid: np.ndarray) -> np.ndarray:
+    padded = np.pad(grid, 1, constant_values=np.nan)
+    stack = [padded[1 + dy : 1 + dy + grid.shape[0], 1 + dx : 1 + dx + grid.shape[1]]
+             for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) != (0, 0)]  # fmt: skip
+    with _quiet_nan():
+        return np.nanmedian(np.stack(stack), axis=0)
+
+
+def _fill_unseen(ground: np.ndarray, void: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+    """Ground nobody could have seen but that seen ground encloses (the blind ring around the path,
+    gaps between rings) takes the median of its seen neighbours, growing inward. Cells beams should
+    have hit that returned nothing (`void`), and unseen ground that is not enclosed (beyond the last
+    return, as past a canal's edge), stay voids: a region that returns nothing is not drivable."""
+    out, filled = ground.copy(), np.zeros(ground.shape, bool)
+    fillable = np.isnan(ground) & ~void & _enclosed(np.isfinite(ground), iterations)
+    for _ in range(iterations):
+        padded = np.pad(out, 1, constant_values=np.nan)
+        stack = np.stack([padded[1 + dy : 1 + dy + out.shape[0], 1 + dx : 1 + dx + out.shape[1]]
+                          for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) != (0, 0)])  # fmt: skip
+        grow = np.isnan(out) & fillable & (np.isfinite(stack).sum(axis=0) >= 3)
+        if not grow.any():
+            break
+        with _quiet_nan():
+            out[grow] = np.nanmedian(stack[:, grow], axis=0)
+        filled |= grow
+    return out, filled
+
+
+def _enclosed(seen: np.ndarray, reach: int) -> np.ndarray:
+    """Cells with seen ground within `reach` cells on both sides along the rows, the columns or one
+    of the diagonals."""
+    out = np.zeros_like(seen)
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        ahead, behind = np.zeros_like(seen), np.zeros_like(seen)
+        for k in range(1, reach + 1):
+            ahead |= _shifted(seen, k * dy, k * dx)
+            behind |= _shifted(seen, -k * dy, -k * dx)
+        out |= ahead & behind
+    return out
+
+
+def _shifted(mask: np.ndarray, dy: int, dx: int) -> np.ndarray:
+    """mask moved so that out[y, x] = mask[y + dy, x + dx] (False beyond the edges)."""
+    out = np.zeros_like(mask)
+    ny, nx = mask.shape
+    ys, yd = slice(max(dy, 0), ny + min(dy, 0)), slice(max(-dy, 0), ny + min(-dy, 0))
+    xs, xd = slice(max(dx, 0), nx + min(dx, 0)), slice(max(-dx, 0), nx + min(-dx, 0))
+    out[yd, xd] = mask[ys, xs]
+    return out
+
+
+@contextlib.contextmanager
+def _quiet_nan():
+    """nanmin / nanmedian of all-NaN stacks are NaN, as wanted, without their warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+def _carved(m, origins, clouds, frame_of, points, in_band, band_floor, vehicle, s: MapSettings) -> np.ndarray:
+    """Band points in voxels that other frames' rays passed through more often than they hit them
+    (free-space carving). Only the band is carved: rays skim the ground they end on."""
+    v = s.cell
+    keys = _voxel_keys(points[in_band], m, v)
+    hit_voxels, hit_inverse = np.unique(keys, return_inverse=True)
+    hit_frames = np.bincount(_unique_pairs(hit_inverse, frame_of[in_band]), minlength=len(hit_voxels))
+    passed = np.zeros(len(hit_voxels), np.int64)
+    rng = np.random.default_rng(0)
+    for origin, cloud in zip(origins, clouds, strict=True):
+        rays = cloud if len(cloud) <= s.carve_rays else cloud[rng.choice(len(cloud), s.carve_rays, replace=False)]
+        offsets = rays - origin
+        length = np.linalg.norm(offsets, axis=1)
+        steps = np.arange(v, max(float(length.max(initial=0.0)) - 2 * v, v), v)
+        if not len(steps) or not len(hit_voxels):
+            continue
+        before_hit = steps[None, :] < length[:, None] - 2 * v  # not the voxel the ray ends in
+        t = steps[None, :] / np.maximum(length[:, None], 1e-6)
+        samples = (origin + offsets[:, None, :] * t[..., None])[before_hit]
+        floor = m.value_at(band_floor, samples[:, 0], samples[:, 1], np.nan)
+        high = samples[:, 2] - floor > 2 * vehicle.step_height
+        crossed = np.unique(_voxel_keys(samples[high], m, v))
+        at = np.searchsorted(hit_voxels, crossed)
+        ok = at < len(hit_voxels)
+        at, crossed = at[ok], crossed[ok]
+        passed[at[hit_voxels[at] == crossed]] += 1
+    moving_voxel = (passed >= 2) & (passed > hit_frames)
+    dynamic = np.zeros(len(points), bool)
+    dynamic[np.flatnonzero(in_band)[moving_voxel[hit_inverse]]] = True
+    return dynamic
+
+
+def _voxel_keys(xyz: np.ndarray, m: StaticMap, v: float) -> np.ndarray:
+    ix = np.floor((xyz[:, 0] - m.x0) / v).astype(np.int64)
+    iy = np.floor((xyz[:, 1] - m.y0) / v).astype(np.int64)
+    iz = np.floor((xyz[:, 2] + 50.0) / v).astype(np.int64)
+    return (iy * 100_000 + ix) * 1_000 + iz
+
+
+def _unique_pairs(index: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """`index` once per (index, frame) pair."""
+    pairs = np.unique(index.astype(np.int64) * 1_000_003 + frame)
+    return pairs // 1_000_003
+
+
+SECTORS = 72  # azimuth sectors of 5 degrees for the blind ring around the sensor
+
+
+def _blind_ring(poses, clouds) -> np.ndarray:
+    """Per azimuth sector of the sensor's own frame, the range below which its beams do not reach
+    the ground: the median over frames of the nearest returns below the sensor. The vehicle's body
+    shadows the same sectors in every frame; a pool ahead shadows only the frames near it."""
+    nearest = np.full((len(clouds), SECTORS), np.inf)
+    for k, (pose, cloud) in enumerate(zip(poses, clouds, strict=True)):
+        local = (cloud - pose[:3, 3]) @ pose[:3, :3]
+        low = local[:, 2] < -0.2
+        np.minimum.at(nearest[k], _azimuth_bin(local[low], SECTORS), np.hypot(local[low, 0], local[low, 1]))
+    return np.median(nearest, axis=0)
+
+
+ELEVATION_BIN = 0.25  # degrees
+ELEVATION_MIN = -45.0
+
+
+def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float) -> np.ndarray:
+    """Frames per cell that should have seen its ground: a beam of the sensor points at it (an
+    elevation, in the sensor's own tilted frame, at which the frame has many returns), nothing
+    nearer stopped that beam in its 1-degree sector, the cell lies beyond the blind ring of its
+    sector and within `reliable_range`. A cell beams reached and that returned nothing is a void
+    (water, a drop), not a gap between rings or a patch behind a bush."""
+    ny, nx = m.ground.shape
+    ys = m.y0 + (np.arange(ny) + 0.5) * m.cell
+    xs = m.x0 + (np.arange(nx) + 0.5) * m.cell
+    gx, gy = np.meshgrid(xs, ys)
+    looked = np.zeros((ny, nx), np.int32)
+    blind = _blind_ring(poses, clouds)
+    bins = int((5.0 - ELEVATION_MIN) / ELEVATION_BIN)
+    for pose, cloud in zip(poses, clouds, strict=True):
+        origin, rotation = pose[:3, 3], pose[:3, :3]
+        local = (cloud - origin) @ rotation  # the sensor's own frame: beams at fixed elevations there
+        r = np.hypot(local[:, 0], local[:, 1])
+        e_bin = _elevation_bin(local[:, 2], r, bins)
+        sector = _azimuth_bin(local, 360)
+        nearest = np.full((360, bins + 2), np.inf)
+        np.minimum.at(nearest, (sector, e_bin), r)
+        ground = np.where(np.isnan(m.ground), origin[2] - sensor_height, m.ground).ravel()
+        cells = (np.stack([gx.ravel(), gy.ravel(), ground], 1) - origin) @ rotation
+        distance = np.hypot(cells[:, 0], cells[:, 1])
+        aimed = _aimed_at(local, r, cells, distance, m.cell)
+        cell_bin = _elevation_bin(cells[:, 2], distance, bins)
+        cell_sector = _azimuth_bin(cells, 360)
+        stopped = np.zeros(len(distance), bool)
+        for shift in (-1, 0, 1):  # the beam's own bin and its neighbours
+            stopped |= nearest[cell_sector, np.clip(cell_bin + shift, 0, bins + 1)] < distance - 2 * m.cell
+        seen_from_here = aimed & ~stopped & (distance >= blind[_azimuth_bin(cells, SECTORS)])
+        seen_from_here &= distance <= s.reliable_range
+        looked += seen_from_here.reshape(ny, nx)
+    return looked
+
+
+FINE_BIN = 0.05  # degrees: beam elevations are found to this
+
+
+def _aimed_at(local: np.ndarray, r: np.ndarray, cells: np.ndarray, distance: np.ndarray, cell: float) -> np.ndarray:
+    """Whether one of the frame's beams (an elevation at which many of its returns lie, in its own
+    frame) points at each cell's ground: within the elevations the cell spans, plus the beams'
+    jitter. Between two beams' rings lies ground no beam of this frame aims at."""
+    low = -45.0
+    e = np.degrees(np.arctan2(local[:, 2], np.maximum(r, 1e-6)))
+    counts = np.bincount(np.clip(((e - low) / FINE_BIN).astype(np.int64), 0, None), minlength=1)
+    beam = counts >= max(30, 0.001 * len(r))
+    cumulative = np.concatenate([[0], np.cumsum(beam)])
+    e_cell = np.degrees(np.arctan2(cells[:, 2], np.maximum(distance, 1e-6)))
+    height = np.maximum(-cells[:, 2], 0.05)
+    half = np.degrees(cell * height / (distance**2 + height**2)) / 2 + FINE_BIN
+    lo = np.clip(((e_cell - half - low) / FINE_BIN).astype(np.int64), 0, len(beam))
+    hi = np.clip(((e_cell + half - low) / FINE_BIN).astype(np.int64) + 1, 0, len(beam))
+    return cumulative[hi] - cumulative[lo] > 0
+
+
+def _azimuth_bin(local: np.ndarray, sectors: int) -> np.ndarray:
+    """Sector of points given in the sensor's frame (x forward)."""
+    angle = np.arctan2(local[:, 1], local[:, 0])
+    return (np.floor((angle + np.pi) / (2 * np.pi) * sectors).astype(np.int64)) % sectors
+
+
+def _elevation_bin(dz: np.ndarray, r: np.ndarray, bins: int) -> np.ndarray:
+    """Bins of ELEVATION_BIN degrees from ELEVATION_MIN; 0 and bins + 1 collect what lies outside."""
+    elevation = np.degrees(np.arctan2(dz, np.maximum(r, 1e-6)))
+    return np.clip(np.floor((elevation - ELEVATION_MIN) / ELEVATION_BIN).astype(np.int64) + 1, 0, bins + 1)

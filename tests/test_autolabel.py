@@ -1,0 +1,116 @@
+"""The offline labeller: its labels against cad-sim's exact ground truth, moving things carved out
+of the static map, and the recordings it must refuse (whole output or none)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cad_train.common.profiles import UGV
+from cad_train.data.kitti import Sequence, sequence_vehicle
+from cad_train.label import autolabel as autolabel_module
+from cad_train.label.autolabel import FORMAT, AutolabelSettings, autolabel, read_confidence
+from cad_train.label.autolabel_score import score_against_truth
+from cad_train.label.static_map import MapSettings, build_static_map
+from cad_train.sim.generate import SequenceConfig, generate_sequence
+
+CLI = [sys.executable, "-m", "cad_train"]
+
+
+@pytest.fixture(scope="module")
+def street(tmp_path_factory):
+    root = tmp_path_factory.mktemp("autolabel")
+    config = SequenceConfig(scenario="street", seed=3, frames=40, sensor="vlp16", sequence="s")
+    recording = Sequence(generate_sequence(config, root / "data"))
+    out = autolabel(recording, root / "auto", sequence_vehicle(recording), AutolabelSettings())
+    return recording, Sequence(out)
+
+
+def test_street_labels_match_the_exact_truth_where_the_labeller_is_sure(street):
+    """Measured 85% within 0.5 m on observable directions, 89% where it is sure, 8% abstained,
+    curbs (negative) 80% (docs/autolabel.md); the bounds leave room for noise, not for a regression."""
+    scores = score_against_truth(*street)
+    assert scores["trusted"] >= 0.85 and scores["observable"] >= 0.80
+    assert scores["abstain"] <= 0.15
+    negative, count = scores["categories"]["negative"]
+    assert count > 100 and negative >= 0.70
+
+
+def test_the_output_is_a_sequence_the_project_reads(street):
+    recording, labelled = street
+    assert len(labelled) == len(recording) and labelled.mount == recording.mount
+    np.testing.assert_allclose(labelled.poses, recording.poses, atol=1e-6)
+    meta = json.loads((labelled.path / "cad" / "meta.json").read_text())
+    assert meta["format"] == FORMAT and meta["poses"] == "poses.txt" and meta["vehicle"]["name"] == "ugv"
+    assert sequence_vehicle(labelled).name == "ugv" and 0.5 < meta["summary"]["confident_share"] <= 1.0
+    confidence = read_confidence(labelled.path / "cad" / "000000.confidence", 384)
+    assert ((confidence >= 0) & (confidence <= 1)).all()
+
+
+def synthetic_crossing(frames: int = 10):
+    """Flat ground and a wall 11 m ahead, seen from a sensor 0.8 m up driving along x, and a
+    person-sized column of points crossing in front of it: a different place in every frame."""
+    gx, gy = np.meshgrid(np.arange(-14.0, 11.0, 0.1), np.arange(-14.0, 14.0, 0.1))
+    ground = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], 1)
+    wy, wz = np.meshgrid(np.arange(-10.0, 10.0, 0.05), np.arange(0.0, 2.5, 0.05))
+    wall = np.stack([np.full(wy.size, 11.0), wy.ravel(), wz.ravel()], 1)
+    poses, clouds = [], []
+    for k in range(frames):
+        pose = np.eye(4)
+        pose[:3, 3] = [0.5 * k, 0.0, 0.8]
+        near = np.hypot(ground[:, 0] - pose[0, 3], ground[:, 1]) < 12.0
+        zs = np.arange(0.2, 1.7, 0.05)
+        person = np.stack([np.full(len(zs), 6.0), np.full(len(zs), -2.0 + 0.4 * k), zs], 1)
+        poses.append(pose)
+        clouds.append(np.concatenate([ground[near], wall, person]))
+    return poses, clouds
+
+
+def test_a_person_crossing_leaves_the_static_map_and_stays_in_its_own_frame():
+    poses, clouds = synthetic_crossing()
+    static = build_static_map(poses, clouds, UGV, 15.0, MapSettings())
+    positions = [(6.0, -2.0 + 0.4 * k) for k in range(len(poses))]
+    xs, ys = np.array([p[0] for p in positions]), np.array([p[1] for p in positions])
+    assert not static.value_at(static.obstacle, xs, ys, False).any()  # no trail of the person
+    assert static.dynamic_points > 0
+    for k in (2, 7):
+        here = static.value_at(static.moving_cells(k), xs, ys, False)
+        assert here[k] and here.sum() <= 2  # where it is in frame k, not where it was
+
+
+def test_a_recording_that_does_not_move_is_refused(tmp_path):
+    config = SequenceConfig(scenario="street", seed=3, frames=3, sensor="vlp16", sequence="s")
+    folder = generate_sequence(config, tmp_path / "data")
+    first = (folder / "poses.txt").read_text().splitlines()[0]
+    (folder / "poses.txt").write_text(f"{first}\n" * 3)  # a robot standing still
+    with pytest.raises(ValueError, match="moves 0.00 m"):
+        autolabel(Sequence(folder), tmp_path / "auto", UGV, AutolabelSettings())
+    assert not (tmp_path / "auto").exists()
+
+
+def test_an_existing_output_is_refused_and_a_failure_writes_nothing(street, tmp_path, monkeypatch):
+    recording, _ = street
+    (tmp_path / "taken").mkdir()
+    with pytest.raises(FileExistsError, match="--overwrite"):
+        autolabel(recording, tmp_path / "taken", UGV, AutolabelSettings())
+    with pytest.raises(ValueError, match="not into it"):
+        autolabel(recording, recording.path / "labels_here", UGV, AutolabelSettings())
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(autolabel_module, "label_frame", broken)
+    with pytest.raises(RuntimeError, match="disk full"):
+        autolabel(recording, tmp_path / "half", UGV, AutolabelSettings())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]  # no output, no partial folder
+
+
+def test_the_command_refuses_in_one_line(tmp_path):
+    (tmp_path / "notes.txt").write_text("not a recording")
+    for args in (["autolabel", str(tmp_path / "notes.txt"), "--out", str(tmp_path / "a")],
+                 ["autolabel", str(tmp_path / "missing"), "--out", str(tmp_path / "b")]):  # fmt: skip
+        out = subprocess.run([*CLI, *args], capture_output=True, text=True)
+        assert out.returncode == 2 and "Traceback" not in out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1 and "error:" in out.stderr

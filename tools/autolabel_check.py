@@ -1,0 +1,52 @@
+"""The offline labeller against cad-sim's exact truth, per scene family and sensor: writes the
+table of docs/autolabel.md. python tools/autolabel_check.py [--frames 40] [--sensor vlp16 ...]"""
+
+import argparse
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+from cad_train.data.kitti import Sequence, sequence_vehicle
+from cad_train.label.autolabel import AutolabelSettings, autolabel
+from cad_train.label.autolabel_score import score_against_truth
+from cad_train.sim.generate import SequenceConfig, generate_sequence
+from cad_train.sim.scenarios import FAMILIES
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--frames", type=int, default=40)
+    parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--sensor", action="append", default=None)
+    args = parser.parse_args()
+    sensors = args.sensor or ["vlp16", "os1-64"]
+    print(f"{args.frames} frames per recording, seed {args.seed}; {platform.processor() or platform.machine()}")
+    print(
+        "| family | sensor | within 0.5 m: observable | trusted | abstained | per category (trusted) | s |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for family in sorted(FAMILIES):
+            for sensor in sensors:
+                root = Path(tmp) / f"{family}_{sensor}"
+                config = SequenceConfig(
+                    scenario=family, seed=args.seed, frames=args.frames, sensor=sensor, sequence="s"
+                )
+                recording = Sequence(generate_sequence(config, root / "data"))
+                start = time.perf_counter()
+                labelled = Sequence(
+                    autolabel(recording, root / "auto", sequence_vehicle(recording), AutolabelSettings())
+                )
+                seconds = time.perf_counter() - start
+                s = score_against_truth(recording, labelled)
+                cats = ", ".join(f"{k} {100 * v:.0f}% ({n})" for k, (v, n) in s["categories"].items())
+                print(
+                    f"| {family} | {sensor} | {100 * s['observable']:.1f}% | {100 * s['trusted']:.1f}% "
+                    f"| {100 * s['abstain']:.1f}% | {cats} | {seconds:.0f} |",
+                    flush=True,
+                )
+
+
+if __name__ == "__main__":
+    main()
