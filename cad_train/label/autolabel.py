@@ -59,7 +59,8 @@ class FrameLabel:
 def autolabel(
     sequence: Sequence, out: Path, vehicle: VehicleProfile, settings: AutolabelSettings, overwrite: bool = False
 ) -> Path:
-    """Labels every frame of `sequence` (its poses place the frames) into out/ (a sequence folder)."""
+    """Labels every frame of `sequence` (its poses, sensor -> odom with z up, place the frames) into
+    out/ (a sequence folder)."""
     out = Path(out)
     if out.exists() and not overwrite:
         raise FileExistsError(f"{out} exists: choose another --out or pass --overwrite")
@@ -78,8 +79,8 @@ def autolabel(
     shutil.rmtree(partial, ignore_errors=True)
     (partial / "cad").mkdir(parents=True)
     try:
-        stats = _label_all(sequence, partial, vehicle, mount, settings)
-        _copy_recording(sequence, partial, mount)
+        stats = _label_all(sequence, poses, partial, vehicle, mount, settings)
+        _copy_recording(sequence, poses, partial, mount)
         meta = {
             "format": FORMAT,
             "generator_version": __version__,
@@ -107,13 +108,13 @@ def autolabel(
     return out
 
 
-def _label_all(sequence: Sequence, folder: Path, vehicle, mount: Mount, s: AutolabelSettings) -> dict:
-    n, poses = len(sequence), sequence.poses
+def _label_all(sequence: Sequence, poses: np.ndarray, folder: Path, vehicle, mount: Mount, s) -> dict:
+    n = len(sequence)
     confident, dynamic = [], 0
     bar = progress(range(n), "autolabel", total=n)
     for start in range(0, n, s.window):
         span = range(max(0, start - s.margin), min(n, start + s.window + s.margin))
-        clouds = [_placed(sequence, k, s.ego_box) for k in span]
+        clouds = [_placed(sequence.scan(k), poses[k], s.ego_box) for k in span]
         static = build_static_map([poses[k] for k in span], clouds, vehicle, s.grid.radius, s.map)
         dynamic += static.dynamic_points
         for k in range(start, min(n, start + s.window)):
@@ -127,11 +128,10 @@ def _label_all(sequence: Sequence, folder: Path, vehicle, mount: Mount, s: Autol
     return {"frames": n, "confident_share": float(np.mean(confident)), "dynamic_points_carved": int(dynamic)}
 
 
-def _placed(sequence: Sequence, k: int, ego_box) -> np.ndarray:
-    """Frame k's points in the odom frame (the vehicle's own returns cropped)."""
-    points = crop_ego_body(sequence.scan(k), ego_box)
+def _placed(scan: np.ndarray, pose: np.ndarray, ego_box) -> np.ndarray:
+    """A frame's points in the odom frame (the vehicle's own returns cropped)."""
+    points = crop_ego_body(scan, ego_box)
     points = points[np.isfinite(points[:, :3]).all(axis=1)]
-    pose = sequence.poses[k]
     return points[:, :3].astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
 
 
@@ -212,7 +212,7 @@ def _near_max(static: StaticMap, grid: np.ndarray, x: np.ndarray, y: np.ndarray)
     return np.max([static.value_at(grid, x + i * c, y + j * c) for i in (-1, 0, 1) for j in (-1, 0, 1)], axis=0)
 
 
-def _copy_recording(sequence: Sequence, folder: Path, mount: Mount) -> None:
+def _copy_recording(sequence: Sequence, poses: np.ndarray, folder: Path, mount: Mount) -> None:
     """The scans (hard links where the file system allows), poses and mount beside the labels."""
     (folder / "velodyne").mkdir()
     for scan in sequence.scans:
@@ -221,7 +221,7 @@ def _copy_recording(sequence: Sequence, folder: Path, mount: Mount) -> None:
             os.link(scan, target)
         except OSError:
             shutil.copyfile(scan, target)
-    lines = [" ".join(f"{v:.9e}" for v in pose[:3].reshape(-1)) for pose in sequence.poses]
+    lines = [" ".join(f"{v:.9e}" for v in pose[:3].reshape(-1)) for pose in poses]
     (folder / "poses.txt").write_text("\n".join(lines) + "\n")
     (folder / SENSOR_FILE).write_text(yaml.safe_dump(mount.as_mapping(), sort_keys=False))
 
