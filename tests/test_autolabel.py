@@ -10,8 +10,9 @@ import pytest
 
 from cad_train.common.profiles import UGV
 from cad_train.data.kitti import Sequence, sequence_vehicle
+from cad_train.data.labels import read_confidence
 from cad_train.label import autolabel as autolabel_module
-from cad_train.label.autolabel import FORMAT, AutolabelSettings, autolabel, read_confidence
+from cad_train.label.autolabel import FORMAT, AutolabelSettings, autolabel
 from cad_train.label.autolabel_score import score_against_truth
 from cad_train.label.static_map import MapSettings, build_static_map
 from cad_train.sim.generate import SequenceConfig, generate_sequence

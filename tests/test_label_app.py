@@ -267,3 +267,21 @@ def test_a_bag_is_converted_once_and_a_bag_without_tf_or_clouds_is_refused(seque
     _copy_bag(bag, tmp_path / "no_clouds.bag", lambda c: c.msgtype != "sensor_msgs/msg/PointCloud2")
     with pytest.raises(ValueError, match="no PointCloud2 topic"):
         open_session(tmp_path / "no_clouds.bag", SessionOptions(Prefill.none))
+
+
+def test_an_auto_labels_confidence_is_shown_until_a_person_saves_over_it(session):
+    """cad-train autolabel's sidecar comes with the label; saving the frame (reviewed) removes it."""
+    from cad_train.data.labels import write_confidence
+
+    depths, categories = np.full(N, R), np.zeros(N, np.uint8)
+    revision = session.save(0, depths.tolist(), categories.tolist(), session.revision(0))
+    confidence = np.linspace(0.0, 1.0, N)
+    sidecar = session.cad_dir / f"{session.name(0)}.confidence"
+    write_confidence(sidecar, confidence)
+    shown = session.label(0).as_dict()["confidence"]
+    assert shown == pytest.approx(confidence, abs=1e-3)
+    sidecar.write_bytes(b"\x00" * 8)  # another length than the label's: not this label's confidence
+    assert session.label(0).confidence is None
+    write_confidence(sidecar, confidence)
+    session.save(0, depths.tolist(), categories.tolist(), revision)
+    assert not sidecar.exists() and session.label(0).as_dict()["confidence"] is None

@@ -22,9 +22,7 @@ def main() -> None:
     args = parser.parse_args()
     sensors = args.sensor or ["vlp16", "os1-64"]
     print(f"{args.frames} frames per recording, seed {args.seed}; {platform.processor() or platform.machine()}")
-    print(
-        "| family | sensor | within 0.5 m: observable | trusted | abstained | per category (trusted) | s |"
-    )
+    print("| family | sensor | within 0.5 m: observable | trusted | abstained | per category (trusted) | s |")
     print("|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for family in sorted(FAMILIES):

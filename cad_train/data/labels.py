@@ -88,3 +88,21 @@ def parse_depths(raw: bytes, num_directions: int | None = None, where: str | Pat
     if not np.isfinite(depths).all() or (depths < 0).any():
         raise ValueError(f"{where}: depths must be finite and non-negative")
     return depths
+
+
+CONFIDENCE_SUFFIX = ".confidence"  # beside an auto-label: float32 per direction in [0, 1] (cad-train autolabel)
+
+
+def write_confidence(path: str | Path, confidence: np.ndarray) -> None:
+    values = np.asarray(confidence, np.float64)
+    if values.ndim != 1 or not np.isfinite(values).all() or (values < 0).any() or (values > 1).any():
+        raise ValueError(f"{path}: confidences must be finite and within [0, 1]")
+    write_atomic(path, values.astype("<f4").tobytes())
+
+
+def read_confidence(path: str | Path, num_directions: int | None = None) -> np.ndarray:
+    """A .confidence sidecar (float32 per direction)."""
+    values = np.fromfile(path, "<f4")
+    if num_directions is not None and len(values) != num_directions:
+        raise ValueError(f"{path}: {len(values)} confidences, expected {num_directions}")
+    return values.astype(np.float64)

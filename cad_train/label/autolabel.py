@@ -29,12 +29,21 @@ from cad_layer.ground import Mount, crop_ego_body
 from cad_train.common.profiles import VehicleProfile
 from cad_train.common.progress import progress
 from cad_train.data.kitti import SENSOR_FILE, Sequence
-from cad_train.data.labels import CATEGORY_NAMES, FREE, NEGATIVE, OTHER, write_atomic, write_categories, write_depths
+from cad_train.data.labels import (
+    CATEGORY_NAMES,
+    CONFIDENCE_SUFFIX,
+    FREE,
+    NEGATIVE,
+    OTHER,
+    write_atomic,
+    write_categories,
+    write_confidence,
+    write_depths,
+)
 from cad_train.label.static_map import MapSettings, StaticMap, build_static_map
 
 log = logging.getLogger(__name__)
 FORMAT = "cad-autolabel/1"
-CONFIDENCE_SUFFIX = ".confidence"
 MIN_TRAVEL = 0.5  # m; a recording that moves less sees one viewpoint: nothing to learn offline
 MARCH_STEP = 0.05  # m between samples along each ray
 SEEN_ENOUGH = 3  # frames that saw what ends a direction before it is trusted fully
@@ -122,7 +131,7 @@ def _label_all(sequence: Sequence, poses: np.ndarray, folder: Path, vehicle, mou
             name = sequence.scans[k].stem
             write_depths(folder / "cad" / f"{name}.data", label.depths)
             write_categories(folder / "cad" / f"{name}.category", label.categories)
-            write_atomic(folder / "cad" / f"{name}{CONFIDENCE_SUFFIX}", label.confidence.astype("<f4").tobytes())
+            write_confidence(folder / "cad" / f"{name}{CONFIDENCE_SUFFIX}", label.confidence)
             confident.append(float((label.confidence >= 0.5).mean()))
             next(bar, None)
     return {"frames": n, "confident_share": float(np.mean(confident)), "dynamic_points_carved": int(dynamic)}
@@ -224,11 +233,3 @@ def _copy_recording(sequence: Sequence, poses: np.ndarray, folder: Path, mount: 
     lines = [" ".join(f"{v:.9e}" for v in pose[:3].reshape(-1)) for pose in poses]
     (folder / "poses.txt").write_text("\n".join(lines) + "\n")
     (folder / SENSOR_FILE).write_text(yaml.safe_dump(mount.as_mapping(), sort_keys=False))
-
-
-def read_confidence(path: Path, num_directions: int | None = None) -> np.ndarray:
-    """A .confidence sidecar (float32 per direction)."""
-    values = np.fromfile(path, "<f4")
-    if num_directions is not None and len(values) != num_directions:
-        raise ValueError(f"{path}: {len(values)} confidences, expected {num_directions}")
-    return values.astype(np.float64)

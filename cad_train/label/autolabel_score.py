@@ -7,9 +7,8 @@ from collections import defaultdict
 import numpy as np
 
 from cad_train.data.kitti import Sequence
-from cad_train.data.labels import CATEGORY_NAMES
+from cad_train.data.labels import CATEGORY_NAMES, CONFIDENCE_SUFFIX, read_confidence
 from cad_train.data.observability import observable_directions
-from cad_train.label.autolabel import CONFIDENCE_SUFFIX, read_confidence
 
 WITHIN = 0.5  # m
 TRUSTED = 0.5  # confidence at and above which a direction counts as labelled (below: abstained)

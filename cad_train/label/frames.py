@@ -22,6 +22,7 @@ from cad_train.common.profiles import UGV, VehicleProfile
 from cad_train.data.kitti import Sequence, resample_directions, sequence_vehicle
 from cad_train.data.labels import (
     CATEGORY_NAMES,
+    CONFIDENCE_SUFFIX,
     FREE,
     OTHER,
     parse_categories,
@@ -54,6 +55,7 @@ class Label:
     categories: np.ndarray  # (N,) uint8, CATEGORY_NAMES
     source: str  # "labels" (a file), or the pre-fill's name
     revision: str  # of the file on disk: NO_REVISION when there is none
+    confidence: np.ndarray | None = None  # (N,) in [0, 1]: an auto-label's sidecar, None when there is none
 
     def as_dict(self) -> dict:
         return {
@@ -61,6 +63,7 @@ class Label:
             "categories": [int(c) for c in self.categories],
             "source": self.source,
             "revision": self.revision,
+            "confidence": None if self.confidence is None else [round(float(c), 3) for c in self.confidence],
         }
 
 
@@ -198,7 +201,19 @@ class LabelSession:
         n = self.num_directions
         depths = np.minimum(parse_depths(raw[0], n, self._data_path(index)), self.radius)
         categories = parse_categories(raw[1], n, self._category_path(index)) if raw[1] else self._free_or_other(depths)
-        return Label(depths, categories, "labels", _revision(*raw))
+        return Label(depths, categories, "labels", _revision(*raw), self._confidence(index))
+
+    def _confidence_path(self, index: int) -> Path:
+        return self.cad_dir / f"{self.name(index)}{CONFIDENCE_SUFFIX}"
+
+    def _confidence(self, index: int) -> np.ndarray | None:
+        """cad-train autolabel's per-direction confidence of the frame, while nobody saved over it;
+        a sidecar of another length than the label's is ignored (with the label resampled)."""
+        path = self._confidence_path(index)
+        if not path.exists():
+            return None
+        values = np.fromfile(path, "<f4").astype(np.float64)
+        return values if len(values) == self.num_directions and np.isfinite(values).all() else None
 
     def _free_or_other(self, depths: np.ndarray) -> np.ndarray:
         """Categories where a border has none: free at the radius, other before it."""
@@ -229,6 +244,7 @@ class LabelSession:
             _inside(self.cad_dir, self.sequence.path)
             write_categories(self._category_path(index), categories)
             write_depths(self._data_path(index), depths)
+            self._confidence_path(index).unlink(missing_ok=True)  # a person reviewed it: no longer an auto-label
             self._record_vehicle()
             return self.revision(index)
 
@@ -242,6 +258,7 @@ class LabelSession:
                 raise Conflict(current)
             self._data_path(index).unlink(missing_ok=True)  # the depths first: without them it is unlabelled
             self._category_path(index).unlink(missing_ok=True)
+            self._confidence_path(index).unlink(missing_ok=True)
             return self.revision(index)
 
     def _record_vehicle(self) -> None:

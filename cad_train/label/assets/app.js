@@ -61,6 +61,7 @@ async function loadFrame(index) {
     const label = await api(`/api/frames/${index}/label`).then((r) => r.json());
     S.depths = Float64Array.from(label.depths);
     S.cats = Uint8Array.from(label.categories);
+    S.conf = label.confidence ? Float32Array.from(label.confidence) : null; // an auto-label's, per direction
     S.source = label.source;
     S.revision = label.revision;
     S.undo = []; S.redo = [];
@@ -209,7 +210,10 @@ function categoryFor(depth) {
 function setRay(j, depth) {
   S.depths[j] = Math.min(Math.max(depth, 0), R());
   S.cats[j] = categoryFor(S.depths[j]);
+  if (S.conf) S.conf[j] = 1; // looked at now
 }
+const LOW_CONFIDENCE = 0.5; // below: cad-train autolabel abstained; drawn dashed and counted in the side panel
+function lowConfidence() { return S.conf ? S.conf.filter((c) => c < LOW_CONFIDENCE).length : 0; }
 
 const SNAP_PAIR = 0.3; // m; a snap needs two returns this close in its direction (one is noise)
 
@@ -303,8 +307,10 @@ function renderOverlay() {
   for (let j = 0; j < n; j++) {
     const a = vertex(j), b = vertex((j + 1) % n);
     ctx.strokeStyle = CATEGORIES[S.cats[j]].color;
+    ctx.setLineDash(S.conf && S.conf[j] < LOW_CONFIDENCE ? [3, 3] : []); // the auto-label is unsure here
     ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
   }
+  ctx.setLineDash([]);
   if (scale * 2 * Math.PI * 5 / n > 6) { // vertices, once they are apart
     for (let j = 0; j < n; j++) {
       const a = vertex(j); ctx.fillStyle = CATEGORIES[S.cats[j]].color; ctx.fillRect(a[0] - 1.5, a[1] - 1.5, 3, 3);
@@ -317,7 +323,8 @@ function renderOverlay() {
     ctx.beginPath(); ctx.moveTo(ox, oy); ctx.lineTo(end[0], end[1]); ctx.stroke();
     ctx.strokeStyle = "#fff"; ctx.beginPath(); ctx.arc(v[0], v[1], 5, 0, 2 * Math.PI); ctx.stroke();
     ctx.fillStyle = "#ddd"; ctx.font = "12px system-ui";
-    ctx.fillText(`ray ${j}: ${S.depths[j].toFixed(2)} m, ${CATEGORIES[S.cats[j]].name}`, 10, overlay.height - 12);
+    const sure = S.conf ? `, confidence ${S.conf[j].toFixed(2)}` : "";
+    ctx.fillText(`ray ${j}: ${S.depths[j].toFixed(2)} m, ${CATEGORIES[S.cats[j]].name}${sure}`, 10, overlay.height - 12);
   }
 }
 
@@ -326,7 +333,8 @@ function setStatus(state, text) { S.state = state; const el = $("status"); el.da
 function showMessage(text) { const el = $("message"); el.hidden = !text; el.textContent = text; }
 function updateSide() {
   const s = S.session, f = s.frames[S.index];
-  $("where").textContent = `${s.sequence} / ${f.name}  (frame ${S.index + 1} of ${s.frames.length}, from ${S.source || "-"})`;
+  const unsure = lowConfidence() ? `; ${lowConfidence()} directions the auto-label is unsure of (dashed)` : "";
+  $("where").textContent = `${s.sequence} / ${f.name}  (frame ${S.index + 1} of ${s.frames.length}, from ${S.source || "-"}${unsure})`;
   $("progress").textContent = `labelled ${s.frames.filter((x) => x.labelled).length} of ${s.frames.length} frames`;
   const strip = $("frames");
   if (strip.children.length !== s.frames.length) {
