@@ -50,9 +50,28 @@ def jit_load(path: Path, extra: dict, device: torch.device):
         return torch.jit.load(str(path), map_location=device, _extra_files=extra)
 
 
+def archive_kind(path: Path) -> str:
+    """What a .pt file is, from its zip directory: "model" (TorchScript with this project's
+    metadata, `cad-train export`), "scripted" (TorchScript without it), "checkpoint" (torch.save, as
+    cad-train writes training state), or "not a zip" (truncated, or another file)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+    except (zipfile.BadZipFile, EOFError, ValueError):
+        return "not a zip"
+    if any(n.endswith("constants.pkl") for n in names):
+        return "model" if any(n.endswith(f"extra/{METADATA_FILE}") for n in names) else "scripted"
+    return "checkpoint" if any(n.endswith("data.pkl") for n in names) else "not a zip"
+
+
 def check_archive(path: Path) -> None:
     """A model file is a zip whose entries carry CRC-32s; torch.jit.load does not check them, and a
-    file damaged in the weights (a partial copy, a bad disk) would load and predict garbage."""
+    file damaged in the weights (a partial copy, a bad disk) would load and predict garbage. A
+    training checkpoint where a model is needed is named as such, with the command that exports it."""
+    kind = archive_kind(path)
+    if kind == "checkpoint":
+        raise ValueError(f"{path} is a training checkpoint, not an exported model: export it first: "
+                         f"cad-train export {path} --out model.pt")  # fmt: skip
     try:
         with zipfile.ZipFile(path) as archive:
             damaged = archive.testzip()

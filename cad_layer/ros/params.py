@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 
 class NodeParams(BaseModel):
@@ -58,4 +58,12 @@ class NodeParams(BaseModel):
     def read(cls, get_param: Callable[[str, object], object]) -> NodeParams:
         """From a `rospy.get_param`-like function of (private name, default)."""
         defaults = cls().model_dump()
-        return cls(**{name: get_param(f"~{name}", default) for name, default in defaults.items()})
+        values = {name: get_param(f"~{name}", default) for name, default in defaults.items()}
+        try:
+            return cls(**values)
+        except ValidationError as error:  # one line per parameter, without pydantic's URL
+            raise ValueError("; ".join(
+                f"~{'.'.join(map(str, e['loc']))}: {e['msg']} (got {e.get('input')!r}); "
+                "a private parameter set by rosrun stays on the master: rosparam delete it or set it again"
+                for e in error.errors()
+            )) from None  # fmt: skip

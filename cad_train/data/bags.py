@@ -8,13 +8,14 @@ from the cloud's frame up to the odom frame, at the cloud's stamp.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 from bisect import bisect_right
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag1 import Reader
+from rosbags.rosbag1 import Reader, ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from cad_layer import pointcloud2_to_array
@@ -23,6 +24,33 @@ from cad_layer.transforms import transform_to_matrix
 from cad_train.data.labels import write_categories, write_depths
 
 log = logging.getLogger(__name__)
+
+
+BAG_MAGIC = b"#ROSBAG V2.0"
+
+
+@contextlib.contextmanager
+def open_bag(path: str | Path):
+    """A rosbags Reader of a ROS 1 bag; a missing file, another kind of file or a damaged bag is a
+    one-line error naming the file (the CLIs print it and exit 2), not rosbags' traceback."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such bag")
+    with path.open("rb") as f:
+        head = f.read(len(BAG_MAGIC))
+    if head != BAG_MAGIC:
+        raise ValueError(f"{path}: not a ROS 1 bag (it starts {head[:12]!r}, a bag with {BAG_MAGIC.decode()!r})")
+    try:
+        reader = Reader(path)
+        reader.open()
+    except ReaderError as error:
+        raise ValueError(f"{path}: a damaged ROS 1 bag ({error}); a partial copy, or a recording cut short?") from None
+    try:
+        yield reader
+    except ReaderError as error:
+        raise ValueError(f"{path}: a damaged ROS 1 bag ({error}); a partial copy, or a recording cut short?") from None
+    finally:
+        reader.close()
 
 
 def typestore():
@@ -88,7 +116,7 @@ def bag_to_sequence(
     bag, out = Path(bag), Path(out)
     store = typestore()
     tree = TransformTree()
-    with Reader(bag) as reader:
+    with open_bag(bag) as reader:
         clouds = [c for c in reader.connections if c.msgtype == "sensor_msgs/msg/PointCloud2"]
         if points_topic:
             clouds = [c for c in clouds if c.topic == points_topic]
@@ -164,7 +192,7 @@ def _write_truth(folder: Path, name: str, depths: np.ndarray, categories: np.nda
 def read_messages(bag: str | Path, topic: str) -> list:
     """Every message of one topic, deserialized with rosbags (an empty list when the topic is absent)."""
     store = typestore()
-    with Reader(Path(bag)) as reader:
+    with open_bag(bag) as reader:
         connections = [c for c in reader.connections if c.topic == topic]
         if not connections:  # rosbags reads every topic when given none
             return []

@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import csv
 import io
-import zipfile
 from pathlib import Path
 
 import torch
 
 from cad_layer import __version__
-from cad_layer.model import jit_load
+from cad_layer.model import archive_kind, jit_load
 from cad_train.data.labels import write_atomic
 from cad_train.training.loop import Run
 
@@ -58,10 +57,16 @@ def initial_weights(path: Path, model: torch.nn.Module) -> dict:
     its parameters and persistent buffers under the names this model has."""
     if not path.is_file():
         raise FileNotFoundError(f"no checkpoint or model at {path}")
-    with zipfile.ZipFile(path) as archive:
-        scripted = any(name.endswith("constants.pkl") for name in archive.namelist())
-    if not scripted:
-        return torch.load(path, map_location="cpu", weights_only=False)["model"]
+    kind = archive_kind(path)
+    if kind == "not a zip":
+        raise ValueError(
+            f"{path} is neither a cad-train checkpoint nor an exported model (truncated, or another file?)"
+        )
+    if kind == "checkpoint":
+        state = torch.load(path, map_location="cpu", weights_only=False)
+        if not isinstance(state, dict) or "model" not in state:
+            raise ValueError(f"{path} is a torch file but not a cad-train checkpoint (no model weights in it)")
+        return state["model"]
     exported = jit_load(path, {}, torch.device("cpu")).state_dict()
     return {name: exported[name] for name in model.state_dict()}
 

@@ -14,7 +14,7 @@ import torch
 
 from cad_layer import FEATURE_NAMES, STAT_NAMES, __version__
 from cad_layer.ground import INPUT_FRAME
-from cad_layer.model import METADATA_FILE, ONNX_FILE, quiet_torchscript
+from cad_layer.model import METADATA_FILE, ONNX_FILE, archive_kind, quiet_torchscript
 from cad_layer.model_meta import MODEL_FORMAT, ModelMeta
 from cad_train.training.config import CADConfig
 from cad_train.training.model import build_model, input_kind
@@ -24,6 +24,11 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, CADConfig, dict]
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no checkpoint at {path}")
+    kind = archive_kind(path)
+    if kind in ("model", "scripted"):
+        raise ValueError(f"{path} is an exported model, not a cad-train checkpoint (checkpoints/best.pt of a run)")
+    if kind != "checkpoint":
+        raise ValueError(f"{path} is not a cad-train checkpoint: not a torch archive (truncated, or another file?)")
     state = torch.load(path, map_location="cpu", weights_only=False)
     if not isinstance(state, dict) or "model" not in state or "config" not in state:
         raise ValueError(f"{path} is not a cad-train checkpoint")
