@@ -98,7 +98,8 @@ def bag(
 @app.command()
 def real(
     scans: Annotated[
-        list[Path], typer.Argument(help="Real scans (.bin), or folders of them; see cad-eval real --help.")
+        list[Path],
+        typer.Argument(help="Real scans (.bin, float32 x y z i), or folders of them (with sensor.yaml, poses.txt)."),
     ],
     method: MethodOption,
     sensor_height: HeightOption = None,

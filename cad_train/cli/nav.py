@@ -50,7 +50,9 @@ def main(version: VersionOption = False) -> None:
 def run_one(
     scenario: Annotated[str, typer.Option(help="driveway, sidewalk, corridor or stairhall.")] = "sidewalk",
     mode: Annotated[str, typer.Option(help="static or dynamic.")] = "dynamic",
-    method: Annotated[str, typer.Option(help="cad, cad-grid, height-band, stvl or ground-fit.")] = "cad",
+    method: Annotated[
+        str, typer.Option(help="cad, cad-grid, height-band, stvl, ground-fit, patchwork++ or truth.")
+    ] = "cad",
     seed: Annotated[int, typer.Option(min=0)] = 0,
     model: ModelOption = None,
     out: Annotated[Path, typer.Option(help="Folder for the top view, the summary and the animation.")] = Path(

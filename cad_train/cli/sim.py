@@ -38,7 +38,7 @@ def generate(
     scenario: Annotated[str, typer.Option(help="Scenario family (see `cad-sim list`).")] = "street",
     frames: Annotated[int, typer.Option(help="Number of frames.")] = 50,
     seed: Annotated[int, typer.Option(help="Seed of the world and of the sensor noise.")] = 0,
-    sensor: Annotated[str, typer.Option(help="vlp16, hdl64, os1-64 or os1-128.")] = "vlp16",
+    sensor: Annotated[str, typer.Option(help="A sensor model: `cad-sim list` shows all 19.")] = "vlp16",
     vehicle: Annotated[str | None, typer.Option(help="Vehicle profile (ugv, car); default by sensor.")] = None,
     mount_height: Annotated[float | None, typer.Option(help="LiDAR height above ground (m).")] = None,
     sequence: Annotated[str, typer.Option(help="Sequence name.")] = "00",

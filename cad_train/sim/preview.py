@@ -67,6 +67,9 @@ def load_frame(sequence_dir: Path, frame: int, num_directions: int):
     from cad_train.data.labels import read_depths
 
     name = f"{frame:06d}"
+    frames = len(list((sequence_dir / "velodyne").glob("*.bin")))
+    if not (sequence_dir / "velodyne" / f"{name}.bin").exists():
+        raise ValueError(f"{sequence_dir}: no frame {frame}: the sequence has {frames} frames (0 to {frames - 1})")
     points = np.fromfile(sequence_dir / "velodyne" / f"{name}.bin", dtype="<f4").reshape(-1, 4)
     depths = read_depths(sequence_dir / "cad" / f"{name}.data", num_directions)
     categories = np.fromfile(sequence_dir / "cad" / f"{name}.category", dtype=np.uint8)
