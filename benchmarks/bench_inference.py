@@ -21,6 +21,7 @@ import torch
 
 from benchmarks.bench_node_latency import paper_model
 from benchmarks.bench_pillarize import make_inputs
+from benchmarks.machine import cpu_summary
 from benchmarks.timing import median_ms
 from cad_layer import pillar_stats, pillarize
 from cad_layer.backends import BACKENDS
@@ -49,6 +50,7 @@ def stages(model: CADModel, frames, poses, mount: Mount, repeats: int) -> dict[s
 
 
 def main() -> None:
+    print(cpu_summary())
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model", type=Path, default=SHIPPED_MODEL)
     parser.add_argument("--repeats", type=int, default=30)

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from benchmarks.machine import cpu_summary
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.common.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.data.bags import read_messages
@@ -66,6 +67,7 @@ def node_ms(model_path: Path, bag: Path, folder: Path, rate: float) -> dict:
 
 
 def main() -> None:
+    print(cpu_summary())
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", type=int, default=40)
     args = parser.parse_args()

@@ -26,6 +26,7 @@ import tempfile
 from pathlib import Path
 
 from benchmarks.bench_node_latency import offline_ms
+from benchmarks.machine import cpu_summary
 from benchmarks.timing import status_kib
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_train.common.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
@@ -88,6 +89,7 @@ def run_node(model: Path, bag: Path, folder: Path, frames: int, threads: int = 0
 
 
 def main() -> None:
+    print(cpu_summary())
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", type=int, default=300)
     parser.add_argument("--model", type=Path, default=SHIPPED_MODEL)

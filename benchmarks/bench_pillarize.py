@@ -18,6 +18,7 @@ import os
 
 import numpy as np
 
+from benchmarks.machine import cpu_summary
 from benchmarks.timing import median_ms, status_kib
 from cad_layer import GridSpec, pillar_stats, pillarize
 from reference.native import random_rigid_pose, reference_pillar_stats, reference_pillarize
@@ -77,6 +78,7 @@ def peak_growth_mib(sensor: str, cloud_file: str | None, use_reference: bool) ->
 
 
 def main() -> None:
+    print(cpu_summary())
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=50)
     parser.add_argument("--reference-repeats", type=int, default=5)

@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from benchmarks.machine import cpu_summary
 from benchmarks.timing import median_ms
 from cad_train.common.profiles import CAR
 from cad_train.sim.generate import SequenceConfig, frame_stream
@@ -29,6 +30,7 @@ from reference.native import brute_force_cast
 
 
 def main() -> None:
+    print(cpu_summary())
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", type=int, default=20)
     args = parser.parse_args()

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import torch
 
+from benchmarks.machine import cpu_summary
 from cad_train.data.samples import CADDataset, Collate
 from cad_train.data.selection import select
 from cad_train.sim.generate import SequenceConfig, generate_sequence
@@ -71,6 +72,7 @@ def end_to_end_samples_per_s(cfg: CADConfig, data: CADDataset, steps: int) -> fl
 
 
 def main() -> None:
+    print(cpu_summary())
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=12)
     parser.add_argument("--presets", nargs="+", default=["cpu_rt", "paper", "cpu_v2"])
