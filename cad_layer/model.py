@@ -26,7 +26,7 @@ from cad_layer.pillarize import PillarizedFrames
 
 FRAME_HELP = (
     "pass mount=cad_layer.Mount(height) (m of the LiDAR above the ground; roll_deg, pitch_deg for a tilted "
-    "one): the model works in the ground frame below the LiDAR"
+    "one) or sensor_height= for a level one: the model works in the ground frame below the LiDAR"
 )
 METADATA_FILE = "cad_model.json"
 ONNX_FILE = "cad_model.onnx"  # the same network as ONNX, in models on per-pillar statistics
@@ -172,14 +172,19 @@ class CADModel:
         self,
         frames: Sequence[np.ndarray],
         poses: Sequence[np.ndarray],
-        mount: Mount | None,
+        mount: Mount | None = None,
         ego_box: tuple[float, float, float, float] | None = None,
+        *,
+        sensor_height: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """frames[0] is the current scan; with fewer than num_frames the oldest one repeats (as in
         training at the start of a sequence), with more the oldest are dropped. The points are moved
-        into the ground frame below the LiDAR by its `mount` (height and tilt, cad_layer.ground.Mount),
-        which is required. `ego_box` (front, back, left, right, m around
-        the LiDAR's axis) crops the robot's own returns from every frame (cad_layer.ground)."""
+        into the ground frame below the LiDAR by its `mount` (height and tilt, cad_layer.ground.Mount);
+        `sensor_height=` alone stands for a level mount at that height. One of them is required.
+        `ego_box` (front, back, left, right, m around the LiDAR's axis) crops the robot's own returns
+        from every frame (cad_layer.ground)."""
+        if mount is None and sensor_height is not None:
+            mount = Mount(sensor_height, source="sensor_height")
         if not isinstance(mount, Mount):
             raise ValueError(f"no sensor height (mount={mount!r}): {FRAME_HELP}")
         model_frame = mount.model_frame()

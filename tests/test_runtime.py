@@ -221,3 +221,13 @@ def test_push_gives_the_period_since_the_previous_cloud(model, clouds):
     assert runtime.push(10.1, *clouds[1]) == pytest.approx(0.1)
     assert runtime.jumped_back(5.0) and not runtime.jumped_back(10.2)
     assert runtime.push(5.0, *clouds[2]) == 0.0 and runtime.time_jumps == 1
+
+
+def test_a_level_mount_can_be_given_by_its_height_alone(model, clouds):
+    """infer(..., sensor_height=h) is infer(..., Mount(h)): the short form for a level LiDAR."""
+    frames, poses = [clouds[1][0], clouds[0][0]], [clouds[1][1], clouds[0][1]]
+    by_height, _ = model.infer(frames, poses, sensor_height=0.8)
+    by_mount, _ = model.infer(frames, poses, Mount(0.8))
+    np.testing.assert_array_equal(by_height, by_mount)
+    with pytest.raises(ValueError, match="height above the ground"):
+        model.infer(frames, poses, sensor_height=-1.0)
