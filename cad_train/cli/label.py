@@ -17,7 +17,15 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from cad_train.common.cli import parse_ego_box, reported_errors, version_option
+from cad_train.common.cli import (
+    DataHeightOption,
+    EgoBoxOption,
+    OdomFrameOption,
+    PointsTopicOption,
+    parse_ego_box,
+    reported_errors,
+    version_option,
+)
 
 VersionOption = version_option("cad-label")
 app = typer.Typer(help=__doc__, add_completion=False)
@@ -61,14 +69,10 @@ def main(
     vehicle: Annotated[
         str | None, typer.Option(help="Profile whose band blocks: ugv or car (default: the data's).")
     ] = None,
-    sensor_height: Annotated[
-        float | None, typer.Option(help="m of the LiDAR above the ground, if not in the data.")
-    ] = None,
-    ego_box: Annotated[
-        str | None, typer.Option(help="front,back,left,right (m around the LiDAR): crop the vehicle's own returns.")
-    ] = None,
-    points_topic: Annotated[str | None, typer.Option(help="A bag's PointCloud2 topic (when it has several).")] = None,
-    odom_frame: Annotated[str, typer.Option(help="A bag's fixed frame for the poses.")] = "odom",
+    sensor_height: DataHeightOption = None,
+    ego_box: EgoBoxOption = None,
+    points_topic: PointsTopicOption = None,
+    odom_frame: OdomFrameOption = "odom",
     host: Annotated[
         str, typer.Option(help="Address to bind (IPv4 or IPv6); beyond loopback others can reach your data.")
     ] = "127.0.0.1",

@@ -8,7 +8,14 @@ from typing import Annotated
 
 import typer
 
-from cad_train.common.cli import reported_errors, version_option
+from cad_train.common.cli import (
+    DataHeightOption,
+    EgoBoxOption,
+    OdomFrameOption,
+    PointsTopicOption,
+    reported_errors,
+    version_option,
+)
 
 VersionOption = version_option("cad-train")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
@@ -150,14 +157,10 @@ def autolabel(
     ],
     out: Annotated[Path, typer.Option(help="Sequence folder to write: velodyne/, poses.txt, sensor.yaml, cad/.")],
     vehicle: Annotated[str, typer.Option(help="Vehicle profile whose step and height decide what blocks.")] = "ugv",
-    sensor_height: Annotated[
-        float | None, typer.Option(help="m of the LiDAR above the ground, if not in the data.")
-    ] = None,
-    ego_box: Annotated[
-        str | None, typer.Option(help="front,back,left,right (m): crop the vehicle's own returns.")
-    ] = None,
-    points_topic: Annotated[str | None, typer.Option(help="A bag's PointCloud2 topic (when it has several).")] = None,
-    odom_frame: Annotated[str, typer.Option(help="A bag's fixed frame for the poses.")] = "odom",
+    sensor_height: DataHeightOption = None,
+    ego_box: EgoBoxOption = None,
+    points_topic: PointsTopicOption = None,
+    odom_frame: OdomFrameOption = "odom",
     window: Annotated[int, typer.Option(min=1, help="Frames labelled from one map.")] = 100,
     margin: Annotated[int, typer.Option(min=0, help="Frames before and after a window in its map.")] = 60,
     overwrite: Annotated[bool, typer.Option(help="Replace --out if it exists.")] = False,

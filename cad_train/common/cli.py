@@ -22,6 +22,15 @@ def version_option(program: str):
     return Annotated[bool, typer.Option("--version", callback=show, is_eager=True, help="Print the version and exit.")]
 
 
+# Options several commands take with the same meaning (cad-label, cad-train autolabel).
+DataHeightOption = Annotated[float | None, typer.Option(help="m of the LiDAR above the ground, if not in the data.")]
+EgoBoxOption = Annotated[
+    str | None, typer.Option(help="front,back,left,right (m around the LiDAR): crop the vehicle's own returns.")
+]
+PointsTopicOption = Annotated[str | None, typer.Option(help="A bag's PointCloud2 topic (when it has several).")]
+OdomFrameOption = Annotated[str, typer.Option(help="A bag's fixed frame for the poses.")]
+
+
 def parse_ego_box(text: str | None) -> tuple[float, ...] | None:
     """--ego-box front,back,left,right (m around the LiDAR); cad_layer.ground.crop_ego_body checks
     the values where it crops."""
