@@ -123,14 +123,14 @@ def real(
 @app.command("report-real")
 def report_real(
     v2: Annotated[Path, typer.Option(help="Benchmark v2 (cad-sim benchmark --config config/benchmark_v2.yaml).")],
+    out: Annotated[
+        Path, typer.Option(help="The results file whose real-sensor section is rewritten (docs/results.md).")
+    ],
     v1: Annotated[Path | None, typer.Option(help="Benchmark v1, to score the model there too.")] = None,
-    out: Annotated[Path, typer.Option(help="The results file whose real-sensor section is rewritten.")] = Path(
-        "docs/results.md"
-    ),
     model: Annotated[Path | None, typer.Option(help="The model; default: the shipped one.")] = None,
 ) -> None:
-    """Rewrite the real-sensor section of docs/results.md: real scans with top views, benchmark v2 by
-    sensor and scene, and v1."""
+    """Rewrite the real-sensor section of a results file (--out docs/results.md): real scans with top
+    views, benchmark v2 by sensor and scene, and v1."""
     from cad_train.reports.real_section import write_real_section
 
     with reported_errors():
@@ -162,7 +162,9 @@ def tune(
 @app.command()
 def report(
     data: Annotated[Path, typer.Argument(help="cad-sim benchmark set (cad-sim benchmark --out DIR).")],
-    out: Annotated[Path, typer.Option(help="The report to write.")] = Path("docs/results.md"),
+    out: Annotated[
+        Path | None, typer.Option(help="The report to write; default WORK/results.md (docs/results.md to update it).")
+    ] = None,
     work: Annotated[Path, typer.Option(help="Study models, runs and scores (reused when they match).")] = Path(
         "out/results"
     ),
@@ -173,12 +175,13 @@ def report(
     labeled_fraction: Annotated[float, typer.Option(help="Labelled share in the semi-supervised study.")] = 0.25,
     device: Annotated[str, typer.Option(help="cpu or cuda, for training and models.")] = "cpu",
 ) -> None:
-    """Regenerate docs/results.md: CAD vs baselines, the ablation and the semi-supervised study."""
+    """Write the results report (docs/results.md with --out docs/results.md): CAD vs baselines, the
+    ablation and the semi-supervised study."""
     from cad_train.reports.results import StudyBudget, write_report
 
     with reported_errors():
         budget = StudyBudget(config, epochs, max_samples, labeled_fraction)
-        path = write_report(data, out, work, model, budget, device)
+        path = write_report(data, out or work / "results.md", work, model, budget, device)
     typer.echo(f"wrote {path}")
 
 

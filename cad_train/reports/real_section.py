@@ -74,7 +74,7 @@ def section(model: Path | None, v2: Path, v1: Path | None, out: Path) -> str:
         "",
         "```",
         f"cad-sim benchmark --config config/benchmark_v2.yaml --out {v2}",
-        f"cad-eval report-real{chosen} --v2 {v2}" + (f" --v1 {v1}" if v1 else ""),
+        f"cad-eval report-real{chosen} --v2 {v2}" + (f" --v1 {v1}" if v1 else "") + f" --out {out}",
         "```",
         "",
         f"`{model.name}`: the model of the `{preset}` preset (config/), trained on cad-sim data only (no real "
