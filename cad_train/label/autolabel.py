@@ -20,6 +20,7 @@ import os
 import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import yaml
@@ -168,7 +169,10 @@ def label_frame(
     is_obstacle = obstacle_depth <= ground_depth
     category = np.where(free, FREE, np.where(is_obstacle, OTHER, np.where(down, NEGATIVE, OTHER))).astype(np.uint8)
     depth = np.where(free, radius, depth)
-    confidence = _confidence(static, ox, oy, dx, dy, depth, free, is_obstacle, down, r)
+    rays = _Rays(ox, oy, dx, dy, r)
+    confidence = _confidence(
+        static, rays, depth, np.where(free, "free", np.where(is_obstacle, "obstacle", np.where(down, "down", "up")))
+    )
     return FrameLabel(depth, category, confidence.astype(np.float32))
 
 
@@ -194,9 +198,19 @@ def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float,
     return np.where(hit, np.maximum(distance, 0.0), np.inf), down[rows, first] & hit
 
 
-def _confidence(static: StaticMap, ox, oy, dx, dy, depth, free, is_obstacle, down, r) -> np.ndarray:
-    """How often what ends each direction was seen (obstacles, steps), looked at and found empty
-    (voids), or, for free directions, how much of the way was seen rather than filled in."""
+class _Rays(NamedTuple):
+    ox: float  # the sensor's position in the map
+    oy: float
+    dx: np.ndarray  # unit direction of each ray (N,)
+    dy: np.ndarray
+    r: np.ndarray  # the ranges sampled along them
+
+
+def _confidence(static: StaticMap, rays: _Rays, depth: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """How often what ends each direction (`ends`: free, obstacle, down, up) was seen (obstacles,
+    both sides of a step), looked at and found empty (voids), or, for free directions, how much of
+    the way was seen rather than filled in."""
+    ox, oy, dx, dy, r = rays
     ex, ey = ox + dx * depth, oy + dy * depth
     just_before = depth - 2 * static.cell
     bx, by = ox + dx * just_before, oy + dy * just_before
@@ -208,11 +222,11 @@ def _confidence(static: StaticMap, ox, oy, dx, dy, depth, free, is_obstacle, dow
     )
     void = np.isnan(static.height_at(ax, ay))
     void_seen = static.value_at(static.looked, ax, ay)
-    seen = np.where(is_obstacle, obstacle_seen, np.where(down & void, void_seen, ground_seen))
+    seen = np.where(ends == "obstacle", obstacle_seen, np.where((ends == "down") & void, void_seen, ground_seen))
     confidence = np.minimum(seen / SEEN_ENOUGH, 1.0)
     path = static.value_at(static.ground_frames, ox + dx[:, None] * r[None, ::10], oy + dy[:, None] * r[None, ::10])
     observed = (path > 0).mean(axis=1)
-    return np.where(free, observed, confidence)
+    return np.where(ends == "free", observed, confidence)
 
 
 def _near_max(static: StaticMap, grid: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -110,7 +111,9 @@ def build_static_map(
     band_floor = np.where(overhang_only | raised | np.isnan(first_ground), floor, first_ground).reshape(ny, nx)
     above = points[:, 2] - band_floor.reshape(-1)[flat]
     in_band = (above > vehicle.step_height) & (above < vehicle.vehicle_height)
-    dynamic = _carved(m, origins, clouds, frame_of, points, in_band, band_floor, vehicle, s)
+    # ray samples carve only clearly above the band's floor: rays skim the ground they end on
+    carve_floor = band_floor + 2 * vehicle.step_height
+    dynamic = _carved(m, _Frames(origins, clouds, frame_of), points, in_band, carve_floor, s)
     m.dynamic_points = int(dynamic.sum())
     m.moving = [points[dynamic & (frame_of == k), :2] for k in range(len(clouds))]
     static = ~dynamic
@@ -243,9 +246,16 @@ def _quiet_nan():
         yield
 
 
-def _carved(m, origins, clouds, frame_of, points, in_band, band_floor, vehicle, s: MapSettings) -> np.ndarray:
+class _Frames(NamedTuple):
+    origins: list[np.ndarray]  # each frame's sensor position
+    clouds: list[np.ndarray]  # each frame's points (odom frame)
+    frame_of: np.ndarray  # the frame of each point of their concatenation
+
+
+def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) -> np.ndarray:
     """Band points in voxels that other frames' rays passed through more often than they hit them
-    (free-space carving). Only the band is carved: rays skim the ground they end on."""
+    (free-space carving); ray samples below `carve_floor` (per cell) do not count."""
+    origins, clouds, frame_of = frames
     v = s.cell
     keys = _voxel_keys(points[in_band], m, v)
     hit_voxels, hit_inverse = np.unique(keys, return_inverse=True)
@@ -262,8 +272,7 @@ def _carved(m, origins, clouds, frame_of, points, in_band, band_floor, vehicle, 
         before_hit = steps[None, :] < length[:, None] - 2 * v  # not the voxel the ray ends in
         t = steps[None, :] / np.maximum(length[:, None], 1e-6)
         samples = (origin + offsets[:, None, :] * t[..., None])[before_hit]
-        floor = m.value_at(band_floor, samples[:, 0], samples[:, 1], np.nan)
-        high = samples[:, 2] - floor > 2 * vehicle.step_height
+        high = samples[:, 2] > m.value_at(carve_floor, samples[:, 0], samples[:, 1], np.nan)
         crossed = np.unique(_voxel_keys(samples[high], m, v))
         at = np.searchsorted(hit_voxels, crossed)
         ok = at < len(hit_voxels)
