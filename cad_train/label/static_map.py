@@ -43,7 +43,6 @@ class StaticMap:
     y0: float
     cell: float
     ground: np.ndarray  # (ny, nx) float64, NaN: no ground seen
-    filled: np.ndarray  # (ny, nx) bool: ground filled from neighbours, not seen
     obstacle: np.ndarray  # (ny, nx) bool
     ground_frames: np.ndarray  # (ny, nx) int32
     obstacle_frames: np.ndarray  # (ny, nx) int32
@@ -91,8 +90,8 @@ def build_static_map(
     hi = centres.max(axis=0) + radius + s.margin
     nx, ny = (np.ceil((hi - lo) / s.cell).astype(int) + 1).tolist()
     empty = np.zeros((ny, nx))
-    m = StaticMap(lo[0], lo[1], s.cell, empty + np.nan, empty.astype(bool), empty.astype(bool),
-                  empty.astype(np.int32), empty.astype(np.int32), empty.astype(np.int32))  # fmt: skip
+    counts = empty.astype(np.int32)
+    m = StaticMap(lo[0], lo[1], s.cell, empty + np.nan, empty.astype(bool), counts, counts, counts)
     keep = [_inside(m, c) for c in clouds]
     clouds = [c[k] for c, k in zip(clouds, keep, strict=True)]
     points = np.concatenate(clouds)
@@ -127,7 +126,7 @@ def build_static_map(
     m.obstacle_frames = _frames_per_cell(flat[obstacle_point], frame_of[obstacle_point], ny * nx).reshape(ny, nx)
     m.obstacle = counts >= s.min_band_points
     m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height)
-    m.ground, m.filled = _fill_unseen(m.ground, _voids(m.ground, m.looked), s.fill_cells)
+    m.ground = _fill_unseen(m.ground, _voids(m.ground, m.looked), s.fill_cells)
     return m
 
 
@@ -158,61 +157,48 @@ def _frames_per_cell(flat: np.ndarray, frame: np.ndarray, size: int) -> np.ndarr
     return np.bincount(pairs // 1_000_003, minlength=size).astype(np.int32)
 
 
-def _neighbour_min(grid: np.ndarray) -> np.ndarray:
-    padded = np.pad(grid, 1, constant_values=np.nan)
-    stack = [padded[1 + dy : 1 + dy + grid.shape[0], 1 + dx : 1 + dx + grid.shape[1]]
-             for dy in (-1, 0, 1) for dx in (-1, 0, 1)]  # fmt: skip
-    with np.errstate(all="ignore"), _quiet_nan():
-        return np.nanmin(np.stack(stack), axis=0)
-
-
 def _voids(ground: np.ndarray, looked: np.ndarray) -> np.ndarray:
     """Cells without ground that rings crossed in several frames, in patches of at least 3 x 3:
     single missing cells among seen ground are dropouts or occlusion, not water or a drop."""
     candidate = np.isnan(ground) & (looked >= VOID_LOOKS)
-    core = _all_around(candidate)
-    grown = np.zeros_like(core)
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            grown |= np.roll(np.roll(core, dy, axis=0), dx, axis=1)
-    return candidate & grown
+    core = _neighbours(candidate, False, centre=True).all(axis=0)
+    return candidate & _neighbours(core, False, centre=True).any(axis=0)
 
 
-def _all_around(mask: np.ndarray) -> np.ndarray:
-    padded = np.pad(mask, 1, constant_values=False)
-    out = np.ones_like(mask)
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            out &= padded[1 + dy : 1 + dy + mask.shape[0], 1 + dx : 1 + dx + mask.shape[1]]
-    return out
+def _neighbours(grid: np.ndarray, fill, centre: bool = False) -> np.ndarray:
+    """The 8 neighbours of every cell (9 with the cell itself when `centre`), stacked on a first
+    axis; `fill` beyond the map's edges."""
+    padded = np.pad(grid, 1, constant_values=fill)
+    ny, nx = grid.shape
+    return np.stack([padded[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx]
+                     for dy in (-1, 0, 1) for dx in (-1, 0, 1) if centre or (dy, dx) != (0, 0)])  # fmt: skip
+
+
+def _neighbour_min(grid: np.ndarray) -> np.ndarray:
+    with _quiet_nan():
+        return np.nanmin(_neighbours(grid, np.nan, centre=True), axis=0)
 
 
 def _neighbour_median(grid: np.ndarray) -> np.ndarray:
-    padded = np.pad(grid, 1, constant_values=np.nan)
-    stack = [padded[1 + dy : 1 + dy + grid.shape[0], 1 + dx : 1 + dx + grid.shape[1]]
-             for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) != (0, 0)]  # fmt: skip
     with _quiet_nan():
-        return np.nanmedian(np.stack(stack), axis=0)
+        return np.nanmedian(_neighbours(grid, np.nan), axis=0)
 
 
-def _fill_unseen(ground: np.ndarray, void: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+def _fill_unseen(ground: np.ndarray, void: np.ndarray, iterations: int) -> np.ndarray:
     """Ground nobody could have seen but that seen ground encloses (the blind ring around the path,
     gaps between rings) takes the median of its seen neighbours, growing inward. Cells beams should
     have hit that returned nothing (`void`), and unseen ground that is not enclosed (beyond the last
     return, as past a canal's edge), stay voids: a region that returns nothing is not drivable."""
-    out, filled = ground.copy(), np.zeros(ground.shape, bool)
+    out = ground.copy()
     fillable = np.isnan(ground) & ~void & _enclosed(np.isfinite(ground), iterations)
     for _ in range(iterations):
-        padded = np.pad(out, 1, constant_values=np.nan)
-        stack = np.stack([padded[1 + dy : 1 + dy + out.shape[0], 1 + dx : 1 + dx + out.shape[1]]
-                          for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) != (0, 0)])  # fmt: skip
+        stack = _neighbours(out, np.nan)
         grow = np.isnan(out) & fillable & (np.isfinite(stack).sum(axis=0) >= 3)
         if not grow.any():
             break
         with _quiet_nan():
             out[grow] = np.nanmedian(stack[:, grow], axis=0)
-        filled |= grow
-    return out, filled
+    return out
 
 
 def _enclosed(seen: np.ndarray, reach: int) -> np.ndarray:
@@ -259,7 +245,7 @@ def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) ->
     v = s.cell
     keys = _voxel_keys(points[in_band], m, v)
     hit_voxels, hit_inverse = np.unique(keys, return_inverse=True)
-    hit_frames = np.bincount(_unique_pairs(hit_inverse, frame_of[in_band]), minlength=len(hit_voxels))
+    hit_frames = _frames_per_cell(hit_inverse, frame_of[in_band], len(hit_voxels))
     passed = np.zeros(len(hit_voxels), np.int64)
     rng = np.random.default_rng(0)
     for origin, cloud in zip(origins, clouds, strict=True):
@@ -289,12 +275,6 @@ def _voxel_keys(xyz: np.ndarray, m: StaticMap, v: float) -> np.ndarray:
     iy = np.floor((xyz[:, 1] - m.y0) / v).astype(np.int64)
     iz = np.floor((xyz[:, 2] + 50.0) / v).astype(np.int64)
     return (iy * 100_000 + ix) * 1_000 + iz
-
-
-def _unique_pairs(index: np.ndarray, frame: np.ndarray) -> np.ndarray:
-    """`index` once per (index, frame) pair."""
-    pairs = np.unique(index.astype(np.int64) * 1_000_003 + frame)
-    return pairs // 1_000_003
 
 
 SECTORS = 72  # azimuth sectors of 5 degrees for the blind ring around the sensor
