@@ -74,6 +74,9 @@ if(CAD_BUILD_PYTHON)
   target_link_libraries(_raycast PRIVATE cad_raycast)
   cad_target_defaults(_raycast)
   install(TARGETS _raycast LIBRARY DESTINATION cad_train/sim)
+  # Package data: a wheel installed outside the repository finds the shipped model and the presets.
+  install(FILES models/cad_cpu_sim.pt DESTINATION cad_layer/models)
+  install(DIRECTORY config/ DESTINATION cad_train/config FILES_MATCHING PATTERN "*.yaml" PATTERN "*.rviz")
 endif()
 
 if(CAD_BUILD_TESTS)

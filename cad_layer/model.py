@@ -12,6 +12,7 @@ import warnings
 import zipfile
 import zlib
 from collections.abc import Sequence
+from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,15 @@ from cad_layer.ground import Mount, crop_ego_body
 from cad_layer.model_meta import ModelMeta
 from cad_layer.pillarize import PillarizedFrames
 
+
+def _shipped_model() -> Path:
+    """The pretrained default: the repository's models/ in a checkout (an editable install, whose
+    installed copy would go stale when the model is replaced), else the copy a wheel installs beside
+    this module (cad_layer/models/)."""
+    checkout = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
+    return checkout if checkout.exists() else Path(str(files("cad_layer") / "models" / "cad_cpu_sim.pt"))
+
+
 FRAME_HELP = (
     "pass mount=cad_layer.Mount(height) (m of the LiDAR above the ground; roll_deg, pitch_deg for a tilted "
     "one) or sensor_height= for a level one: the model works in the ground frame below the LiDAR"
@@ -31,7 +41,7 @@ FRAME_HELP = (
 METADATA_FILE = "cad_model.json"
 ONNX_FILE = "cad_model.onnx"  # the same network as ONNX, in models on per-pillar statistics
 # The pretrained default, shipped in the package's models/ folder (docs/training.md says how it was made).
-SHIPPED_MODEL = Path(__file__).resolve().parents[1] / "models" / "cad_cpu_sim.pt"
+SHIPPED_MODEL = _shipped_model()
 
 
 @contextlib.contextmanager

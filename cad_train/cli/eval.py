@@ -11,9 +11,11 @@ from typing import Annotated
 import typer
 
 from cad_train.common.cli import parse_ego_box, reported_errors, version_option
+from cad_train.common.resources import config_file
 
 VersionOption = version_option("cad-eval")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+STUDY_PRESET = config_file("cpu.yaml")  # the installed copy, or the repository's config/
 
 MethodOption = Annotated[
     list[str],
@@ -169,7 +171,7 @@ def report(
         "out/results"
     ),
     model: Annotated[Path | None, typer.Option(help="The model of the main table; default: the shipped one.")] = None,
-    config: Annotated[Path, typer.Option(help="Preset the study models derive from.")] = Path("config/cpu.yaml"),
+    config: Annotated[Path, typer.Option(help="Preset the study models derive from.")] = STUDY_PRESET,
     epochs: Annotated[int, typer.Option(min=1, help="Epochs of each study model.")] = 8,
     max_samples: Annotated[int, typer.Option(min=1, help="Training samples of each ablation model.")] = 240,
     labeled_fraction: Annotated[float, typer.Option(help="Labelled share in the semi-supervised study.")] = 0.25,

@@ -10,9 +10,11 @@ import typer
 import yaml
 
 from cad_train.common.cli import fail, reported_errors, version_option
+from cad_train.common.resources import config_file
 
 VersionOption = version_option("cad-sim")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+BENCHMARK_SET = config_file("benchmark.yaml")  # the installed copy, or the repository's config/
 
 
 @app.callback()
@@ -93,7 +95,7 @@ def preview(
 @app.command()
 def benchmark(
     out: Annotated[Path, typer.Option(help="Dataset root for the whole set.")],
-    config: Annotated[Path, typer.Option(help="Benchmark set description (YAML).")] = Path("config/benchmark.yaml"),
+    config: Annotated[Path, typer.Option(help="Benchmark set description (YAML).")] = BENCHMARK_SET,
     bags: Annotated[bool, typer.Option(help="Also write a ROS 1 bag per sequence.")] = False,
 ) -> None:
     """Generate the standard benchmark set described in one config file."""

@@ -16,9 +16,11 @@ from cad_train.common.cli import (
     reported_errors,
     version_option,
 )
+from cad_train.common.resources import config_file
 
 VersionOption = version_option("cad-train")
 app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+DEFAULT_PRESET = config_file("cpu.yaml")  # the installed copy, or the repository's config/
 label_app = typer.Typer(help="Make CAD labels (cad/<frame>.data) for a dataset.", no_args_is_help=True)
 app.add_typer(label_app, name="label")
 
@@ -49,9 +51,7 @@ def _unlabeled_folders(sources: list[Path], cache: Path) -> list[Path]:
 def fit(
     data: Annotated[list[Path], typer.Option(help="Labelled dataset root or sequence folder; repeatable.")],
     out: Annotated[Path, typer.Option(help="Run folder: checkpoints, metrics.csv, config.yaml.")],
-    config: Annotated[Path, typer.Option(help="Preset or config file (one schema, config/*.yaml).")] = Path(
-        "config/cpu.yaml"
-    ),
+    config: Annotated[Path, typer.Option(help="Preset or config file (one schema, config/*.yaml).")] = DEFAULT_PRESET,
     unlabeled: Annotated[list[Path], typer.Option(help="Unlabelled dataset folder or ROS 1 bag; repeatable.")] = [],  # noqa: B006
     device: Annotated[str, typer.Option(help="cpu or cuda.")] = "cpu",
     resume: Annotated[bool, typer.Option(help="Continue from out/checkpoints/last.pt.")] = False,

@@ -24,6 +24,7 @@ import numpy as np
 from cad_layer import GridSpec
 from cad_layer.model import CADModel
 from cad_train.common.profiles import CAR
+from cad_train.common.resources import config_file
 from cad_train.data.kitti import find_sequences
 from cad_train.data.semantickitti import first_objects
 from cad_train.evaluation.real import crop_scan, read_scan, score_scan
@@ -36,7 +37,7 @@ from cad_train.nav.scenarios import LAYOUTS, MODES, build_scenario
 from cad_train.reports.real_section import KITTI, REAL
 from cad_train.sim.benchmark_set import BenchmarkSet, generate_benchmark_set, load_benchmark_set
 
-CONFIGS = Path(__file__).resolve().parents[2] / "config"
+CONFIGS = config_file(".")
 PAPER_GRID = (128, 384, 15.0)
 SPEED_TARGETS_MS = {"hdl64": 25.0, "vlp16": 12.0}
 # The VLS-128 road's car, cropped as its user would (docs/real_sensors.md)
