@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from cad_train.common.cli import parse_ego_box, reported_errors, version_option
+from cad_train.common.cli import EgoBoxOption, parse_ego_box, reported_errors, version_option
 from cad_train.common.resources import config_file
 
 VersionOption = version_option("cad-eval")
@@ -105,9 +105,7 @@ def real(
     ],
     method: MethodOption,
     sensor_height: HeightOption = None,
-    ego_box: Annotated[
-        str | None, typer.Option(help="front,back,left,right (m around the LiDAR): crop the vehicle's own returns.")
-    ] = None,
+    ego_box: EgoBoxOption = None,
     plots: PlotsOption = None,
     json_out: JsonOption = None,
     baseline_params: ParamsOption = None,

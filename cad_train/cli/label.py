@@ -77,7 +77,7 @@ def main(
         str, typer.Option(help="Address to bind (IPv4 or IPv6); beyond loopback others can reach your data.")
     ] = "127.0.0.1",
     allow_origin: Annotated[
-        list[str], typer.Option(help="Another origin that may read and write (scheme://host:port); repeatable.")
+        list[str], typer.Option(help="Another origin that may read and write, as http://host:8000; repeatable.")
     ] = [],  # noqa: B006 (typer reads the default)
     port: Annotated[int, typer.Option(min=0, max=65535, help="0 picks a free port.")] = 8765,
     browser: Annotated[bool, typer.Option(help="Open the page in the default browser.")] = True,

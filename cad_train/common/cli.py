@@ -25,7 +25,10 @@ def version_option(program: str):
 # Options several commands take with the same meaning (cad-label, cad-train autolabel).
 DataHeightOption = Annotated[float | None, typer.Option(help="m of the LiDAR above the ground, if not in the data.")]
 EgoBoxOption = Annotated[
-    str | None, typer.Option(help="front,back,left,right (m around the LiDAR): crop the vehicle's own returns.")
+    str | None,
+    typer.Option(
+        help="Crop the vehicle's own returns: front, back, left, right in m around the LiDAR, as 3,3,1.2,2.1."
+    ),
 ]
 PointsTopicOption = Annotated[str | None, typer.Option(help="A bag's PointCloud2 topic (when it has several).")]
 OdomFrameOption = Annotated[str, typer.Option(help="A bag's fixed frame for the poses.")]
