@@ -460,3 +460,19 @@ def test_a_full_disk_at_a_checkpoint_keeps_the_last_one_and_says_so(trained, tmp
         write_checkpoint({"epoch": 2}, path)
     assert torch.load(path, weights_only=False) == {"epoch": 1}
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_max_samples_caps_an_epoch_the_sampler_draws(data):
+    """--max-samples shortens an epoch drawn by labeled_share / samples_per_epoch (the adapt recipe)
+    to that many samples, keeping every training sample to draw from."""
+    from cad_train.training.config import CADConfig
+    from cad_train.training.fit import prepare_data
+
+    train, val = select([data], [], stride=1)
+    drawn = {"labeled_share": 0.5, "samples_per_epoch": 640}
+    capped = CADConfig(train={**drawn, "max_samples_per_epoch": 8})
+    prepared = prepare_data(capped, train, val, rank=0, world=1)
+    assert len(prepared.sampler) == 8 and len(prepared.train_refs) == len(train)
+    assert len(prepare_data(CADConfig(train=drawn), train, val, 0, 1).sampler) == 640
+    plain = prepare_data(CADConfig(train={"max_samples_per_epoch": 3}), train, val, 0, 1)
+    assert len(plain.train_refs) == 3  # without a sampler the cap keeps that many samples

@@ -91,17 +91,21 @@ def fit(
 
 
 def prepare_data(cfg: CADConfig, train_refs: list[SampleRef], val_refs: list[SampleRef], rank: int, world: int) -> Data:
-    if cfg.train.max_samples_per_epoch:
-        rng = np.random.default_rng(cfg.train.seed)
-        train_refs = [
-            train_refs[i] for i in sorted(rng.permutation(len(train_refs))[: cfg.train.max_samples_per_epoch])
-        ]
+    """The loaders. `max_samples_per_epoch` caps an epoch: the samples drawn when a sampler draws the
+    epoch (labeled_share, samples_per_epoch), else the training samples kept."""
+    t = cfg.train
+    drawn = t.labeled_share is not None or t.samples_per_epoch is not None
+    if t.max_samples_per_epoch and not drawn:
+        rng = np.random.default_rng(t.seed)
+        train_refs = [train_refs[i] for i in sorted(rng.permutation(len(train_refs))[: t.max_samples_per_epoch])]
     train_set = training_set(train_refs, cfg)
-    sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=cfg.train.seed) if world > 1 else None
-    if cfg.train.labeled_share is not None or cfg.train.samples_per_epoch is not None:
+    sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=t.seed) if world > 1 else None
+    if drawn:
         if world > 1:
             raise ValueError("train.labeled_share and samples_per_epoch are not available under torchrun")
-        sampler = epoch_sampler(train_refs, cfg.train.labeled_share, cfg.train.samples_per_epoch, cfg.train.seed)
+        samples = t.samples_per_epoch or len(train_refs)
+        samples = min(samples, t.max_samples_per_epoch) if t.max_samples_per_epoch else samples
+        sampler = epoch_sampler(train_refs, t.labeled_share, samples, t.seed)
     val_set = CADDataset(val_refs, cfg.grid, cfg.model.num_history, input_kind(cfg.model)) if val_refs else None
     return Data(
         train_refs,
