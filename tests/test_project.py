@@ -112,5 +112,5 @@ def test_native_functions_are_called_only_from_their_wrappers(module):
     assert {n for n in dir(native) if n.startswith("_") and not n.startswith("__")} == set(wrappers)
     for folder in ("cad_layer", "cad_train", "tests", "benchmarks", "tools"):
         for path in (ROOT / folder).rglob("*.py"):
-            for name in re.findall(rf"{module}\.(_\w+)", path.read_text()):
+            for name in re.findall(rf"{module}\.(_(?!_)\w+)", path.read_text()):
                 assert str(path.relative_to(ROOT)) == wrappers[name], f"{path}: calls {module}.{name}"
