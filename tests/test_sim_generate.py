@@ -156,6 +156,22 @@ def test_the_shipped_benchmark_set_config_is_valid():
     assert {s.group for s in spec.sequences} >= {"A", "B"}
 
 
+def test_a_part_of_a_benchmark_set_keeps_the_split_and_names_asked_for():
+    spec = load_benchmark_set("config/benchmark.yaml")
+    tests = spec.subset(split="test")
+    assert {s.split for s in tests.sequences} == {"test"} and len(tests.sequences) == 5
+    assert tests.name == "cad-sim-benchmark-v1-test"
+    part = spec.subset(only=["val_street", "test_park"], max_frames=7)
+    assert [(s.sequence, s.frames) for s in part.sequences] == [("val_street", 7), ("test_park", 7)]
+    assert part.sequences[0].seed == 301  # the rest of each entry as it was
+    with pytest.raises(ValueError, match="has no sequence nope"):
+        spec.subset(only=["nope"])
+    with pytest.raises(ValueError, match="has no train sequence among val_street"):
+        spec.subset(split="train", only=["val_street"])
+    with pytest.raises(ValueError, match="train, val or test"):
+        spec.subset(split="tests")
+
+
 def test_cli_realism_compares_a_scan_with_a_synthetic_frame(generated, tmp_path):
     _, folder = generated  # stands in for the real scan: the test must not depend on KITTI data
     scan = tmp_path / "scan.bin"

@@ -10,11 +10,11 @@ from typing import Annotated
 
 import typer
 
-from cad_train.common.cli import EgoBoxOption, parse_ego_box, reported_errors, version_option
+from cad_train.common.cli import EgoBoxOption, command_app, parse_ego_box, reported_errors, version_option
 from cad_train.common.resources import config_file
 
 VersionOption = version_option("cad-eval")
-app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+app = command_app(__doc__)
 STUDY_PRESET = config_file("cpu.yaml")  # the installed copy, or the repository's config/
 
 MethodOption = Annotated[

@@ -22,13 +22,14 @@ from cad_train.common.cli import (
     EgoBoxOption,
     OdomFrameOption,
     PointsTopicOption,
+    command_app,
     parse_ego_box,
     reported_errors,
     version_option,
 )
 
 VersionOption = version_option("cad-label")
-app = typer.Typer(help=__doc__, add_completion=False)
+app = command_app(__doc__, no_args_is_help=False)
 DEFAULT_DIRECTIONS, DEFAULT_RADIUS = 384, 15.0  # the paper's grid (cad_layer.grid.GridSpec)
 
 

@@ -10,10 +10,10 @@ from typing import Annotated
 
 import typer
 
-from cad_train.common.cli import fail, reported_errors, version_option
+from cad_train.common.cli import command_app, fail, reported_errors, version_option
 
 VersionOption = version_option("cad-nav")
-app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+app = command_app(__doc__)
 ModelOption = Annotated[Path | None, typer.Option(help="Exported CAD model (.pt); default: the shipped one.")]
 
 

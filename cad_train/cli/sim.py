@@ -9,11 +9,11 @@ from typing import Annotated
 import typer
 import yaml
 
-from cad_train.common.cli import fail, reported_errors, version_option
+from cad_train.common.cli import command_app, fail, reported_errors, version_option
 from cad_train.common.resources import config_file
 
 VersionOption = version_option("cad-sim")
-app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+app = command_app(__doc__)
 BENCHMARK_SET = config_file("benchmark.yaml")  # the installed copy, or the repository's config/
 
 
@@ -97,13 +97,17 @@ def benchmark(
     out: Annotated[Path, typer.Option(help="Dataset root for the whole set.")],
     config: Annotated[Path, typer.Option(help="Benchmark set description (YAML).")] = BENCHMARK_SET,
     bags: Annotated[bool, typer.Option(help="Also write a ROS 1 bag per sequence.")] = False,
+    split: Annotated[str | None, typer.Option(help="Only this split: train, val or test.")] = None,
+    only: Annotated[list[str] | None, typer.Option(help="Only this sequence; repeatable.")] = None,
+    max_frames: Annotated[int | None, typer.Option(min=1, help="Cut every sequence to this many frames.")] = None,
 ) -> None:
-    """Generate the standard benchmark set described in one config file."""
+    """Generate the standard benchmark set described in one config file (or a part of it)."""
     from cad_train.sim.benchmark_set import generate_benchmark_set, load_benchmark_set
 
     with reported_errors():
-        paths = generate_benchmark_set(load_benchmark_set(config), out, bags)
-    typer.echo(f"wrote {len(paths)} sequences to {out}")
+        spec = load_benchmark_set(config).subset(split, only, max_frames)
+        paths = generate_benchmark_set(spec, out, bags)
+    typer.echo(f"wrote {len(paths)} sequence{'s' * (len(paths) != 1)} to {out}")
 
 
 @app.command()

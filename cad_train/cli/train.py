@@ -13,15 +13,16 @@ from cad_train.common.cli import (
     EgoBoxOption,
     OdomFrameOption,
     PointsTopicOption,
+    command_app,
     reported_errors,
     version_option,
 )
 from cad_train.common.resources import config_file
 
 VersionOption = version_option("cad-train")
-app = typer.Typer(help=__doc__, no_args_is_help=True, add_completion=False)
+app = command_app(__doc__)
 DEFAULT_PRESET = config_file("cpu.yaml")  # the installed copy, or the repository's config/
-label_app = typer.Typer(help="Make CAD labels (cad/<frame>.data) for a dataset.", no_args_is_help=True)
+label_app = command_app("Make CAD labels (cad/<frame>.data) for a dataset.")
 app.add_typer(label_app, name="label")
 
 

@@ -11,6 +11,12 @@ from pydantic import ValidationError
 from cad_layer import __version__
 
 
+def command_app(help: str | None, *, no_args_is_help: bool = True) -> typer.Typer:
+    """A typer app as every cad-* command makes it. Click's plain help layout, not rich's panels:
+    at 80 columns rich cuts long option names (`--labeled-fracti…`), click wraps the help instead."""
+    return typer.Typer(help=help, no_args_is_help=no_args_is_help, add_completion=False, rich_markup_mode=None)
+
+
 def version_option(program: str):
     """An eager --version option for a typer callback."""
 

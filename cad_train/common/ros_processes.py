@@ -83,14 +83,14 @@ def wait_for(predicate, timeout: float, what: str, poll: float = 0.2) -> None:
 
 
 @contextlib.contextmanager
-def node(env: dict, log_path, params: dict | None = None, ready: str = "waiting for sensor_msgs/PointCloud2"):
-    """`rosrun cad_layer cad_costmap_node` with private params; waits for `ready` in its log."""
+def node(env: dict, log_path, params: dict | None = None, ready: str = "waiting for sensor_msgs/PointCloud2",
+         command: tuple[str, ...] = ("rosrun", "cad_layer", "cad_costmap_node")):  # fmt: skip
+    """The node (`command`: rosrun's by default) with private params; waits for `ready` in its log."""
     args = [f"_{k}:={v}" for k, v in (params or {}).items()]
     with open(log_path, "w") as log:
         process = subprocess.Popen(
-            ["rosrun", "cad_layer", "cad_costmap_node", *args], env=env, stdout=log, stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )  # fmt: skip
+            [*command, *args], env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        )
     try:
         wait_for(lambda: ready in Path(log_path).read_text() or process.poll() is not None, 90, f"log {ready!r}")
         if process.poll() is not None:

@@ -35,7 +35,7 @@ from cad_train.nav.loop import run
 from cad_train.nav.perception import make_perception
 from cad_train.nav.scenarios import LAYOUTS, MODES, build_scenario
 from cad_train.reports.real_section import KITTI, REAL
-from cad_train.sim.benchmark_set import BenchmarkSet, generate_benchmark_set, load_benchmark_set
+from cad_train.sim.benchmark_set import generate_benchmark_set, load_benchmark_set
 
 CONFIGS = config_file(".")
 PAPER_GRID = (128, 384, 15.0)
@@ -75,9 +75,7 @@ REPORTED = ("kitti_semantic", "v2_observable_share")  # shown, not gates
 
 def test_split(config: Path, out: Path) -> Path:
     """The test split of a benchmark config, generated into `out` once (kept while its configs match)."""
-    spec = load_benchmark_set(config)
-    tests = BenchmarkSet(name=f"{spec.name}-test", sequences=[s for s in spec.sequences if s.split == "test"])
-    generate_benchmark_set(tests, out)
+    generate_benchmark_set(load_benchmark_set(config).subset(split="test"), out)
     return out
 
 

@@ -35,6 +35,21 @@ class BenchmarkSet(Strict):
             raise ValueError("benchmark set: sequence names must be unique")
         return self
 
+    def subset(self, split: str | None = None, only: list[str] | None = None, max_frames: int | None = None):
+        """The sequences of one split and / or those named, each cut to max_frames: a quick part of a set."""
+        if split not in (None, "train", "val", "test"):
+            raise ValueError(f"split {split!r}: train, val or test")
+        unknown = sorted(set(only or ()) - {s.sequence for s in self.sequences})
+        if unknown:
+            raise ValueError(f"{self.name} has no sequence {', '.join(unknown)}")
+        kept = [s for s in self.sequences if (split is None or s.split == split) and (not only or s.sequence in only)]
+        if not kept:
+            raise ValueError(f"{self.name} has no {split} sequence" + (f" among {', '.join(only)}" if only else ""))
+        if max_frames is not None:
+            kept = [s.model_copy(update={"frames": min(s.frames, max_frames)}) for s in kept]
+        suffix = "-".join(part for part in (split, "part" if only or max_frames else None) if part)
+        return BenchmarkSet(name=f"{self.name}-{suffix}" if suffix else self.name, sequences=kept)
+
 
 def load_benchmark_set(path: str | Path) -> BenchmarkSet:
     path = Path(path)
