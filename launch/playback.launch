@@ -14,10 +14,10 @@
     <arg name="cloud_in" value="$(arg cloud_in)"/>
     <arg name="model_path" value="$(arg model_path)"/>
   </include>
-  <!-- required: the launch ends when the bag has played (roslaunch then prints, in red, that the
-       REQUIRED process died: that is the normal end). /use_sim_time stays true on a roscore you
-       started yourself: rosparam set /use_sim_time false before live data (docs/ros.md). -->
-  <node pkg="rosbag" type="play" name="player" required="true" output="screen"
-        args="--clock -d $(arg delay) -r $(arg rate) $(arg bag)"/>
+  <!-- The player ends the launch when the bag has played, as Ctrl-C does, and removes the
+       /use_sim_time set above from the master (cad_layer/ros/playback.py). A bag it cannot play
+       ends the launch too (required), with roslaunch's red REQUIRED line. -->
+  <node pkg="cad_layer" type="cad_play_bag" name="player" required="true" output="screen"
+        args="--end-launch --clock -d $(arg delay) -r $(arg rate) $(arg bag)"/>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find cad_layer)/config/cad_layer.rviz"/>
 </launch>

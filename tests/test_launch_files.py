@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from cad_layer.ros.params import NodeParams
-from cad_train.common.ros_processes import package_env
+from cad_train.common.ros_processes import package_env, roscore
+from cad_train.sim.generate import SequenceConfig, generate_sequence
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,6 +41,35 @@ def test_every_parameter_in_the_launch_file_is_documented_inline():
 def test_playback_runs_on_sim_time_and_includes_the_node():
     params = dump_params(str(ROOT / "launch" / "playback.launch"), "bag:=run.bag")
     assert params["/use_sim_time"] is True and params["/cad_costmap_node/use_inf"] is True
+
+
+@pytest.mark.ros
+def test_playback_ends_cleanly_when_the_bag_has_played_and_leaves_no_sim_time(tmp_path):
+    bag = tmp_path / "run.bag"
+    generate_sequence(SequenceConfig(scenario="street", frames=6, seed=3, sequence="s"), tmp_path / "data", bag)
+    with roscore() as env:  # a master the user started: what the launch sets stays unless removed
+        launch = subprocess.run(
+            ["roslaunch", str(ROOT / "launch" / "playback.launch"), f"bag:={bag}", "delay:=3", "rate:=2"],
+            env=env, capture_output=True, text=True, timeout=180,
+        )  # fmt: skip
+        left = subprocess.run(["rosparam", "get", "/use_sim_time"], env=env, capture_output=True, text=True)
+    output = launch.stdout + launch.stderr
+    assert launch.returncode == 0, output[-3000:]
+    assert "REQUIRED process" not in output and "the bag has played" in output, output[-3000:]
+    assert "clouds published" in output  # the node stopped as on Ctrl-C and said how many it published
+    assert left.returncode != 0, left.stdout  # /use_sim_time is gone
+
+
+@pytest.mark.ros
+def test_a_bag_that_cannot_be_played_still_ends_the_launch(tmp_path):
+    bag = tmp_path / "not_a.bag"
+    bag.write_text("not a bag")
+    with roscore() as env:
+        launch = subprocess.run(["roslaunch", str(ROOT / "launch" / "playback.launch"), f"bag:={bag}", "delay:=0"],
+                                env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
+    output = launch.stdout + launch.stderr
+    assert "cannot play" in output and "REQUIRED process [player" in output, output[-3000:]
+    assert "Traceback" not in output, output[-3000:]
 
 
 def test_the_costmap_yaml_observes_cad_scan_as_design_md_asks():
