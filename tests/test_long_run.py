@@ -19,7 +19,7 @@ from cad_train.sim.draw import WORLD_SEED_BASE, car_body, drawn_world
 from cad_train.sim.generate import frame_stream
 from cad_train.sim.lidar import _ego_body_returns
 from cad_train.training.long_run.run import RunSettings, SessionLimits, open_run, train
-from cad_train.training.long_run.stream import SamplePool, StreamSpec, as_training_sample
+from cad_train.training.long_run.stream import SamplePool, StreamSpec, as_training_sample, repeat_history
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = GridSpec(radius=15.0, num_radial=32, num_directions=64)
@@ -105,6 +105,52 @@ def test_the_pool_keeps_the_newest_samples_and_turns_labels_with_the_input():
     assert batch["observable"].shape == (4, 64) and batch["observable"].dtype == torch.bool
 
 
+def test_a_repeated_history_is_what_the_runtime_feeds_at_a_start():
+    stats = np.arange(5 * 2 * 3 * 1, dtype=np.float32).reshape(5, 2, 3, 1)  # frame k holds its own values
+    np.testing.assert_array_equal(repeat_history(stats, 0), np.repeat(stats[:1], 5, axis=0))  # the first cloud
+    kept = repeat_history(stats, 2)  # the third cloud: itself, two before it, the oldest repeated
+    np.testing.assert_array_equal(kept[:3], stats[:3])
+    np.testing.assert_array_equal(kept[3:], np.repeat(stats[2:3], 2, axis=0))
+    np.testing.assert_array_equal(repeat_history(stats, 4), stats)
+
+
+def test_the_pool_repeats_history_in_the_share_it_is_given():
+    spec = StreamSpec(run_seed=0, grid=GRID, num_history=2, frames=(6, 6), frame_stride=1)
+    samples = [s for s in spec.world_samples(3) if not np.array_equal(s.stats[1], s.stats[2])]
+    pool = SamplePool(16, GRID, 2, seed=0, history_repeat=0.5)
+    pool.add(samples)
+    batch = pool.batch(400)["stats"].numpy()
+    repeated = np.array([np.array_equal(b[1], b[2]) for b in batch])
+    assert 0.4 < repeated.mean() < 0.6  # each repeated draw keeps 0 or 1 of the 2 history frames
+    plain = SamplePool(16, GRID, 2, seed=0)
+    plain.add(samples)
+    assert not any(np.array_equal(b[1], b[2]) for b in plain.batch(50)["stats"].numpy())
+    with pytest.raises(ValueError, match="share in"):
+        SamplePool(4, GRID, 2, seed=0, history_repeat=1.5)
+
+
+def test_an_amended_resume_takes_the_new_settings_and_records_when(tmp_path):
+    root = tmp_path / "training"
+    train("tiny", _settings(tmp_path, _grid_dict(GRID)), SessionLimits(hours=4 / 3600, threads=1), root)
+    seen = int(torch.load(root / "tiny" / "state.pt", weights_only=False)["counters"]["samples"])
+    changed = _settings(tmp_path, _grid_dict(GRID), history_repeat=0.25, pool=24)
+    _, unchanged, _ = open_run("tiny", changed, root)  # without --amend a config is only checked
+    assert unchanged.history_repeat == 0.0
+    _, settings, resuming = open_run("tiny", changed, root, amend_settings=True)
+    assert resuming and settings.history_repeat == 0.25 and settings.pool == 24
+    (record,) = settings.amended
+    assert record["samples"] == seen and record["changes"] == {"pool": [16, 24], "history_repeat": [0.0, 0.25]}
+    stored = RunSettings(**yaml.safe_load((root / "tiny" / "run.yaml").read_text()))
+    assert stored == settings
+    _, again, _ = open_run("tiny", changed, root, amend_settings=True)  # nothing more to change: no new record
+    assert len(again.amended) == 1
+    with pytest.raises(ValueError, match="started with grid"):
+        open_run("tiny", _settings(tmp_path, _grid_dict(GridSpec(radius=15.0, num_radial=32, num_directions=128))),
+                 root, amend_settings=True)  # fmt: skip
+    with pytest.raises(ValueError, match="needs unobservable_weight 1"):
+        RunSettings(**(stored.model_dump() | {"unobservable_weight": 0.5}))
+
+
 def _settings(tmp_path, grid: dict, **overrides):
     """A run config like the shipped run's, shrunk to seconds: a small grid and network, tiny worlds."""
     preset = yaml.safe_load((ROOT / "config/runs/cpu_rt_worlds.yaml").read_text())["preset"]
@@ -130,7 +176,7 @@ def test_a_run_checkpoints_resumes_where_it_stopped_and_refuses_another_grid(tmp
     folder = root / "tiny"
     assert (folder / "state.pt").exists() and (folder / "run.yaml").exists()
     assert first["steps"] > 0 and first["worlds"] >= 1 and math.isfinite(first["val_mae"])
-    assert 0.0 <= first["val_observable_accuracy"] <= 1.0
+    assert 0.0 <= first["val_observable_accuracy"] <= 1.0 and 0.0 <= first["val_start_accuracy"] <= 1.0
     second = train("tiny", None, SessionLimits(hours=8 / 3600, threads=1), root)  # resumes from run.yaml + state.pt
     assert second["steps"] > first["steps"] and second["samples"] > first["samples"]
     assert second["worlds"] >= first["worlds"] and second["hours"] > first["hours"]
@@ -166,7 +212,7 @@ def test_the_curve_goes_into_its_marked_section_of_a_document(tmp_path):
     text = doc.read_text()
     assert (
         "old" not in text
-        and "| 2026-12-17T11:15:26Z | 0.17 | 1,384 | 113 | 0.0927 | 2.3 | cpu | 43.2% | - | 5.10 |" in text
+        and "| 2026-12-17T11:15:26Z | 0.17 | 1,384 | 113 | 0.0927 | 2.3 | cpu | 43.2% | - | - | 5.10 |" in text
     )
     assert text.startswith("# Training\n\ntext\n") and text.endswith("\n\nmore\n")
 

@@ -126,6 +126,9 @@ def run(
     curve_into: Annotated[
         Path | None, typer.Option(help="Only write the run's curve (metrics.csv) into this document's marked section.")
     ] = None,
+    amend: Annotated[
+        bool, typer.Option(help="On a resume, take --config's settings beyond the grid, model and worlds.")
+    ] = False,
 ) -> None:
     """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
     from cad_train.training.long_run.run import CURVE_SECTION, LongRun, SessionLimits, curve_table, open_run, train
@@ -147,7 +150,7 @@ def run(
             typer.echo(f"wrote {held.candidate(candidate)} (then cad-train export it)")
             return
         limits = SessionLimits(hours, device, threads, world_workers, nice, max_samples)
-        row = train(name, config, limits, root)
+        row = train(name, config, limits, root, amend)
         typer.echo(f"{root / name}: {row}")
 
 

@@ -22,3 +22,8 @@ ema_decay: 0.999
 checkpoint_minutes: 10
 val_worlds: 28
 val_stride: 6
+# A quarter of the drawn samples keep only 0-3 of their 4 history frames, the older slots repeating
+# the oldest kept one, as the runtime fills them for its first clouds. Taken on at 58,632 samples
+# (`--amend`): before it, a start (history = the frame repeated) scored 64% on the run's own
+# validation worlds against 87% further on, and saw through nearly everything on SemanticKITTI.
+history_repeat: 0.25

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 import yaml
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from cad_layer import __version__
 from cad_train.common.strict import Strict
@@ -43,7 +43,7 @@ from cad_train.training.model import build_model, input_kind, run_model
 log = logging.getLogger(__name__)
 RUNS = Path("models/training")
 METRICS = ["utc", "hours", "steps", "samples", "worlds", "train_loss", "samples_per_s", "device",
-           "val_accuracy", "val_mae", "val_confidence", "val_observable_accuracy"]  # fmt: skip
+           "val_accuracy", "val_mae", "val_confidence", "val_observable_accuracy", "val_start_accuracy"]  # fmt: skip
 
 
 class RunSettings(Strict):
@@ -65,6 +65,18 @@ class RunSettings(Strict):
     unobservable_weight: float = Field(
         1.0, ge=0.0, le=1.0, description="weight in the loss of directions whose border the frames do not show"
     )
+    history_repeat: float = Field(
+        0.0, ge=0.0, le=1.0,
+        description="share of drawn samples whose older history slots repeat a newer frame, as at a start",
+    )  # fmt: skip
+    amended: list[dict] = Field(default_factory=list, description="settings changed on a resume (--amend), and when")
+
+    @model_validator(mode="after")
+    def _flags_fit_the_history(self) -> RunSettings:
+        if self.history_repeat > 0 and self.unobservable_weight < 1:
+            raise ValueError("history_repeat > 0 needs unobservable_weight 1: the observable flags come from the "
+                             "full history, not from the repeated one")  # fmt: skip
+        return self
 
     def spec(self) -> StreamSpec:
         model = self.preset.model
@@ -171,23 +183,31 @@ class LongRun:
 
     @torch.no_grad()
     def validate(self, samples: list) -> dict:
-        grid, metrics = self.settings.preset.grid, MetricAccumulator()
+        """The candidate's scores on `samples`, and as start_accuracy on the first sample of each
+        world (frame 0: its history is the frame repeated, as the runtime's first cloud)."""
+        grid, metrics, starts = self.settings.preset.grid, MetricAccumulator(), MetricAccumulator()
         size = self.settings.preset.train.batch_size
         self.ema.eval()
+        first = {id(next(s for s in samples if s.world == w)) for w in {s.world for s in samples}}
         for start in range(0, len(samples), size):
-            chunk = [as_training_sample(s, grid) for s in samples[start : start + size]]
+            part = samples[start : start + size]
+            chunk = [as_training_sample(s, grid) for s in part]
             batch = to_device(
                 {"stats": torch.stack([c["stats"] for c in chunk]), "batch_size": len(chunk)}, self.device
             )
             depth, confidence = predict_depths(self.ema, batch, grid)
-            metrics.add(
+            scored = (
                 depth.cpu().numpy(),
                 torch.stack([c["depths"] for c in chunk]).numpy(),
                 torch.stack([c["categories"] for c in chunk]).numpy(),
                 None if confidence is None else confidence.cpu().numpy(),
                 torch.stack([c["observable"] for c in chunk]).numpy(),
             )
-        return metrics.summary()
+            metrics.add(*scored)
+            if any(id(s) in first for s in part):
+                keep = np.array([id(s) in first for s in part])
+                starts.add(*(None if a is None else a[keep] for a in scored))
+        return metrics.summary() | {"start_accuracy": starts.summary()["total_accuracy"]}
 
 
 def validation_samples(settings: RunSettings) -> list:
@@ -212,8 +232,30 @@ def _append_metrics(path: Path, row: dict) -> None:
     write_atomic(path, buffer.getvalue().encode())
 
 
-def open_run(name: str, config: Path | None, root: Path = RUNS) -> tuple[Path, RunSettings, bool]:
-    """(folder, settings, resuming). A new run needs a config; a resume refuses a different one."""
+IDENTITY = ("preset", "run_seed", "frames", "frame_stride", "distinct_worlds")  # what a resume cannot change
+
+
+def amend(stored: RunSettings, given: RunSettings, samples: int) -> RunSettings:
+    """`stored` with the settings `given` changes beyond the run's identity, each change recorded
+    with the samples seen when it took effect."""
+    changes = {
+        name: [getattr(stored, name), getattr(given, name)]
+        for name in RunSettings.model_fields
+        if name not in (*IDENTITY, "amended") and getattr(stored, name) != getattr(given, name)
+    }
+    if not changes:
+        return stored
+    record = {"samples": samples, "utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"), "changes": changes}
+    values = stored.model_dump() | {k: v[1] for k, v in changes.items()}
+    return RunSettings(**(values | {"amended": [*stored.amended, record]}))
+
+
+def open_run(
+    name: str, config: Path | None, root: Path = RUNS, amend_settings: bool = False
+) -> tuple[Path, RunSettings, bool]:
+    """(folder, settings, resuming). A new run needs a config; a resume refuses a different one, and
+    with `amend_settings` takes the config's other settings (the loss weights, the pool, the
+    augmentation), recorded in run.yaml's `amended`."""
     folder = root / name
     stored_path = folder / "run.yaml"
     given = None
@@ -225,6 +267,16 @@ def open_run(name: str, config: Path | None, root: Path = RUNS) -> tuple[Path, R
         stored = RunSettings(**yaml.safe_load(stored_path.read_text()))
         if given is not None and (reason := refusal(stored, given)):
             raise ValueError(f"{folder}: {reason}")
+        if amend_settings:
+            if given is None:
+                raise ValueError("--amend needs --config: the settings to take")
+            samples = int(torch.load(folder / "state.pt", weights_only=False)["counters"]["samples"]) if (
+                folder / "state.pt").exists() else 0  # fmt: skip
+            amended = amend(stored, given, samples)
+            if amended is not stored:
+                write_atomic(stored_path, yaml.safe_dump(amended.model_dump(mode="json"), sort_keys=False).encode())
+                log.info("%s amended at %d samples: %s", name, samples, amended.amended[-1]["changes"])
+            stored = amended
         return folder, stored, (folder / "state.pt").exists()
     if given is None:
         raise FileNotFoundError(f"{folder} holds no run yet: start it with --config (config/runs/*.yaml)")
@@ -246,10 +298,13 @@ class SessionLimits:
     max_samples: int | None = None  # stop once the run has seen this many samples in all
 
 
-def train(name: str, config: Path | None = None, limits: SessionLimits = SessionLimits(), root: Path = RUNS) -> dict:
+def train(
+    name: str, config: Path | None = None, limits: SessionLimits = SessionLimits(), root: Path = RUNS,
+    amend_settings: bool = False,
+) -> dict:  # fmt: skip
     """Trains `name` within `limits` (or until SIGINT / SIGTERM), checkpointing every few minutes
     and at the end; returns the last metrics row."""
-    folder, settings, resuming = open_run(name, config, root)
+    folder, settings, resuming = open_run(name, config, root, amend_settings)
     if limits.threads:
         torch.set_num_threads(limits.threads)
     run = LongRun(folder, settings, resolve_device(limits.device))
@@ -259,7 +314,8 @@ def train(name: str, config: Path | None = None, limits: SessionLimits = Session
     for stale in folder.glob(".*.tmp"):  # a write cut by kill -9
         stale.unlink()
     cfg = settings.preset
-    pool = SamplePool(settings.pool, cfg.grid, cfg.model.num_history, seed=settings.run_seed + run.counters["steps"])
+    pool = SamplePool(settings.pool, cfg.grid, cfg.model.num_history, settings.run_seed + run.counters["steps"],
+                      settings.history_repeat)  # fmt: skip
     producers = WorldProducers(settings.spec(), run.counters["cursor"], limits.world_workers, limits.nice)
     row: dict = {}
     with _stop_on_signals() as stop:
@@ -325,6 +381,7 @@ def _metrics_row(run: LongRun, settings: RunSettings, scores: dict, losses: list
         "val_mae": round(scores["total_mae"], 4),
         "val_confidence": round(scores.get("confidence", float("nan")), 4),
         "val_observable_accuracy": round(scores.get("observable_accuracy", float("nan")), 4),
+        "val_start_accuracy": round(scores.get("start_accuracy", float("nan")), 4),
     }
 
 
@@ -342,14 +399,17 @@ def curve_table(folder: Path) -> str:
         rows = list(csv.DictReader(f))
     begin, end = markers(CURVE_SECTION)
     head = ("| checkpoint (UTC) | hours | samples | distinct worlds | train loss | samples/s | device | val. accuracy "
-            "| val. observable | val. MAE (m) |")  # fmt: skip
-    lines = [begin, "", head, "|" + "---|" * 10]
+            "| val. observable | val. at a start | val. MAE (m) |")  # fmt: skip
+    lines = [begin, "", head, "|" + "---|" * 11]
+
+    def pct(value: str | None) -> str:
+        return f"{100 * float(value):.1f}%" if value else "-"
+
     for r in rows:
-        accuracy = f"{100 * float(r['val_accuracy']):.1f}%"
-        observable = f"{100 * float(r['val_observable_accuracy']):.1f}%" if r.get("val_observable_accuracy") else "-"
         lines.append(
             f"| {r['utc']} | {float(r['hours']):.2f} | {int(r['samples']):,} | {int(r['worlds']):,} "
-            f"| {r['train_loss']} | {r['samples_per_s']} | {r['device']} | {accuracy} | {observable} "
+            f"| {r['train_loss']} | {r['samples_per_s']} | {r['device']} | {pct(r['val_accuracy'])} "
+            f"| {pct(r.get('val_observable_accuracy'))} | {pct(r.get('val_start_accuracy'))} "
             f"| {float(r['val_mae']):.2f} |"
         )
     return "\n".join([*lines, "", end])

@@ -144,10 +144,12 @@ class SamplePool:
     """The newest `capacity` samples; batches are drawn from it uniformly, each sample mirrored and
     turned at random (exact for CAD labels: cad_train.data.samples.relabel)."""
 
-    def __init__(self, capacity: int, grid: GridSpec, num_history: int, seed: int):
+    def __init__(self, capacity: int, grid: GridSpec, num_history: int, seed: int, history_repeat: float = 0.0):
         if capacity < 1:
             raise ValueError(f"pool capacity must be >= 1, got {capacity}")
-        self.capacity, self.grid = capacity, grid
+        if not 0.0 <= history_repeat <= 1.0:
+            raise ValueError(f"history_repeat is a share in [0, 1], got {history_repeat}")
+        self.capacity, self.grid, self.history_repeat = capacity, grid, history_repeat
         self.pillars = (num_history + 1) * grid.num_radial * grid.num_directions
         self.items: list[WorldSample] = []
         self.next_slot = 0
@@ -171,16 +173,33 @@ class SamplePool:
         chosen = self.rng.integers(len(self.items), size=size)
         mirrors = self.rng.random(size) < 0.5
         shifts = self.rng.integers(self.grid.num_directions, size=size)
+        frames = self.items[0].stats.shape[0]
+        # history frames kept before the oldest repeats (frames - 1: all of them)
+        kept = np.where(self.rng.random(size) < self.history_repeat, self.rng.integers(max(frames - 1, 1), size=size),
+                        frames - 1)  # fmt: skip
         samples = [
-            as_training_sample(self.items[i], self.grid, m, int(s))
-            for i, m, s in zip(chosen, mirrors, shifts, strict=True)
+            as_training_sample(self.items[i], self.grid, m, int(s), int(k))
+            for i, m, s, k in zip(chosen, mirrors, shifts, kept, strict=True)
         ]
         return collate(samples, self.pillars) | {"observable": torch.stack([s["observable"] for s in samples])}
 
 
-def as_training_sample(sample: WorldSample, grid: GridSpec, mirror: bool = False, shift: int = 0) -> dict:
-    """The dict CADDataset gives, for one (mirrored and turned) pool sample."""
+def repeat_history(stats: np.ndarray, kept: int) -> np.ndarray:
+    """Stats (frames, N_r, N_phi, C) as if only `kept` history frames existed: the older slots repeat
+    the oldest kept frame, as the runtime fills them at a start (kept 0: the current frame alone)."""
+    out = stats.copy()
+    out[kept + 1 :] = stats[kept]
+    return out
+
+
+def as_training_sample(
+    sample: WorldSample, grid: GridSpec, mirror: bool = False, shift: int = 0, kept: int | None = None
+) -> dict:
+    """The dict CADDataset gives, for one (mirrored and turned) pool sample; `kept` < its history
+    frames repeats the oldest kept one in the older slots (repeat_history)."""
     stats = sample.stats.astype(np.float32)
+    if kept is not None and kept < stats.shape[0] - 1:
+        stats = repeat_history(stats, kept)
     if mirror or shift:
         stats = np.ascontiguousarray(relabel(stats.transpose(2, 0, 1, 3), mirror, shift).transpose(1, 2, 0, 3))
     depths = torch.from_numpy(np.ascontiguousarray(relabel(sample.depths, mirror, shift)).astype(np.float64))

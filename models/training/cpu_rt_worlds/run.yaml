@@ -68,3 +68,13 @@ ema_decay: 0.999
 checkpoint_minutes: 10.0
 val_worlds: 28
 val_stride: 6
+distinct_worlds: null
+unobservable_weight: 1.0
+history_repeat: 0.25
+amended:
+- samples: 60448
+  utc: '2026-12-17T16:59:49Z'
+  changes:
+    history_repeat:
+    - 0.0
+    - 0.25
