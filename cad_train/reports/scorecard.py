@@ -16,7 +16,7 @@ first seeds). A report above evaluation and navigation: it imports both.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +62,7 @@ GATES = (
     Gate("real_blocked", "real streets: most blocked within 2 m", False, 1.0),
     Gate("real_blocked_first", "real streets, first frame: most blocked within 2 m", False, 1.0),
     Gate("real_labelled", "labelled OS1-128 frames: accuracy", True, 1.0),
+    Gate("real_labelled_first", "labelled OS1-128 frames as a first frame (history = the frame repeated)", True, 1.0),
     Gate("kitti_beyond", "SemanticKITTI: border > 0.5 m beyond the first object", False, 1.0),
     Gate("kitti_road", "SemanticKITTI: accuracy where the way to the first object is road", True, 2.0),
     Gate("nav_success", "cad-nav subset: runs that reach the goal", True, 1.0, "runs"),
@@ -106,21 +107,28 @@ def benchmark_gates(method: CADMethod, v2: Path, v1: Path) -> dict[str, float]:
 def real_gates(method: CADMethod, real: Path = REAL) -> dict[str, float]:
     """The most blocked of the real streets, with history and in the first frame (history = the
     frame repeated), and the accuracy on the labelled frames."""
-    blocked, first, accuracy = [], [], []
+    blocked, first, accuracy, accuracy_first = [], [], [], []
     for folder in sorted(p for p in real.iterdir() if p.is_dir()):
         scans = sorted(folder.glob("*.bin"))
         for k, path in enumerate(scans):
-            row = score_scan(method, crop_scan(read_scan(path, method.num_frames - 1), EGO_BOXES.get(folder.name)))
+            scan = crop_scan(read_scan(path, method.num_frames - 1), EGO_BOXES.get(folder.name))
+            row = score_scan(method, scan)
             if k == len(scans) - 1:  # the newest scan, with its history
                 blocked.append(row["blocked_2m"])
             if k == 0:  # the first frame: no history yet
                 first.append(row["blocked_2m"])
             if "accuracy" in row:
                 accuracy.append(row["accuracy"])
+                # as the node's first cloud: a model that sees through everything without history
+                # blocks nothing within 2 m, which the gates above would call a gain
+                n = len(scan.frames)
+                alone = replace(scan, frames=[scan.frames[0]] * n, poses=[scan.poses[0]] * n)
+                accuracy_first.append(score_scan(method, alone)["accuracy"])
     return {
         "real_blocked": _pct(max(blocked)),
         "real_blocked_first": _pct(max(first)),
         **({"real_labelled": _pct(np.mean(accuracy))} if accuracy else {}),
+        **({"real_labelled_first": _pct(np.mean(accuracy_first))} if accuracy_first else {}),
     }
 
 
