@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from cad_layer import pillarize
+from cad_layer import GridSpec, pillarize
 from cad_layer.decode import decode
 from cad_layer.ground import Mount
 from cad_layer.model import METADATA_FILE, CADModel
@@ -200,6 +200,31 @@ def test_labels_resample_to_a_coarser_grid_by_the_nearest_border():
     np.testing.assert_array_equal(coarse_cats, [4, 0, 3])
     with pytest.raises(ValueError, match="cannot be resampled"):
         resample_directions(depths, 4)
+
+
+def test_an_auto_labels_unsure_directions_do_not_teach(tmp_path):
+    from cad_train.data.kitti import Sequence
+    from cad_train.data.labels import write_confidence
+    from cad_train.data.samples import CADDataset, SampleRef
+    from cad_train.training.losses import semi_supervised_loss
+
+    folder = tiny_dataset(tmp_path, frames=3)  # labels at 64 directions
+    confidence = np.linspace(0.0, 1.0, 64)  # unsure on the first half, sure on the second
+    write_confidence(folder / "cad" / "000001.confidence", confidence)
+    sequence = Sequence(folder)
+    cfg = tiny_config()
+    coarse = GridSpec(radius=cfg.grid.radius, num_radial=cfg.grid.num_radial, num_directions=32)
+    dataset = CADDataset([SampleRef(sequence, 1, True), SampleRef(sequence, 2, True)], coarse, 1)
+    weight = dataset[0]["weight"].numpy()
+    np.testing.assert_array_equal(weight, (confidence.reshape(32, 2).min(1) >= 0.5).astype(np.float32))
+    assert dataset[1]["weight"].numpy().tolist() == [1.0] * 32  # an exact label: every direction counts
+    # what the loss then does: an unsure direction's error costs nothing
+    logits = torch.zeros(1, 32, coarse.num_radial + 1, requires_grad=True)
+    labels = torch.zeros(1, 32, dtype=torch.long)
+    weight_t = torch.from_numpy(weight)[None]
+    semi_supervised_loss(logits, labels, torch.tensor([True]), 0.0, cfg.loss, "cadloss", direction_weight=weight_t
+                         ).backward()  # fmt: skip
+    assert (logits.grad[0, weight == 0] == 0).all() and (logits.grad[0, weight == 1] != 0).any()
 
 
 def test_cli_fit_with_an_unlabelled_bag_then_export(data, tmp_path):

@@ -11,7 +11,7 @@ import numpy as np
 
 from cad_layer.ground import Mount
 from cad_train.common.profiles import UGV, VehicleProfile
-from cad_train.data.labels import read_categories, read_depths
+from cad_train.data.labels import CONFIDENCE_SUFFIX, read_categories, read_confidence, read_depths
 
 # Beside poses.txt in a KITTI-layout sequence: `sensor_height: 1.73` (m of the LiDAR above the
 # ground), optionally `roll_deg` and `pitch_deg` of the mount.
@@ -148,6 +148,11 @@ class Sequence:
         path = self.path / "cad" / f"{self.scans[index].stem}.category"
         return read_categories(path) if path.exists() else None
 
+    def confidence(self, index: int) -> np.ndarray | None:
+        """An auto-label's per-direction confidence (cad-train autolabel), None for a hand or exact label."""
+        path = self.path / "cad" / f"{self.scans[index].stem}{CONFIDENCE_SUFFIX}"
+        return read_confidence(path) if path.exists() else None
+
 
 def find_sequences(root: str | Path, sensor_height: float | None = None) -> list[Sequence]:
     """A dataset root (with sequences/), or one sequence folder."""
@@ -175,6 +180,14 @@ def resample_directions(values: np.ndarray, num_directions: int, categories: np.
     rows = np.arange(num_directions)
     cats = None if categories is None else categories.reshape(num_directions, -1)[rows, nearest]
     return groups[rows, nearest], cats
+
+
+def resample_confidence(values: np.ndarray, num_directions: int) -> np.ndarray:
+    """Confidences of N directions at a grid of N / k: the least sure of each group of k rays."""
+    n = len(values)
+    if n % num_directions:
+        raise ValueError(f"confidences of {n} directions cannot be resampled to {num_directions}")
+    return values.reshape(num_directions, n // num_directions).min(axis=1)
 
 
 def sequence_vehicle(sequence: Sequence, default: VehicleProfile = UGV) -> VehicleProfile:

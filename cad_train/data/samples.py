@@ -10,7 +10,7 @@ from torch.utils.data import Dataset
 
 from cad_layer import GridSpec, pillar_stats, pillarize
 from cad_layer.decode import depth_to_class
-from cad_train.data.kitti import Sequence, resample_directions
+from cad_train.data.kitti import Sequence, resample_confidence, resample_directions
 
 
 @dataclass(frozen=True)
@@ -34,6 +34,7 @@ class CADDataset(Dataset):
         input_kind: str = "points",
         augment: bool = False,
         thin_points: float = 0.0,
+        min_confidence: float = 0.5,
     ):
         if not refs:
             raise ValueError("no samples: check the data folders and the split")
@@ -42,6 +43,7 @@ class CADDataset(Dataset):
         self.refs, self.grid, self.num_history, self.input_kind = refs, grid, num_history, input_kind
         self.augment = augment  # draws from torch's generator: DataLoader seeds it per worker and epoch
         self.thin_points = thin_points
+        self.min_confidence = min_confidence  # an auto-label's directions below it do not teach
 
     def __len__(self) -> int:
         return len(self.refs)
@@ -76,6 +78,7 @@ class CADDataset(Dataset):
             }
         depths = np.full(self.grid.num_directions, self.grid.radius)
         categories = np.zeros(self.grid.num_directions, np.uint8)
+        weight = np.ones(self.grid.num_directions, np.float32)
         has_label = ref.sequence.has_label(ref.index)
         if has_label:
             depths, cats = resample_directions(
@@ -83,12 +86,17 @@ class CADDataset(Dataset):
             )
             categories = cats if cats is not None else categories
             depths, categories = relabel(depths, mirror, shift), relabel(categories, mirror, shift)
+            confidence = ref.sequence.confidence(ref.index)
+            if confidence is not None:
+                sure = resample_confidence(confidence, self.grid.num_directions) >= self.min_confidence
+                weight = relabel(sure.astype(np.float32), mirror, shift)
         depths_t = torch.from_numpy(np.minimum(depths, self.grid.radius))
         return {
             **inputs,
             "labels": depth_to_class(depths_t, self.grid),
             "depths": depths_t,
             "categories": torch.from_numpy(categories.astype(np.int64)),
+            "weight": torch.from_numpy(np.ascontiguousarray(weight)),
             "labeled": ref.labeled and has_label,
             "has_label": has_label,
             "key": f"{ref.sequence.name}/{ref.index:06d}",
@@ -147,6 +155,7 @@ def collate(samples: list[dict], pillars_per_sample: int) -> dict:
         "labels": torch.stack([s["labels"] for s in samples]),
         "depths": torch.stack([s["depths"] for s in samples]),
         "categories": torch.stack([s["categories"] for s in samples]),
+        **({"weight": torch.stack([s["weight"] for s in samples])} if "weight" in samples[0] else {}),
         "labeled": torch.tensor([s["labeled"] for s in samples]),
         "has_label": torch.tensor([s["has_label"] for s in samples]),
         "keys": [s["key"] for s in samples],

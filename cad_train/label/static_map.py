@@ -31,6 +31,7 @@ class MapSettings:
     cell: float = 0.2  # m, the 2-D cells and the carving voxels
     ground_percentile: float = 10.0  # of a cell's heights: the ground under grass blades and noise
     min_band_points: int = 2  # points in a cell's band before it blocks (single returns are noise)
+    noise_sigmas: float = 2.5  # the band starts this many of a cell's ground noise above the step height
     reliable_range: float = 12.0  # m; beyond, a missing ground return says little
     carve_rays: int = 20_000  # rays per frame used to carve moving things (subsampled)
     margin: float = 2.0  # m of map beyond the labelled circle
@@ -109,7 +110,10 @@ def build_static_map(
     floor = np.where(np.isfinite(around), around, lowest_near)
     band_floor = np.where(overhang_only | raised | np.isnan(first_ground), floor, first_ground).reshape(ny, nx)
     above = points[:, 2] - band_floor.reshape(-1)[flat]
-    in_band = (above > vehicle.step_height) & (above < vehicle.vehicle_height)
+    # Steep beams (a dome's) put hundreds of noisy ground returns in a cell near the sensor: their
+    # tail would clear a step above the 10th percentile. The band starts above that noise.
+    noise = _ground_noise(flat, points[:, 2], first_ground, 2 * vehicle.step_height, ny * nx)
+    in_band = (above > vehicle.step_height + s.noise_sigmas * noise[flat]) & (above < vehicle.vehicle_height)
     # ray samples carve only clearly above the band's floor: rays skim the ground they end on
     carve_floor = band_floor + 2 * vehicle.step_height
     dynamic = _carved(m, _Frames(origins, clouds, frame_of), points, in_band, carve_floor, s)
@@ -147,6 +151,16 @@ def _percentile_per_cell(flat: np.ndarray, z: np.ndarray, percentile: float, siz
     rank = start + np.floor(percentile / 100.0 * (count - 1)).astype(np.int64)
     out[cells] = z[order][rank]
     return out
+
+
+def _ground_noise(flat: np.ndarray, z: np.ndarray, floor: np.ndarray, window: float, size: int) -> np.ndarray:
+    """Per cell, the standard deviation of its ground returns, from the points within `window` of its
+    floor (its low percentile): (median - 10th percentile) / 1.28, as for a normal spread. A wall's
+    points far above the floor do not enter it; 0 for cells without points."""
+    near = np.abs(z - floor[flat]) <= window
+    low = _percentile_per_cell(flat[near], z[near], 10.0, size)
+    middle = _percentile_per_cell(flat[near], z[near], 50.0, size)
+    return np.nan_to_num(np.maximum(middle - low, 0.0) / 1.28)
 
 
 def _frames_per_cell(flat: np.ndarray, frame: np.ndarray, size: int) -> np.ndarray:

@@ -110,6 +110,11 @@ class TrainConfig(Strict):
         description="drop up to this share of each training sample's points at random (one share per sample, "
         "all its frames): sparser sensors than the data's",
     )
+    min_label_confidence: float = Field(
+        0.5, ge=0.0, le=1.0,
+        description="an auto-label's directions less sure than this (its .confidence sidecar) do not count in the "
+        "loss; hand and exact labels have no sidecar: all their directions count",
+    )  # fmt: skip
 
 
 class CADConfig(Strict):

@@ -14,8 +14,9 @@ from cad_train.training.model import input_kind
 def training_set(refs: list[SampleRef], cfg: CADConfig) -> CADDataset:
     """The training samples as the config asks: the network's input kind, its augmentation."""
     return CADDataset(
-        refs, cfg.grid, cfg.model.num_history, input_kind(cfg.model), cfg.train.augment, cfg.train.thin_points
-    )
+        refs, cfg.grid, cfg.model.num_history, input_kind(cfg.model), cfg.train.augment, cfg.train.thin_points,
+        cfg.train.min_label_confidence,
+    )  # fmt: skip
 
 
 def make_loader(dataset: CADDataset, cfg: CADConfig, shuffle: bool, sampler=None) -> DataLoader:

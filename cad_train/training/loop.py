@@ -64,6 +64,7 @@ def train_epoch(run: Run, loader: DataLoader, epoch: int) -> dict:
         if run.teacher is not None and not batch["labeled"].all() and epoch >= run.config.loss.teacher_start:
             with torch.no_grad():
                 teacher_output = run_model(run.teacher, batch)
+        weight = batch.get("weight")  # auto-labels' unsure directions at 0; all 1: the plain mean
         loss = semi_supervised_loss(
             output,
             batch["labels"],
@@ -72,6 +73,7 @@ def train_epoch(run: Run, loader: DataLoader, epoch: int) -> dict:
             run.config.loss,
             run.config.model.head,
             teacher_output,
+            None if weight is None or bool((weight == 1).all()) else weight,
         )
         run.optimizer.zero_grad(set_to_none=True)
         loss.backward()

@@ -1,0 +1,139 @@
+#!/usr/bin/env python3
+"""The auto-label adaptation study (docs/training.md): the shipped model fine-tuned on a robot it
+never saw with no hand labels, against the alternatives. Rows:
+
+- the shipped model;
+- fine-tuned on the pool's auto-labels (cad-train autolabel; config/adapt_auto.yaml);
+- the mean teacher on the same frames, unlabelled (config/adapt.yaml, no labels at all);
+- 5% of the pool labelled exactly, the rest unlabelled (config/adapt.yaml: the hand-label recipe);
+- every pool frame labelled exactly (the ceiling).
+
+Each is scored on the test split; the auto-labels themselves are scored against the exact truth.
+Runs are kept in OUT/<row>/, so a second call continues.
+
+    cad-sim benchmark --config config/adapt_auto_street_qt64.yaml --out data/adapt_auto_street_qt64
+    build/venv/bin/python tools/auto_adaptation.py --data data/adapt_auto_street_qt64 --out runs/auto_study
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from cad_layer.model import SHIPPED_MODEL  # noqa: E402
+from cad_train.data.kitti import Sequence, sequence_vehicle  # noqa: E402
+from cad_train.data.selection import select  # noqa: E402
+from cad_train.label.autolabel import AutolabelSettings, autolabel  # noqa: E402
+from cad_train.label.autolabel_score import score_against_truth  # noqa: E402
+from cad_train.sim.benchmark_set import load_benchmark_set  # noqa: E402
+from cad_train.training.config import CADConfig  # noqa: E402
+from cad_train.training.export import export  # noqa: E402
+from cad_train.training.fit import fit  # noqa: E402
+from tools.semi_adaptation import run as exact_run  # noqa: E402
+from tools.semi_adaptation import scores  # noqa: E402
+
+
+def auto_dataset(data: Path, out: Path) -> tuple[Path, dict]:
+    """OUT/auto_data: the pool auto-labelled, val and test the exact sequences (linked); and the
+    labeller's scores against the exact truth, pooled over the pool's recordings."""
+    root, report = out / "auto_data", out / "auto_labels.json"
+    if report.exists():
+        return root, json.loads(report.read_text())
+    spec = load_benchmark_set(data / "benchmark.yaml")
+    (root / "sequences").mkdir(parents=True, exist_ok=True)
+    shutil.copy(data / "benchmark.yaml", root / "benchmark.yaml")
+    sums, seconds = {"observable": 0.0, "trusted": 0.0, "abstain": 0.0}, 0.0
+    pool = [e.sequence for e in spec.sequences if e.split == "train"]
+    for entry in spec.sequences:
+        source, target = data / "sequences" / entry.sequence, root / "sequences" / entry.sequence
+        if entry.split != "train":
+            if not target.exists():
+                target.symlink_to(source.resolve(), target_is_directory=True)
+            continue
+        recording = Sequence(source)
+        start = time.perf_counter()
+        labelled = Sequence(autolabel(recording, target, sequence_vehicle(recording), AutolabelSettings(), True))
+        seconds += time.perf_counter() - start
+        score = score_against_truth(recording, labelled)
+        print(f"{entry.sequence}: {json.dumps({k: round(score[k], 4) for k in sums})}", flush=True)
+        for k in sums:
+            sums[k] += score[k] / len(pool)
+    summary = sums | {"recordings": len(pool), "seconds": round(seconds, 1)}
+    report.write_text(json.dumps(summary, indent=1))
+    return root, summary
+
+
+def auto_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path) -> dict:
+    folder = out / "auto"
+    done = folder / "test.json"
+    if done.exists():
+        return json.loads(done.read_text())
+    train, val = select([auto_root], [], 1.0, None, cfg.train.frame_stride, cfg.train.seed, True)
+    fit(cfg, train, val, folder, init=init)
+    model = export(folder / "checkpoints" / "last.pt", folder / "model.pt")
+    row = {"fraction": 1.0, "mode": "auto-labels", "labelled": len(train), "unlabelled": 0, **scores(model, data)}
+    done.write_text(json.dumps(row, indent=1))
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--data", type=Path, required=True)
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--init", type=Path, default=SHIPPED_MODEL)
+    parser.add_argument("--rows", default="auto,teacher,hand5,all")
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    hand, auto = CADConfig.load(Path("config/adapt.yaml")), CADConfig.load(Path("config/adapt_auto.yaml"))
+    shipped = args.out / "shipped.json"
+    if not shipped.exists():
+        shipped.write_text(json.dumps(scores(args.init, args.data), indent=1))
+    rows = {"shipped": {"mode": "the shipped model", **json.loads(shipped.read_text())}}
+    labels = None
+    for name in args.rows.split(","):
+        if name == "auto":
+            auto_root, labels = auto_dataset(args.data, args.out)
+            rows[name] = auto_run(auto_root, args.out, auto, args.init, args.data)
+        elif name == "teacher":  # no labels: every pool frame unlabelled
+            rows[name] = exact_run(args.data, args.out, 0.0, "teacher", hand, args.init)
+        elif name == "hand5":
+            rows[name] = exact_run(args.data, args.out, 0.05, "teacher", hand, args.init)
+        elif name == "all":
+            rows[name] = exact_run(args.data, args.out, 1.0, "labels", hand, args.init)
+        else:
+            raise SystemExit(f"unknown row {name!r}: auto, teacher, hand5, all")
+        print(name, json.dumps(rows[name]), flush=True)
+    print(table(rows, labels))
+    (args.out / "table.md").write_text(table(rows, labels) + "\n")
+
+
+def table(rows: dict, labels: dict | None) -> str:
+    titles = {"shipped": "the shipped model", "auto": "auto-labels only (adapt_auto.yaml)",
+              "teacher": "mean teacher, the same frames unlabelled", "hand5": "5% exact labels + the rest unlabelled",
+              "all": "every frame labelled exactly (the ceiling)"}  # fmt: skip
+    head = "| training | labelled / unlabelled samples | test accuracy | test MAE (m) | gap closed |"
+    lines = [head, "|---" * 5 + "|"]
+    base, top = rows["shipped"]["total_accuracy"], rows.get("all", {}).get("total_accuracy")
+    for name, r in rows.items():
+        counts = f"{r['labelled']} / {r['unlabelled']}" if "labelled" in r else "-"
+        closed = f"{100 * (r['total_accuracy'] - base) / (top - base):.0f}%" if top and top != base else "-"
+        accuracy = f"{100 * r['total_accuracy']:.2f}%"
+        lines.append(f"| {titles[name]} | {counts} | {accuracy} | {r['total_mae']:.3f} | {closed} |")
+    if labels:
+        lines.append("")
+        lines.append(
+            f"The auto-labels of the {labels['recordings']} pool recordings against the exact truth: "
+            f"{100 * labels['observable']:.1f}% within 0.5 m on observable directions, {100 * labels['trusted']:.1f}% "
+            f"where the labeller is sure, {100 * labels['abstain']:.1f}% abstained ({labels['seconds']:.0f} s)."
+        )
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
