@@ -81,6 +81,42 @@ def test_a_person_crossing_leaves_the_static_map_and_stays_in_its_own_frame():
         assert here[k] and here.sum() <= 2  # where it is in frame k, not where it was
 
 
+def test_noisy_dense_ground_is_not_an_obstacle_but_a_low_box_on_it_is():
+    """A dome's steep beams: hundreds of ground returns per cell with 4 cm of vertical noise, whose
+    tail clears the 8 cm step above the cell's 10th percentile; and a 0.25 m box standing on it."""
+    rng = np.random.default_rng(0)
+    poses, clouds = [], []
+    for k in range(6):
+        pose = np.eye(4)
+        pose[:3, 3] = [0.3 * k, 0.0, 0.6]
+        xy = rng.uniform(-4.0, 4.0, (40_000, 2)) + pose[:2, 3]
+        ground = np.column_stack([xy, rng.normal(0.0, 0.04, len(xy))])
+        box = np.column_stack([rng.uniform(2.0, 2.4, (300, 2)), rng.uniform(0.0, 0.25, 300)])
+        poses.append(pose)
+        clouds.append(np.concatenate([ground, box]))
+    static = build_static_map(poses, clouds, UGV, 6.0, MapSettings())
+    xs, ys = np.meshgrid(np.arange(-2.0, 1.6, 0.2) + 0.1, np.arange(-1.5, 1.5, 0.2) + 0.1)
+    assert not static.value_at(static.obstacle, xs.ravel(), ys.ravel(), False).any()  # the noise
+    assert static.value_at(static.obstacle, np.array([2.2]), np.array([2.2]), False).all()  # the box
+
+
+def test_returns_that_move_with_the_sensor_are_its_own():
+    """Points fixed in the sensor's frame (a bracket, mixed returns at the body's edge) while the
+    world and the flat ground below go by: the first are the robot's, the others are not."""
+    rng = np.random.default_rng(1)
+    bracket = np.column_stack([rng.uniform(0.3, 0.4, (50, 2)), rng.uniform(-0.3, -0.2, 50), np.ones(50)])[
+        :, [0, 1, 2, 3]
+    ]
+    scans = []
+    for k in range(10):
+        ground = np.column_stack([rng.uniform(-1.4, 1.4, (400, 2)), np.full(400, -0.6), np.ones(400)])
+        post = np.array([[1.2 - 0.3 * k, 0.5, -0.2, 1.0]])  # a world point going by
+        scans.append(np.concatenate([bracket, ground, post]).astype(np.float32))
+    own = autolabel_module._moving_with_the_sensor(scans, 1.5, 0.2, -0.6 + autolabel_module.SELF_FLOOR)
+    for mask in own:
+        assert mask[:50].all() and not mask[50:].any()
+
+
 def test_a_recording_that_does_not_move_is_refused(tmp_path):
     config = SequenceConfig(scenario="street", seed=3, frames=3, sensor="vlp16", sequence="s")
     folder = generate_sequence(config, tmp_path / "data")

@@ -58,7 +58,8 @@ def auto_dataset(data: Path, out: Path) -> tuple[Path, dict]:
             continue
         recording = Sequence(source)
         start = time.perf_counter()
-        labelled = Sequence(autolabel(recording, target, sequence_vehicle(recording), AutolabelSettings(), True))
+        settings = AutolabelSettings(ego_box=robot_body(recording))
+        labelled = Sequence(autolabel(recording, target, sequence_vehicle(recording), settings, True))
         seconds += time.perf_counter() - start
         score = score_against_truth(recording, labelled)
         print(f"{entry.sequence}: {json.dumps({k: round(score[k], 4) for k in sums})}", flush=True)
@@ -67,6 +68,13 @@ def auto_dataset(data: Path, out: Path) -> tuple[Path, dict]:
     summary = sums | {"recordings": len(pool), "seconds": round(seconds, 1)}
     report.write_text(json.dumps(summary, indent=1))
     return root, summary
+
+
+def robot_body(recording: Sequence) -> tuple[float, float, float, float] | None:
+    """The --ego-box a user gives for this robot: cad-sim's drawn body (front, back, left, right
+    around the LiDAR), 5 cm wider."""
+    body = recording.meta.get("config", {}).get("effects", {}).get("ego_body")
+    return None if not body else tuple(round(v + 0.05, 3) for v in body[:4])
 
 
 def auto_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path) -> dict:

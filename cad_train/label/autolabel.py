@@ -57,6 +57,8 @@ class AutolabelSettings:
     margin: int = 60  # frames before and after a window that its map also holds
     map: MapSettings = MapSettings()
     ego_box: tuple[float, float, float, float] | None = None  # the vehicle's own returns, cropped
+    self_reach: float = 1.5  # m around the sensor where returns that move with it are looked for
+    self_share: float = 0.2  # of a window's frames: a voxel filled this often moves with the sensor
 
 
 @dataclass
@@ -124,7 +126,9 @@ def _label_all(sequence: Sequence, poses: np.ndarray, folder: Path, vehicle, mou
     bar = progress(range(n), "autolabel", total=n)
     for start in range(0, n, s.window):
         span = range(max(0, start - s.margin), min(n, start + s.window + s.margin))
-        clouds = [_placed(sequence.scan(k), poses[k], s.ego_box) for k in span]
+        scans = [crop_ego_body(sequence.scan(k), s.ego_box) for k in span]
+        attached = _moving_with_the_sensor(scans, s.self_reach, s.self_share, -mount.height + SELF_FLOOR)
+        clouds = [_placed(scan[~own], poses[k], None) for scan, own, k in zip(scans, attached, span, strict=True)]
         static = build_static_map([poses[k] for k in span], clouds, vehicle, s.grid.radius, s.map)
         dynamic += static.dynamic_points
         for k in range(start, min(n, start + s.window)):
@@ -136,6 +140,34 @@ def _label_all(sequence: Sequence, poses: np.ndarray, folder: Path, vehicle, mou
             confident.append(float((label.confidence >= 0.5).mean()))
             next(bar, None)
     return {"frames": n, "confident_share": float(np.mean(confident)), "dynamic_points_carved": int(dynamic)}
+
+
+SELF_VOXEL = 0.1  # m
+SELF_FLOOR = 0.15  # m above the ground below the sensor: flat ground also keeps its place in the sensor's frame
+
+
+def _voxel_keys(points: np.ndarray) -> np.ndarray:
+    """One integer per SELF_VOXEL voxel of sensor-frame points (|x|, |y|, |z| < 100 m)."""
+    cell = np.floor(points[:, :3] / SELF_VOXEL).astype(np.int64) + 1024
+    return (cell[:, 0] * 2048 + cell[:, 1]) * 2048 + cell[:, 2]
+
+
+def _moving_with_the_sensor(scans: list[np.ndarray], reach: float, share: float, floor: float) -> list[np.ndarray]:
+    """Per scan, which points above `floor` (sensor frame z) lie in a sensor-frame voxel within
+    `reach` that many frames fill: the robot's own body, its mounts, the mixed returns between its
+    edge and the ground. The world moves through the sensor's frame as the robot drives, these stay
+    (the labeller refuses recordings that do not move). An --ego-box that misses part of the robot
+    leaves such points; carved out as moving, each would be an obstacle at the robot in its frame."""
+    near = [(np.hypot(scan[:, 0], scan[:, 1]) < reach) & (scan[:, 2] > floor) for scan in scans]
+    keys = [_voxel_keys(scan[n]) for scan, n in zip(scans, near, strict=True)]
+    voxels, frames = np.unique(np.concatenate([np.unique(k) for k in keys]), return_counts=True)
+    attached = voxels[frames >= share * len(scans)]
+    masks = []
+    for scan, n, k in zip(scans, near, keys, strict=True):
+        mask = np.zeros(len(scan), bool)
+        mask[np.flatnonzero(n)] = np.isin(k, attached)
+        masks.append(mask)
+    return masks
 
 
 def _placed(scan: np.ndarray, pose: np.ndarray, ego_box) -> np.ndarray:
