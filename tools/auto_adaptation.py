@@ -33,10 +33,9 @@ from cad_train.label.autolabel import AutolabelSettings, autolabel  # noqa: E402
 from cad_train.label.autolabel_score import score_against_truth  # noqa: E402
 from cad_train.sim.benchmark_set import load_benchmark_set  # noqa: E402
 from cad_train.training.config import CADConfig  # noqa: E402
-from cad_train.training.export import export  # noqa: E402
 from cad_train.training.fit import fit  # noqa: E402
 from tools.semi_adaptation import run as exact_run  # noqa: E402
-from tools.semi_adaptation import scores  # noqa: E402
+from tools.semi_adaptation import scored_run, scores  # noqa: E402
 
 
 def auto_dataset(data: Path, out: Path) -> tuple[Path, dict]:
@@ -84,10 +83,7 @@ def auto_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path)
         return json.loads(done.read_text())
     train, val = select([auto_root], [], 1.0, None, cfg.train.frame_stride, cfg.train.seed, True)
     fit(cfg, train, val, folder, init=init)
-    model = export(folder / "checkpoints" / "last.pt", folder / "model.pt")
-    row = {"fraction": 1.0, "mode": "auto-labels", "labelled": len(train), "unlabelled": 0, **scores(model, data)}
-    done.write_text(json.dumps(row, indent=1))
-    return row
+    return scored_run(folder, train, data, 1.0, "auto-labels")
 
 
 def main() -> None:

@@ -57,7 +57,13 @@ def run(data: Path, out: Path, fraction: float, mode: str, cfg: CADConfig, init:
     cfg = CADConfig(**{**cfg.model_dump(), "loss": loss.model_dump(), "train": train_cfg.model_dump()})
     train, val = select([data], [], fraction, None, cfg.train.frame_stride, cfg.train.seed, True, kind != "labels")
     fit(cfg, train, val, folder, init=init)
-    # the last epoch, not the best on val: one val sequence chose epoch 0 for every mode (noise)
+    return scored_run(folder, train, data, fraction, mode)
+
+
+def scored_run(folder: Path, train: list, data: Path, fraction: float, mode: str) -> dict:
+    """A finished fine-tune's row: its last epoch exported and scored on the test split (kept in
+    folder/test.json). The last epoch, not the best on val: one val sequence chose epoch 0 for
+    every mode (noise)."""
     model = export(folder / "checkpoints" / "last.pt", folder / "model.pt")
     row = {
         "fraction": fraction,
@@ -66,7 +72,7 @@ def run(data: Path, out: Path, fraction: float, mode: str, cfg: CADConfig, init:
         "unlabelled": sum(not r.labeled for r in train),
         **scores(model, data),
     }
-    done.write_text(json.dumps(row, indent=1))
+    (folder / "test.json").write_text(json.dumps(row, indent=1))
     return row
 
 
