@@ -18,7 +18,7 @@ from cad_train.data.observability import observable_directions
 from cad_train.sim.draw import WORLD_SEED_BASE, car_body, drawn_world
 from cad_train.sim.generate import frame_stream
 from cad_train.sim.lidar import _ego_body_returns
-from cad_train.training.long_run.run import RunSettings, SessionLimits, open_run, train
+from cad_train.training.long_run.run import LongRun, RunSettings, SessionLimits, open_run, train
 from cad_train.training.long_run.stream import SamplePool, StreamSpec, as_training_sample, repeat_history
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -149,6 +149,21 @@ def test_an_amended_resume_takes_the_new_settings_and_records_when(tmp_path):
                  root, amend_settings=True)  # fmt: skip
     with pytest.raises(ValueError, match="needs unobservable_weight 1"):
         RunSettings(**(stored.model_dump() | {"unobservable_weight": 0.5}))
+
+
+def test_the_candidate_is_the_average_or_the_raw_weights(tmp_path):
+    root = tmp_path / "training"
+    train("tiny", _settings(tmp_path, _grid_dict(GRID)), SessionLimits(hours=4 / 3600, threads=1), root)
+    folder, settings, _ = open_run("tiny", None, root)
+    held = LongRun(folder, settings, torch.device("cpu"))
+    held.load()
+    for weights, source in (("average", held.ema), ("raw", held.model)):
+        written = torch.load(held.candidate(tmp_path / f"{weights}.pt", weights), weights_only=False)
+        assert written["data"]["weights"] == weights
+        for name, value in source.state_dict().items():
+            assert torch.equal(written["model"][name], value), name
+    with pytest.raises(ValueError, match="average or raw"):
+        held.candidate(tmp_path / "x.pt", "best")
 
 
 def _settings(tmp_path, grid: dict, **overrides):

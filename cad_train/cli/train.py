@@ -129,6 +129,9 @@ def run(
     amend: Annotated[
         bool, typer.Option(help="On a resume, take --config's settings beyond the grid, model and worlds.")
     ] = False,
+    weights: Annotated[
+        str, typer.Option(help="With --candidate: average (the running average) or raw (the weights as they are).")
+    ] = "average",
 ) -> None:
     """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
     from cad_train.training.long_run.run import CURVE_SECTION, LongRun, SessionLimits, curve_table, open_run, train
@@ -147,7 +150,7 @@ def run(
                 raise FileNotFoundError(f"{folder} has no state.pt yet: train it first")
             held = LongRun(folder, settings, torch_device("cpu"))
             held.load()
-            typer.echo(f"wrote {held.candidate(candidate)} (then cad-train export it)")
+            typer.echo(f"wrote {held.candidate(candidate, weights)} (then cad-train export it)")
             return
         limits = SessionLimits(hours, device, threads, world_workers, nice, max_samples)
         row = train(name, config, limits, root, amend)

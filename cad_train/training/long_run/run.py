@@ -136,12 +136,15 @@ class LongRun:
             self.folder / "state.pt",
         )
 
-    def candidate(self, path: Path) -> Path:
-        """The running average as a cad-train checkpoint, for `cad-train export` and the scorecard."""
+    def candidate(self, path: Path, weights: str = "average") -> Path:
+        """The running average (or, `weights` "raw", the weights as they are) as a cad-train
+        checkpoint, for `cad-train export` and the scorecard."""
+        if weights not in ("average", "raw"):
+            raise ValueError(f"weights: average or raw, got {weights!r}")
         c = self.counters
         write_checkpoint(
             {
-                "model": self.ema.state_dict(),
+                "model": (self.ema if weights == "average" else self.model).state_dict(),
                 "config": self.settings.preset.model_dump(),
                 "epoch": c["samples"] // self.settings.epoch_samples,
                 "best_val_mae": None,
@@ -150,6 +153,7 @@ class LongRun:
                     "samples": c["samples"],
                     "worlds": c["cursor"],
                     "hours": round(c["seconds"] / 3600, 2),
+                    "weights": weights,
                 },  # fmt: skip
                 "version": __version__,
             },
