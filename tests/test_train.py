@@ -136,6 +136,10 @@ def test_selection_fractions_keys_and_validation_split(data):
     assert len(rest) == len(train) and {(r.sequence.name, r.index) for r in rest if r.labeled} == {
         (r.sequence.name, r.index) for r in few
     }
+    none, _ = select([data], [], labeled_fraction=0.0, rest_unlabeled=True)  # a study's "no labels" row
+    assert len(none) == len(train) and not any(r.labeled for r in none)
+    tiny_share, _ = select([data], [], labeled_fraction=0.001)  # a share above 0 keeps at least one
+    assert len(tiny_share) == 1
 
 
 def test_a_sequence_labelled_in_part_trains_its_other_frames_unlabelled(data, tmp_path):

@@ -81,7 +81,8 @@ def keep_labels(
         chosen = {id(r) for r in labeled if f"{r.sequence.name}/{r.index:06d}" in keys}
     elif fraction < 1.0:
         order = np.random.default_rng(seed).permutation(len(labeled))
-        chosen = {id(labeled[i]) for i in order[: max(1, round(fraction * len(labeled)))]}
+        count = max(1, round(fraction * len(labeled))) if fraction > 0 else 0  # 0: no labels at all
+        chosen = {id(labeled[i]) for i in order[:count]}
     else:
         return refs
     if rest_unlabeled:
