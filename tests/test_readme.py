@@ -1,4 +1,5 @@
-"""The README's Python example runs as printed, from the repository root, on the committed real scan."""
+"""The README runs as printed: its Python example on the committed real scan; and its links and
+the docs' lead to files and headings that exist."""
 
 import re
 import subprocess
@@ -17,3 +18,24 @@ def test_the_readme_python_example_runs_and_prints_the_border():
     first, second = out.stdout.strip().splitlines()
     assert re.fullmatch(r"192 directions, median border \d+\.\d m, \d+% within 2 m", first), first
     assert re.fullmatch(r"\(\d+, 8\) \(\d+,\)", second), second
+
+
+def _slug(heading: str) -> str:
+    """GitHub's anchor of a markdown heading: lower case, punctuation dropped, spaces to hyphens."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def test_every_link_between_the_docs_leads_to_a_file_and_a_heading_there():
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    headings = {p: {_slug(h) for h in re.findall(r"^#+\s+(.*)$", p.read_text(), re.M)} for p in pages}
+    broken = []
+    for page in pages:
+        for target, anchor in re.findall(r"\]\(([^)#\s]*?\.md)?(?:#([^)\s]+))?\)", page.read_text()):
+            if not target and not anchor:
+                continue
+            path = (page.parent / target).resolve() if target else page
+            if not path.exists():
+                broken.append(f"{page.name}: {target}")
+            elif anchor and path in headings and anchor not in headings[path]:
+                broken.append(f"{page.name}: {target}#{anchor}")
+    assert not broken, broken
