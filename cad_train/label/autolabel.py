@@ -128,7 +128,7 @@ def _label_all(sequence: Sequence, poses: np.ndarray, folder: Path, vehicle, mou
         span = range(max(0, start - s.margin), min(n, start + s.window + s.margin))
         scans = [crop_ego_body(sequence.scan(k), s.ego_box) for k in span]
         attached = _moving_with_the_sensor(scans, s.self_reach, s.self_share, -mount.height + SELF_FLOOR)
-        clouds = [_placed(scan[~own], poses[k], None) for scan, own, k in zip(scans, attached, span, strict=True)]
+        clouds = [_placed(scan[~own], poses[k]) for scan, own, k in zip(scans, attached, span, strict=True)]
         static = build_static_map([poses[k] for k in span], clouds, vehicle, s.grid.radius, s.map)
         dynamic += static.dynamic_points
         for k in range(start, min(n, start + s.window)):
@@ -170,10 +170,9 @@ def _moving_with_the_sensor(scans: list[np.ndarray], reach: float, share: float,
     return masks
 
 
-def _placed(scan: np.ndarray, pose: np.ndarray, ego_box) -> np.ndarray:
-    """A frame's points in the odom frame (the vehicle's own returns cropped)."""
-    points = crop_ego_body(scan, ego_box)
-    points = points[np.isfinite(points[:, :3]).all(axis=1)]
+def _placed(scan: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """A frame's points (the vehicle's own returns already cropped) in the odom frame."""
+    points = scan[np.isfinite(scan[:, :3]).all(axis=1)]
     return points[:, :3].astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
 
 

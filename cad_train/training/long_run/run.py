@@ -92,6 +92,7 @@ def refusal(stored: RunSettings, given: RunSettings) -> str | None:
         ("model", stored.preset.model, given.preset.model),
         ("run_seed", stored.run_seed, given.run_seed),
         ("frames", stored.frames, given.frames),
+        ("frame_stride", stored.frame_stride, given.frame_stride),
         ("distinct_worlds", stored.distinct_worlds, given.distinct_worlds),
     ):
         if a != b:
@@ -236,7 +237,9 @@ def _append_metrics(path: Path, row: dict) -> None:
     write_atomic(path, buffer.getvalue().encode())
 
 
-IDENTITY = ("preset", "run_seed", "frames", "frame_stride", "distinct_worlds")  # what a resume cannot change
+# What an amended resume leaves as it was: the preset (grid, network, loss, optimiser; refusal()
+# refuses another grid or network) and the stream of worlds.
+IDENTITY = ("preset", "run_seed", "frames", "frame_stride", "distinct_worlds")
 
 
 def amend(stored: RunSettings, given: RunSettings, samples: int) -> RunSettings:
