@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -20,6 +21,13 @@ from cad_train.common.cli import (
 from cad_train.common.resources import config_file
 
 VersionOption = version_option("cad-train")
+
+
+class CandidateWeights(StrEnum):
+    average = "average"
+    raw = "raw"
+
+
 app = command_app(__doc__)
 DEFAULT_PRESET = config_file("cpu.yaml")  # the installed copy, or the repository's config/
 label_app = command_app("Make CAD labels (cad/<frame>.data) for a dataset.")
@@ -130,8 +138,8 @@ def run(
         bool, typer.Option(help="On a resume, take --config's settings beyond the grid, model and worlds.")
     ] = False,
     weights: Annotated[
-        str, typer.Option(help="With --candidate: average (the running average) or raw (the weights as they are).")
-    ] = "average",
+        CandidateWeights, typer.Option(help="With --candidate: the running average, or the weights as they are.")
+    ] = CandidateWeights.average,
 ) -> None:
     """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
     from cad_train.training.long_run.run import CURVE_SECTION, LongRun, SessionLimits, curve_table, open_run, train
@@ -150,7 +158,7 @@ def run(
                 raise FileNotFoundError(f"{folder} has no state.pt yet: train it first")
             held = LongRun(folder, settings, torch_device("cpu"))
             held.load()
-            typer.echo(f"wrote {held.candidate(candidate, weights)} (then cad-train export it)")
+            typer.echo(f"wrote {held.candidate(candidate, weights.value)} (then cad-train export it)")
             return
         limits = SessionLimits(hours, device, threads, world_workers, nice, max_samples)
         row = train(name, config, limits, root, amend)
