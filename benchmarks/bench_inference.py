@@ -2,7 +2,7 @@
 the previous path (the paper's architecture on per-point features, TorchScript) as the reference in
 the same process.
 
-    python -m benchmarks.bench_inference [--model models/cad_cpu_sim.pt] [--repeats 30] [--cloud scan.bin]
+    python -m benchmarks.bench_inference [--model models/cad_cpu_sim.pt ...] [--repeats 30] [--cloud scan.bin]
 
 Inputs: 5-frame stacks of HDL-64E size (5 x 120k points) and VLP-16 size (5 x ~30k), from the beam
 model of benchmarks.bench_pillarize (--cloud: a real KITTI .bin for every frame as a third input).
@@ -33,8 +33,12 @@ from cad_layer.model import SHIPPED_MODEL, CADModel
 def stages(model: CADModel, frames, poses, mount: Mount, repeats: int) -> dict[str, float]:
     grid, model_frame = model.grid, mount.model_frame()
     if model.input_kind == "pillar_stats":
-        stats = pillar_stats(frames, poses, grid, model_frame)
-        inputs = median_ms(lambda: pillar_stats(frames, poses, grid, model_frame), repeats)
+
+        def stats_now():
+            return pillar_stats(frames, poses, grid, model_frame, model.stats_layout)
+
+        stats = stats_now()
+        inputs = median_ms(stats_now, repeats)
         logits = torch.from_numpy(model.backend.run(stats[None]))
         network = median_ms(lambda: model.backend.run(stats[None]), repeats)
     else:
@@ -52,7 +56,8 @@ def stages(model: CADModel, frames, poses, mount: Mount, repeats: int) -> dict[s
 def main() -> None:
     print(cpu_summary())
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--model", type=Path, default=SHIPPED_MODEL)
+    parser.add_argument("--model", type=Path, action="append", help="a model file (repeat it to compare several "
+                        "in one process); default: the shipped one")  # fmt: skip
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--cloud", help="a KITTI .bin scan used for all five frames, as a third input")
     args = parser.parse_args()
@@ -60,16 +65,17 @@ def main() -> None:
     if args.cloud:
         inputs[f"5 x {Path(args.cloud).name}"] = make_inputs("HDL-64E", args.cloud)
     heights = {"5 x 30k (VLP-16)": 0.8}
-    auto = CADModel.load(args.model)
-    timings = ", ".join(f"{k} {v:.1f}" for k, v in auto.backend_timings.items())
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; {args.model.name}: auto picks "
-          f"{auto.backend_name} (load-time medians, ms: {timings})")  # fmt: skip
     models = {}
-    for name in BACKENDS:
-        try:
-            models[f"{args.model.stem} / {name}"] = CADModel.load(args.model, backend=name)
-        except ValueError as error:
-            print(f"({name}: {error})")
+    for path in args.model or [SHIPPED_MODEL]:
+        auto = CADModel.load(path)
+        timings = ", ".join(f"{k} {v:.1f}" for k, v in auto.backend_timings.items())
+        print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; {path.name}: auto picks "
+              f"{auto.backend_name} (load-time medians, ms: {timings}); statistics {auto.stats_layout}")  # fmt: skip
+        for name in BACKENDS:
+            try:
+                models[f"{path.stem} / {name}"] = CADModel.load(path, backend=name)
+            except ValueError as error:
+                print(f"({name}: {error})")
     with tempfile.TemporaryDirectory() as tmp:
         models["reference: paper arch 128 x 384 / torchscript"] = CADModel.load(paper_model(Path(tmp)))
         print("| input | model / backend | inputs ms | network ms | decode ms | infer total ms | vs reference |")

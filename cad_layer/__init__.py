@@ -7,7 +7,7 @@ typed wrappers. Nothing in this package imports ROS except the node modules that
 from cad_layer._native import __version__
 from cad_layer.grid import GridSpec
 from cad_layer.ground import Mount
-from cad_layer.pillarize import FEATURE_NAMES, STAT_NAMES, PillarizedFrames, pillar_stats, pillarize
+from cad_layer.pillarize import FEATURE_NAMES, STAT_NAMES, STATS_LAYOUTS, PillarizedFrames, pillar_stats, pillarize
 from cad_layer.pointcloud2 import pointcloud2_to_array
 
 __all__ = [
@@ -16,6 +16,7 @@ __all__ = [
     "Mount",
     "PillarizedFrames",
     "STAT_NAMES",
+    "STATS_LAYOUTS",
     "__version__",
     "pillar_stats",
     "pillarize",

@@ -111,9 +111,11 @@ class CADModel:
         self.num_frames = meta.num_frames
         self.regression = meta.regression
         self.input_kind = meta.input
+        self.stats_layout = meta.stats_layout
+        self.threads = threads or default_threads()  # the inference backend's
         self.backend_timings: dict[str, float] = {}
         self.backend: Backend | None = None
-        threads = threads or default_threads()
+        threads = self.threads
         if self.device.type == "cpu":
             torch.set_num_threads(threads)  # TorchScript's intra-op pool (process-wide), as the others get
         if self.input_kind == "pillar_stats":
@@ -135,9 +137,7 @@ class CADModel:
             raise ValueError(f"backend {name!r} cannot run here: {skipped[name]}")
         if len(backends) == 1:
             return backends[0]
-        example = np.zeros(
-            (1, self.num_frames, self.grid.num_radial, self.grid.num_directions, len(STAT_NAMES)), np.float32
-        )
+        example = np.zeros((1, *self.stats_shape), np.float32)
         best, self.backend_timings = pick_fastest(backends, example)
         return best
 
@@ -173,9 +173,21 @@ class CADModel:
         index = torch.from_numpy(batch.pillar_index).to(self.device)
         return self._result(self.module(features, index, 1))
 
+    @property
+    def stats_shape(self) -> tuple[int, ...]:
+        """The statistics the network reads, one sample: pillar_stats of num_frames frames in the
+        model's layout (channels last: (f+1, N_r, N_phi, S); planar: (f+1, S, N_r, N_phi))."""
+        g, s = self.grid, len(STAT_NAMES)
+        if self.stats_layout == "planar":
+            return (self.num_frames, s, g.num_radial, g.num_directions)
+        return (self.num_frames, g.num_radial, g.num_directions, s)
+
     @torch.no_grad()
     def infer_stats(self, stats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """`stats`: cad_layer.pillar_stats of num_frames frames, (f+1, N_r, N_phi, S)."""
+        """`stats`: cad_layer.pillar_stats of num_frames frames in the model's layout (stats_shape)."""
+        if stats.shape != self.stats_shape:
+            raise ValueError(f"statistics of shape {stats.shape}; this model reads {self.stats_shape} "
+                             f"({self.stats_layout} layout)")  # fmt: skip
         return self._result(torch.from_numpy(self.backend.run(stats[None])))
 
     def infer(
@@ -207,5 +219,5 @@ class CADModel:
             frames.append(frames[-1])
             poses.append(poses[-1])
         if self.input_kind == "pillar_stats":
-            return self.infer_stats(pillar_stats(frames, poses, self.grid, model_frame))
+            return self.infer_stats(pillar_stats(frames, poses, self.grid, model_frame, self.stats_layout))
         return self.infer_pillarized(pillarize(frames, poses, self.grid, model_frame))

@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from cad_layer import __version__
 from cad_layer.grid import GridSpec
 from cad_layer.ground import INPUT_FRAME
-from cad_layer.pillarize import FEATURE_NAMES, STAT_NAMES
+from cad_layer.pillarize import FEATURE_NAMES, STAT_NAMES, STATS_LAYOUTS
 
 MODEL_FORMAT = "cad-model/1"
 InputKind = Literal["points", "pillar_stats"]
@@ -33,6 +33,9 @@ class ModelMeta(BaseModel):
     input: InputKind = "points"  # files from before pillar statistics read points
     feature_names: tuple[str, ...] = ()
     stat_names: tuple[str, ...] = ()
+    # How the network reads pillar statistics (cad_layer.pillar_stats's layout); files from before
+    # the planar layout read channels last.
+    stats_layout: Literal["channels_last", "planar"] = "channels_last"
     fusion: str = "unknown"
     head: str
     intensity_scale: float = 1.0
@@ -75,6 +78,11 @@ class ModelMeta(BaseModel):
             raise ValueError(
                 f"{path}: trained on features {raw.get('feature_names')}, the pillarizer gives "
                 f"{list(FEATURE_NAMES)} (cad_layer {__version__})"
+            )
+        if raw.get("stats_layout", "channels_last") not in STATS_LAYOUTS:
+            raise ValueError(
+                f"{path}: statistics layout {raw.get('stats_layout')!r} is not one this runtime ({__version__}) "
+                f"gives ({', '.join(STATS_LAYOUTS)})"
             )
         frame = raw.get("input_frame", "sensor")
         if frame != INPUT_FRAME:

@@ -79,16 +79,24 @@ def pillarize(
     return PillarizedFrames(features, index, counts, grid)
 
 
+STATS_LAYOUTS = ("channels_last", "planar")
+
+
 def pillar_stats(
     frames: Sequence[np.ndarray],
     poses: Sequence[np.ndarray] | np.ndarray,
     grid: GridSpec,
     model_frame: np.ndarray | None = None,
+    layout: str = "channels_last",
 ) -> np.ndarray:
-    """The points `pillarize` keeps, as per-pillar statistics: (f+1, N_r, N_phi, len(STAT_NAMES))
-    float32, frame-major (current frame first). Same arguments and errors as `pillarize`."""
+    """The points `pillarize` keeps, as per-pillar statistics, float32, frame-major (current frame
+    first): (f+1, N_r, N_phi, len(STAT_NAMES)) channels last, or with `layout` "planar"
+    (f+1, len(STAT_NAMES), N_r, N_phi), the same values as a convolution reads them. Same arguments
+    and errors as `pillarize`."""
+    if layout not in STATS_LAYOUTS:
+        raise ValueError(f"layout must be one of {', '.join(STATS_LAYOUTS)}, got {layout!r}")
     points, pose_list, target = _native_args(frames, poses, model_frame)
-    values, _ = _native._pillar_stats(points, pose_list, grid.native, target)
+    values, _ = _native._pillar_stats(points, pose_list, grid.native, target, layout == "planar")
     return values
 
 

@@ -18,7 +18,7 @@ from cad_train.data.selection import select
 from cad_train.training.export import export, load_checkpoint
 from cad_train.training.fit import fit
 from cad_train.training.model import CADNetCPU, build_model
-from cad_train.training.model.cpu_net import RayContext
+from cad_train.training.model.cpu_net import PlanarInput, RayContext, rays_of_blocks
 from cad_train.training.model.fusion import StabilityAttention
 from reference.native import lidar_like_cloud, random_rigid_pose
 from tests.tiny import tiny_config, tiny_dataset
@@ -221,3 +221,75 @@ def test_a_thinned_training_sample_has_fewer_points_and_the_same_labels(cpu_run)
     assert points[1] < points[0]
     np.testing.assert_array_equal(thin["labels"].numpy(), plain["labels"].numpy())
     np.testing.assert_array_equal(thin["depths"].numpy(), plain["depths"].numpy())
+
+
+HALF_MODEL = {**CPU_MODEL, "stem": "half"}
+
+
+def test_the_half_stem_keeps_directions_circular_and_reads_planar_statistics_alike():
+    """The half stem: rolling the input rolls the output; its planar entry (what its file runs)
+    gives what the channels-last forward (what training runs) gives; each 2 x 2 block of pillars
+    gets back 4 logits of its own."""
+    cfg = tiny_config(model=HALF_MODEL, grid={"num_radial": 32, "num_directions": 96, "radius": 15.0})
+    torch.manual_seed(0)
+    net = build_model(cfg.grid, cfg.model).eval()
+    stats = torch.rand(1, 3, 32, 96, len(STAT_NAMES))
+    with torch.no_grad():
+        out, rolled = net(stats), net(torch.roll(stats, 16, dims=3))
+        planar = PlanarInput(net)(stats.permute(0, 1, 4, 2, 3).contiguous())
+    assert out.shape == (1, 96, 32)
+    torch.testing.assert_close(torch.roll(out, 16, dims=1), rolled, rtol=1e-4, atol=1e-5)
+    torch.testing.assert_close(planar, out, rtol=1e-5, atol=1e-6)
+    with torch.no_grad():  # the head's 4 channels land on the 4 pillars of their cell
+        head = torch.arange(4.0).reshape(1, 4, 1, 1).expand(1, 4, 16, 48)
+        pillars = rays_of_blocks(head)[0]  # (N_phi, N_r): channel = 2 * radial offset + direction offset
+    assert pillars[0, 0] == 0 and pillars[1, 0] == 1 and pillars[0, 1] == 2 and pillars[1, 1] == 3
+    with pytest.raises(ValueError, match="stem 'half'"):
+        PlanarInput(build_model(cfg.grid, tiny_config(model=CPU_MODEL).model))
+    with pytest.raises(ValueError, match="stem: options of arch 'cpu'"):
+        tiny_config(model={"stem": "half"})
+
+
+def test_the_sam_history_sum_is_the_weighted_sum_over_history_frames():
+    """F_h = sum_k F_p^k W_k, written as explicit adds (faster in ONNX Runtime): against einsum."""
+    torch.manual_seed(1)
+    sam = StabilityAttention(6, 4, 3, fuse_kernel=1).eval()
+    f_p = torch.randn(2, 4, 6, 8, 12)
+    with torch.no_grad():
+        fused, weights = sam(f_p)
+        expected = sam.fuse(torch.cat([f_p[:, 0], torch.einsum("bkchw,bkhw->bchw", f_p[:, 1:], weights[:, :, 0])], 1))
+    torch.testing.assert_close(fused, expected, rtol=1e-5, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def half_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tiny_half")
+    tiny_dataset(root, frames=8, sequence="00")
+    out = tmp_path_factory.mktemp("half_run")
+    train, val = select([root], [])
+    best = fit(tiny_config(model=HALF_MODEL), train, val, out)
+    return root, best, export(best, out / "model.pt")
+
+
+@pytest.mark.parametrize("backend", INSTALLED)
+def test_a_half_stem_file_reads_planar_statistics_on_every_backend(half_run, backend):
+    """Exported, the half stem says it reads planar statistics; the runtime asks the native core
+    for them and every backend gives the eager network's depths."""
+    root, best, path = half_run
+    net, cfg, _ = load_checkpoint(best)
+    model = CADModel.load(path, backend=backend)
+    g = cfg.grid
+    assert model.meta.stats_layout == "planar"
+    assert model.stats_shape == (3, len(STAT_NAMES), g.num_radial, g.num_directions)
+    seq = find_sequences(root)[0]
+    frames, poses = [seq.scan(i) for i in (4, 3, 2)], [seq.poses[i] for i in (4, 3, 2)]
+    stats = pillar_stats(frames, poses, cfg.grid, seq.model_frame)  # channels last, as training reads
+    with torch.no_grad():
+        expected_depth, _ = decode(net(torch.from_numpy(stats[None])), cfg.grid)
+    depth, _ = model.infer(frames, poses, seq.mount)
+    if model.backend_name in BACKENDS:
+        np.testing.assert_allclose(depth, expected_depth[0].numpy(), atol=1e-6)
+    else:  # bf16: nearly all directions the same
+        assert np.mean(np.abs(depth - expected_depth[0].numpy()) < 0.5) > 0.9
+    with pytest.raises(ValueError, match="planar layout"):
+        model.infer_stats(stats)

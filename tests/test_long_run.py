@@ -15,7 +15,7 @@ from cad_layer import GridSpec
 from cad_train.cli.train import app
 from cad_train.data.kitti import resample_directions
 from cad_train.data.observability import observable_directions
-from cad_train.sim.draw import WORLD_SEED_BASE, car_body, drawn_world
+from cad_train.sim.draw import STILL_SPEED, WORLD_SEED_BASE, car_body, drawn_world
 from cad_train.sim.generate import frame_stream
 from cad_train.sim.lidar import _ego_body_returns
 from cad_train.training.long_run.run import LongRun, RunSettings, SessionLimits, open_run, train
@@ -221,7 +221,7 @@ def test_the_curve_goes_into_its_marked_section_of_a_document(tmp_path):
         "2026-12-17T11:15:26Z,0.167,173,1384,113,0.0927,2.3,cpu,0.4322,5.0986,0.0084\n"
     )
     doc = tmp_path / "training.md"
-    doc.write_text("# Training\n\ntext\n\n<!-- run-curve:begin -->\nold\n<!-- run-curve:end -->\n\nmore\n")
+    doc.write_text("# Training\n\ntext\n\n<!-- run-curve-r:begin -->\nold\n<!-- run-curve-r:end -->\n\nmore\n")
     result = CliRunner().invoke(app, ["run", "r", "--root", str(tmp_path / "training"), "--curve-into", str(doc)])
     assert result.exit_code == 0, result.output
     text = doc.read_text()
@@ -248,3 +248,47 @@ def test_a_run_stops_at_its_sample_budget_and_reports_its_distinct_worlds(tmp_pa
     config = _settings(tmp_path, _grid_dict(GRID), distinct_worlds=1, checkpoint_minutes=5.0)
     row = train("budget", config, SessionLimits(hours=1.0, threads=1, max_samples=6), tmp_path / "training")
     assert 6 <= row["samples"] <= 8 and row["worlds"] == 1  # batches of 2: it stops at the first past 6
+
+
+def test_a_share_of_worlds_waits_in_place_and_the_others_stay_as_they_were():
+    """still_share draws egos that wait (their history is the scene from where they stand); every
+    other world is the world a run without it draws, so older runs keep their worlds."""
+    plain = [drawn_world(3, i) for i in range(40)]
+    mixed = [drawn_world(3, i, still_share=0.5) for i in range(40)]
+    still = [m for m in mixed if m.params.get("ego_speed") == STILL_SPEED]
+    assert 8 <= len(still) <= 32
+    assert all(m == p for m, p in zip(mixed, plain, strict=True) if m not in still)
+    world = still[0].model_copy(update={"frames": 4})
+    positions = np.array([pose[:3, 3] for _, _, pose, *_ in frame_stream(world)])
+    assert np.linalg.norm(positions - positions[0], axis=1).max() < 0.05
+    with pytest.raises(ValueError, match="still_share"):
+        drawn_world(3, 0, still_share=1.5)
+
+
+def test_a_new_run_starts_from_another_runs_matching_tensors_and_says_which(tmp_path):
+    """warm_start seeds every tensor of the same name and shape from the other run's running
+    average, records what it took in run.yaml, and a resume keeps its own weights."""
+    root = tmp_path / "training"
+    train("old", _settings(tmp_path, _grid_dict(GRID)), SessionLimits(hours=4 / 3600, threads=1), root)
+    config = _settings(tmp_path, _grid_dict(GRID), warm_start="old", still_share=0.2)
+    preset = yaml.safe_load(config.read_text())
+    preset["preset"]["model"]["stem"] = "half"
+    config.write_text(yaml.safe_dump(preset))
+    folder, settings, _ = open_run("new", config, root)
+    held = LongRun(folder, settings, torch.device("cpu"))
+    record = held.warm_start(root / "old")
+    old = torch.load(root / "old" / "state.pt", weights_only=False)["ema"]
+    mine = held.model.state_dict()
+    same = [k for k in mine if k in old and old[k].shape == mine[k].shape]
+    assert record["run"] == "old" and record["tensors"] == f"{len(same)} of {len(mine)}"
+    assert 0 < len(same) < len(mine) and all(torch.equal(mine[k], old[k]) for k in same)
+    assert all(torch.equal(held.ema.state_dict()[k], mine[k]) for k in mine)
+    train("new", config, SessionLimits(hours=4 / 3600, threads=1), root)
+    stored = RunSettings(**yaml.safe_load((root / "new" / "run.yaml").read_text()))
+    assert stored.warm_started is not None and stored.warm_started["tensors"] == record["tensors"]
+    preset["still_share"] = 0.0
+    config.write_text(yaml.safe_dump(preset))
+    with pytest.raises(ValueError, match="started with still_share 0.2; the config asks for 0.0"):
+        open_run("new", config, root)
+    with pytest.raises(FileNotFoundError, match="holds no run state"):
+        held.warm_start(root / "missing")

@@ -1,6 +1,9 @@
 """The native pillarizer against the numpy reference, hand-made clouds and bad input."""
 
 import math
+import platform
+import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -272,3 +275,29 @@ def test_pillar_stats_reject_bad_input_like_pillarize():
         pillar_stats([np.zeros((3, 4), np.float32)], [np.diag([2.0, 1, 1, 1])], STATS_GRID)
     empty = pillar_stats([np.zeros((0, 4), np.float32)] * 2, [np.eye(4)] * 2, STATS_GRID)
     assert empty.shape == (2, 32, 96, len(STAT_NAMES)) and not empty.any()
+
+
+def test_planar_statistics_are_the_channels_last_ones_with_the_statistics_in_front():
+    """layout "planar" (what the half-stem network reads without a transpose) holds the same
+    values, bit for bit, with the statistics axis moved in front of the grid."""
+    rng = np.random.default_rng(4)
+    frames = [lidar_like_cloud(rng, 4000) for _ in range(5)]
+    poses = [np.eye(4)] + [random_rigid_pose(rng, 1.0) for _ in range(4)]
+    planar = pillar_stats(frames, poses, STATS_GRID, layout="planar")
+    assert planar.shape == (5, len(STAT_NAMES), 32, 96) and planar.flags.c_contiguous
+    np.testing.assert_array_equal(planar, pillar_stats(frames, poses, STATS_GRID).transpose(0, 3, 1, 2))
+    with pytest.raises(ValueError, match="layout must be one of"):
+        pillar_stats(frames, poses, STATS_GRID, layout="nhwc")
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64" or shutil.which("objdump") is None, reason="x86-64 with objdump")
+def test_the_native_point_kernel_is_vectorised_on_avx2():
+    """The per-point pass must be vectorised in the AVX2 clone the loader picks on AVX2 CPUs. GCC
+    12 left it scalar over one logical not (docs/cpu_realtime.md); the statistics then took about
+    twice as long. The built module holds AVX2 code (ymm registers) only where the compiler
+    vectorised a loop."""
+    from cad_layer import _native
+
+    listing = subprocess.run(["objdump", "-d", "--no-show-raw-insn", _native.__file__], capture_output=True,
+                             text=True, check=True).stdout  # fmt: skip
+    assert listing.count("%ymm") > 100

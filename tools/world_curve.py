@@ -27,7 +27,11 @@ SECTION = "world-curve"
 
 def curve_point(worlds: int, samples: int, out: Path, v2: Path, threads: int) -> dict:
     """Trains (or resumes) the run on `worlds` distinct worlds to `samples` samples; its candidate's scores."""
-    settings = yaml.safe_load((CONFIGS / "runs" / "cpu_rt_worlds.yaml").read_text()) | {"distinct_worlds": worlds}
+    # The shipped run's settings from scratch: a warm start would bring the worlds its source saw.
+    settings = yaml.safe_load((CONFIGS / "runs" / "cpu_rt_half.yaml").read_text()) | {
+        "distinct_worlds": worlds,
+        "warm_start": None,
+    }
     config = out / f"worlds_{worlds}.yaml"
     out.mkdir(parents=True, exist_ok=True)
     config.write_text(yaml.safe_dump(settings, sort_keys=False))

@@ -36,8 +36,18 @@ def car_body(sensor_height: float, rng: np.random.Generator) -> tuple[tuple, tup
     return tuple(round(float(v), 3) for v in roof), tuple(round(float(v), 3) for v in hood)
 
 
-def drawn_world(run_seed: int, index: int, frames: tuple[int, int] = (12, 20), stream: int = 0) -> SequenceConfig:
-    """World `index` of a run's stream: everything it needs, from its seed, as an explicit config."""
+STILL_SPEED = 0.02  # m/s: a robot that waits (4 cm over 2 s); a path needs a speed above 0
+
+
+def drawn_world(
+    run_seed: int, index: int, frames: tuple[int, int] = (12, 20), stream: int = 0, still_share: float = 0.0
+) -> SequenceConfig:
+    """World `index` of a run's stream: everything it needs, from its seed, as an explicit config.
+    A `still_share` of the worlds have an ego that waits: its history frames show the scene from
+    where it stands, as a robot's do at a crossing, and as the runtime's first clouds do (the
+    frame repeated). With still_share 0 no number is drawn for it: older runs' worlds stay theirs."""
+    if not 0.0 <= still_share <= 1.0:
+        raise ValueError(f"still_share is a share in [0, 1], got {still_share}")
     if index < 0 or run_seed < 0:
         raise ValueError(f"world index and run seed must be >= 0, got {index}, {run_seed}")
     rng = np.random.default_rng([run_seed, stream, index, 11])
@@ -47,4 +57,6 @@ def drawn_world(run_seed: int, index: int, frames: tuple[int, int] = (12, 20), s
     if entry["vehicle"] == "car" and entry["effects"]["ego_body"] is not None:
         roof, hood = car_body(entry["sensor_height"], rng)
         entry["effects"] = entry["effects"] | {"ego_body": roof, "ego_hood": hood}
+    if still_share > 0 and rng.random() < still_share:
+        entry["params"] = entry["params"] | {"ego_speed": STILL_SPEED}
     return SequenceConfig(**entry, sequence=f"w{stream}_{index:07d}")

@@ -36,6 +36,12 @@ class ModelConfig(Strict):
         False,
         description="cpu arch: the deepest stage adds what lies nearer the sensor along each ray (a cumulative sum)",
     )
+    stem: Literal["full", "half"] = Field(
+        "full",
+        description="cpu arch: full keeps the current frame at full resolution (v4); half starts every frame at "
+        "half resolution, each 2 x 2 block of pillars as one cell, and the head gives each cell its 4 pillars "
+        "back (nothing runs at full resolution)",
+    )
     intensity_scale: float = Field(1.0, gt=0, description="intensities are divided by this (255 for 8-bit sensors)")
     use_intensity: bool = Field(
         True, description="false: the intensity column is zeroed (sensors disagree on its scale; some send none)"
@@ -45,6 +51,7 @@ class ModelConfig(Strict):
     def _cpu_options_need_the_cpu_arch(self) -> ModelConfig:
         given = [k for k in ("deep_channels", "deep_blocks") if getattr(self, k) is not None]
         given += ["ray_context"] if self.ray_context else []
+        given += ["stem"] if self.stem != "full" else []
         if self.arch != "cpu" and given:
             raise ValueError(f"{', '.join(given)}: options of arch 'cpu', not of {self.arch!r}")
         return self

@@ -16,8 +16,9 @@ from cad_layer import FEATURE_NAMES, STAT_NAMES, __version__
 from cad_layer.ground import INPUT_FRAME
 from cad_layer.model import METADATA_FILE, ONNX_FILE, archive_kind, quiet_torchscript
 from cad_layer.model_meta import MODEL_FORMAT, ModelMeta
-from cad_train.training.config import CADConfig
+from cad_train.training.config import CADConfig, ModelConfig
 from cad_train.training.model import build_model, input_kind
+from cad_train.training.model.cpu_net import PlanarInput
 
 
 def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, CADConfig, dict]:
@@ -48,6 +49,7 @@ def metadata(cfg: CADConfig, state: dict) -> ModelMeta:
         "input": input_kind(cfg.model),
         "feature_names": list(FEATURE_NAMES),
         "stat_names": list(STAT_NAMES),
+        "stats_layout": stats_layout(cfg.model),
         "fusion": cfg.model.fusion,
         "head": cfg.model.head,
         "intensity_scale": cfg.model.intensity_scale,
@@ -66,10 +68,23 @@ def script(net: torch.nn.Module) -> torch.jit.ScriptModule:
         return torch.jit.script(net)
 
 
+def stats_layout(model: ModelConfig) -> str:
+    """How the exported network reads its statistics: planar for the half stem (PlanarInput)."""
+    return "planar" if model.arch == "cpu" and model.stem == "half" else "channels_last"
+
+
+def as_run(net: torch.nn.Module, cfg: CADConfig) -> torch.nn.Module:
+    """The network as its file runs it: in the layout stats_layout names."""
+    return PlanarInput(net) if stats_layout(cfg.model) == "planar" else net
+
+
 def stats_example(cfg: CADConfig) -> torch.Tensor:
-    """The shape the runtime feeds: one sample of (f+1, N_r, N_phi, stats)."""
-    g = cfg.grid
-    return torch.zeros(1, cfg.model.num_history + 1, g.num_radial, g.num_directions, len(STAT_NAMES))
+    """The shape the runtime feeds: one sample of (f+1, N_r, N_phi, stats), or planar (f+1, stats,
+    N_r, N_phi)."""
+    g, frames, s = cfg.grid, cfg.model.num_history + 1, len(STAT_NAMES)
+    if stats_layout(cfg.model) == "planar":
+        return torch.zeros(1, frames, s, g.num_radial, g.num_directions)
+    return torch.zeros(1, frames, g.num_radial, g.num_directions, s)
 
 
 def to_onnx(net: torch.nn.Module, cfg: CADConfig) -> bytes:
@@ -77,7 +92,7 @@ def to_onnx(net: torch.nn.Module, cfg: CADConfig) -> bytes:
     buffer = io.BytesIO()
     with quiet_torchscript():
         torch.onnx.export(
-            net,
+            as_run(net, cfg),
             (stats_example(cfg),),
             buffer,
             input_names=["stats"],
@@ -90,7 +105,7 @@ def to_onnx(net: torch.nn.Module, cfg: CADConfig) -> bytes:
 
 def export(checkpoint: str | Path, out: str | Path) -> Path:
     net, cfg, state = load_checkpoint(checkpoint)
-    scripted = script(net)
+    scripted = script(as_run(net, cfg))
     extra = {METADATA_FILE: metadata(cfg, state).to_json()}
     if input_kind(cfg.model) == "pillar_stats":
         extra[ONNX_FILE] = to_onnx(net, cfg)

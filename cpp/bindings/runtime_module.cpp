@@ -73,16 +73,18 @@ py::tuple pillarize(const std::vector<py::array>& points, const std::vector<py::
 }
 
 py::tuple pillar_stats(const std::vector<py::array>& points, const std::vector<py::array>& poses,
-                       const cad::GridSpec& grid, const py::array& model_frame) {
+                       const cad::GridSpec& grid, const py::array& model_frame, bool planar) {
   const NativeInput in = native_input(points, poses, grid, model_frame);
   cad::PillarStats stats;
+  const auto layout = planar ? cad::StatsLayout::kPlanar : cad::StatsLayout::kChannelsLast;
   {
     py::gil_scoped_release release;
-    stats = cad::pillar_stats(in.frames, in.grid, in.model_frame);
+    stats = cad::pillar_stats(in.frames, in.grid, in.model_frame, layout);
   }
   const auto f = static_cast<py::ssize_t>(stats.frame_counts.size());
-  return py::make_tuple(to_numpy(std::move(stats.values), {f, py::ssize_t{grid.num_radial}, py::ssize_t{grid.num_directions}, py::ssize_t{cad::kNumStats}}),
-                        to_numpy(std::move(stats.frame_counts), {f}));
+  const py::ssize_t r = grid.num_radial, d = grid.num_directions, c = cad::kNumStats;
+  auto values = planar ? to_numpy(std::move(stats.values), {f, c, r, d}) : to_numpy(std::move(stats.values), {f, r, d, c});
+  return py::make_tuple(std::move(values), to_numpy(std::move(stats.frame_counts), {f}));
 }
 
 py::array_t<float> parse_pointcloud2(const py::buffer& data, const std::vector<py::tuple>& fields,
@@ -147,7 +149,8 @@ PYBIND11_MODULE(_native, m) {
             return grid;
           }));
   m.def("_pillarize", &pillarize, py::arg("points"), py::arg("poses"), py::arg("grid"), py::arg("model_frame"));
-  m.def("_pillar_stats", &pillar_stats, py::arg("points"), py::arg("poses"), py::arg("grid"), py::arg("model_frame"));
+  m.def("_pillar_stats", &pillar_stats, py::arg("points"), py::arg("poses"), py::arg("grid"), py::arg("model_frame"),
+        py::arg("planar") = false);
   m.def("_parse_pointcloud2", &parse_pointcloud2, py::arg("data"), py::arg("fields"), py::arg("height"),
         py::arg("width"), py::arg("point_step"), py::arg("row_step"), py::arg("is_bigendian"));
 }

@@ -60,5 +60,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   const auto stats = cad::pillar_stats(frames, grid, model_frame);
   if (stats.values.size() != static_cast<std::size_t>(cells) * cad::kNumStats) std::abort();
+  // The planar layout holds the same values with the statistics in front of the grid.
+  const auto planar = cad::pillar_stats(frames, grid, model_frame, cad::StatsLayout::kPlanar);
+  const std::size_t pillars = static_cast<std::size_t>(grid.num_radial) * grid.num_directions;
+  for (std::size_t q = 0; q < static_cast<std::size_t>(cells); ++q) {
+    const std::size_t frame = q / pillars, pillar = q % pillars;
+    for (int c = 0; c < cad::kNumStats; ++c) {
+      const float a = stats.values.data()[q * cad::kNumStats + c];
+      const float b = planar.values.data()[(frame * cad::kNumStats + c) * pillars + pillar];
+      if (!(a == b || (std::isnan(a) && std::isnan(b)))) std::abort();
+    }
+  }
   return 0;
 }

@@ -130,7 +130,8 @@ template <int kStride, int kIntensityColumn>
     b.radial[p] = std::min(static_cast<int>(rs / c.radial_step), c.num_radial - 1);  // r < radius can round up
     b.direction[p] = j;
     b.keep[p] = keep;
-    b.near_edge[p] = keep & !on_axis & ((within < c.edge_margin) | (within > 1.0f - c.edge_margin));
+    // (1 - on_axis), not !on_axis: GCC 12 does not vectorise the loop with the logical not in it.
+    b.near_edge[p] = keep & (1 - on_axis) & ((within < c.edge_margin) | (within > 1.0f - c.edge_margin));
   }
 }
 
@@ -244,12 +245,14 @@ void validate_frames(const std::vector<Frame>& frames) {
   }
 }
 
-// The one pass over all frames shared by pillarize and pillar_stats: validation, the move of each
-// frame into the model frame, the vector kernel, and for each frame sink_for(k) called once, whose
-// result receives the kept points of frame k.
-template <typename SinkFor>
-void visit_points(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame,
-                  const PolarTables& tables, SinkFor&& sink_for) {
+// What every frame's pass shares, after validation: the kernel constants, and each frame's move
+// into the model frame.
+struct FramePlan {
+  KernelConstants constants;
+  std::vector<Transform> moves;  // moves[k]: frame k -> the model frame
+};
+
+FramePlan plan_frames(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame) {
   grid.validate();
   validate_frames(frames);
   validate_rigid(model_frame, "model frame");
@@ -262,44 +265,56 @@ void visit_points(const std::vector<Frame>& frames, const GridSpec& grid, const 
     inverse.topRightCorner<3, 1>() = -inverse.topLeftCorner<3, 3>() * model_frame.topRightCorner<3, 1>();
     reference = frames[0].pose * inverse;
   }
-  KernelConstants c{kIdentity, static_cast<float>(grid.radius), static_cast<float>(grid.min_radius),
-                    static_cast<float>(grid.z_min), static_cast<float>(grid.z_max),
-                    static_cast<float>(grid.radial_step()), static_cast<float>(1.0 / grid.direction_step()),
-                    // atan error plus float rounding of the bin position (< num_directions * 2^-23)
-                    static_cast<float>(kAtanError / grid.direction_step() + grid.num_directions * 0x1p-21),
-                    grid.num_radial, grid.num_directions};
-  auto block = std::make_unique<Block>();
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    // The current frame is the reference by definition: no round trip through its pose.
-    if (k == 0)
-      c.t = sensor_frame ? kIdentity : to_float(model_frame);
-    else
-      c.t = rigid_transform(reference, frames[k].pose);
-    const PointView& points = frames[k].points;
-    const auto kernel = points.stride == 4 ? kernel_xyzi : kernel_pcl_xyzi;
-    auto&& sink = sink_for(k);
-    for (std::size_t start = 0; start < points.count; start += kBlock) {
-      const int n = static_cast<int>(std::min<std::size_t>(kBlock, points.count - start));
-      kernel(points.data + start * points.stride, n, c, *block);
-      for_each_kept(*block, n, grid.num_directions, tables, sink);
-    }
+  FramePlan plan{KernelConstants{kIdentity, static_cast<float>(grid.radius), static_cast<float>(grid.min_radius),
+                                 static_cast<float>(grid.z_min), static_cast<float>(grid.z_max),
+                                 static_cast<float>(grid.radial_step()), static_cast<float>(1.0 / grid.direction_step()),
+                                 // atan error plus float rounding of the bin position (< num_directions * 2^-23)
+                                 static_cast<float>(kAtanError / grid.direction_step() + grid.num_directions * 0x1p-21),
+                                 grid.num_radial, grid.num_directions},
+                 {}};
+  for (std::size_t k = 0; k < frames.size(); ++k)  // the current frame is the reference: no round trip
+    plan.moves.push_back(k == 0 ? (sensor_frame ? kIdentity : to_float(model_frame))
+                                : rigid_transform(reference, frames[k].pose));
+  return plan;
+}
+
+// The vector kernel over frame k's points; `sink` receives the kept ones.
+template <typename Sink>
+void visit_frame(const std::vector<Frame>& frames, std::size_t k, const FramePlan& plan, const PolarTables& tables,
+                 Block& block, Sink& sink) {
+  KernelConstants c = plan.constants;
+  c.t = plan.moves[k];
+  const PointView& points = frames[k].points;
+  const auto kernel = points.stride == 4 ? kernel_xyzi : kernel_pcl_xyzi;
+  for (std::size_t start = 0; start < points.count; start += kBlock) {
+    const int n = static_cast<int>(std::min<std::size_t>(kBlock, points.count - start));
+    kernel(points.data + start * points.stride, n, c, block);
+    for_each_kept(block, n, c.num_directions, tables, sink);
   }
 }
 
-// Turns one frame's sums into its N_r x N_phi x kNumStats values; empty pillars are all 0.
-void write_stats(const std::vector<PillarSums>& sums, float* values) {
-  for (const PillarSums& s : sums) {
-    const bool empty = s.count == 0.0f;
-    const float inv = empty ? 0.0f : 1.0f / s.count;
+// Turns one frame's sums into its values, N_r x N_phi x kNumStats (channels last) or kNumStats x
+// N_r x N_phi (planar); empty pillars are all 0.
+void write_stats(const std::vector<PillarSums>& sums, float* values, StatsLayout layout) {
+  const bool planar = layout == StatsLayout::kPlanar;
+  const std::size_t pillars = sums.size();
+  const std::size_t channel = planar ? pillars : 1, pillar = planar ? 1 : kNumStats;
+  for (std::size_t q = 0; q < pillars; ++q) {
+    const PillarSums& s = sums[q];
+    float* v = values + q * pillar;
+    if (s.count == 0.0f) {  // most pillars of a sparse scan: no log1p, sqrt or division for them
+      for (int k = 0; k < kNumStats; ++k) v[k * channel] = 0.0f;
+      continue;
+    }
+    const float inv = 1.0f / s.count;
     const float mean_offset = s.dz * inv;
-    values[kLogCount] = empty ? 0.0f : std::log1p(s.count);
-    values[kZMax] = empty ? 0.0f : s.z_max;
-    values[kZMin] = empty ? 0.0f : s.z_min;
-    values[kZMean] = empty ? 0.0f : s.z0 + mean_offset;
-    values[kZStd] = std::sqrt(std::max(s.dzz * inv - mean_offset * mean_offset, 0.0f));
-    values[kDrMean] = s.dr * inv;
-    values[kIntensityMean] = s.intensity * inv;
-    values += kNumStats;
+    v[kLogCount * channel] = std::log1p(s.count);
+    v[kZMax * channel] = s.z_max;
+    v[kZMin * channel] = s.z_min;
+    v[kZMean * channel] = s.z0 + mean_offset;
+    v[kZStd * channel] = std::sqrt(std::max(s.dzz * inv - mean_offset * mean_offset, 0.0f));
+    v[kDrMean * channel] = s.dr * inv;
+    v[kIntensityMean * channel] = s.intensity * inv;
   }
 }
 
@@ -316,21 +331,22 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid, co
   const PolarTables tables(grid);
   const std::int64_t pillars_per_frame = static_cast<std::int64_t>(grid.num_radial) * grid.num_directions;
   FeatureSink sink{tables, grid.num_directions, out.features.data(), out.pillar_index.data()};
-  const std::int64_t* frame_start = sink.index;
-  visit_points(frames, grid, model_frame, tables, [&](std::size_t k) -> FeatureSink& {
-    if (k > 0) out.frame_counts.push_back(sink.index - frame_start);
-    frame_start = sink.index;
+  const FramePlan plan = plan_frames(frames, grid, model_frame);
+  auto block = std::make_unique<Block>();
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const std::int64_t* frame_start = sink.index;
     sink.frame_offset = static_cast<std::int64_t>(k) * pillars_per_frame;
-    return sink;
-  });
-  out.frame_counts.push_back(sink.index - frame_start);
+    visit_frame(frames, k, plan, tables, *block, sink);
+    out.frame_counts.push_back(sink.index - frame_start);
+  }
   out.pillar_index.resize(static_cast<std::size_t>(sink.index - out.pillar_index.data()));
   out.features.resize(out.pillar_index.size() * kNumFeatures);
   return out;
 }
 
-PillarStats pillar_stats(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame) {
-  grid.validate();
+PillarStats pillar_stats(const std::vector<Frame>& frames, const GridSpec& grid, const Eigen::Matrix4d& model_frame,
+                         StatsLayout layout) {
+  const FramePlan plan = plan_frames(frames, grid, model_frame);
   const PolarTables tables(grid);
   const std::size_t pillars = static_cast<std::size_t>(grid.num_radial) * grid.num_directions;
   PillarStats out;
@@ -338,18 +354,17 @@ PillarStats pillar_stats(const std::vector<Frame>& frames, const GridSpec& grid,
   std::vector<PillarSums> sums(pillars);
   const std::vector<float> centre_radius(tables.centre_radius.begin(), tables.centre_radius.end());
   StatsSink sink{grid.num_directions, static_cast<float>(1.0 / grid.radial_step()), sums, centre_radius.data()};
-  auto finish = [&](std::size_t k) {  // frame k's sums -> its values
-    write_stats(sums, out.values.data() + k * kNumStats * pillars);
+  auto block = std::make_unique<Block>();
+  // One thread: reducing frames in parallel made CADModel.infer slower, the second thread taking
+  // the core the inference backend's pool had just used (docs/cpu_realtime.md).
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    std::fill(sums.begin(), sums.end(), PillarSums{});
+    visit_frame(frames, k, plan, tables, *block, sink);
+    write_stats(sums, out.values.data() + k * kNumStats * pillars, layout);
     std::int64_t kept = 0;
     for (const PillarSums& s : sums) kept += static_cast<std::int64_t>(s.count);
     out.frame_counts.push_back(kept);
-  };
-  visit_points(frames, grid, model_frame, tables, [&](std::size_t k) -> StatsSink& {
-    if (k > 0) finish(k - 1);
-    std::fill(sums.begin(), sums.end(), PillarSums{});
-    return sink;
-  });
-  finish(frames.size() - 1);
+  }
   return out;
 }
 

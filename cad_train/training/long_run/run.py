@@ -69,6 +69,12 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=1.0,
         description="share of drawn samples whose older history slots repeat a newer frame, as at a start",
     )  # fmt: skip
+    still_share: float = Field(0.0, ge=0.0, le=1.0, description="share of worlds whose ego waits in place")
+    warm_start: str | None = Field(
+        None, description="a run under models/training whose running average seeds the tensors of the same name "
+        "and shape when this run starts",
+    )  # fmt: skip
+    warm_started: dict | None = Field(None, description="what the warm start took, written when the run started")
     amended: list[dict] = Field(default_factory=list, description="settings changed on a resume (--amend), and when")
 
     @model_validator(mode="after")
@@ -81,8 +87,9 @@ class RunSettings(Strict):
     def spec(self) -> StreamSpec:
         model = self.preset.model
         return StreamSpec(
-            self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds
-        )
+            self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
+            self.still_share,
+        )  # fmt: skip
 
 
 def refusal(stored: RunSettings, given: RunSettings) -> str | None:
@@ -94,6 +101,7 @@ def refusal(stored: RunSettings, given: RunSettings) -> str | None:
         ("frames", stored.frames, given.frames),
         ("frame_stride", stored.frame_stride, given.frame_stride),
         ("distinct_worlds", stored.distinct_worlds, given.distinct_worlds),
+        ("still_share", stored.still_share, given.still_share),
     ):
         if a != b:
             return f"this run was started with {name} {a}; the config asks for {b}. Start a new run under another name"
@@ -124,6 +132,25 @@ class LongRun:
         self.ema.load_state_dict(state["ema"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.counters = state["counters"]
+
+    def warm_start(self, source: Path) -> dict:
+        """Seeds every tensor that `source`'s running average has under the same name and shape
+        (for a new network that keeps an older one's stages); what it took, for run.yaml."""
+        if not (source / "state.pt").exists():
+            raise FileNotFoundError(f"warm_start: {source} holds no run state (state.pt)")
+        state = torch.load(source / "state.pt", map_location=self.device, weights_only=False)
+        mine = self.model.state_dict()
+        taken = {k: v for k, v in state["ema"].items() if k in mine and mine[k].shape == v.shape}
+        self.model.load_state_dict(taken, strict=False)
+        self.ema.load_state_dict(self.model.state_dict())
+        parameters = dict(self.model.named_parameters())
+        seeded = sum(p.numel() for k, p in parameters.items() if k in taken)
+        return {
+            "run": source.name,
+            "samples": int(state["counters"]["samples"]),
+            "tensors": f"{len(taken)} of {len(mine)}",
+            "parameters": f"{seeded:,} of {sum(p.numel() for p in parameters.values()):,}",
+        }
 
     def save(self) -> None:
         write_checkpoint(
@@ -239,7 +266,8 @@ def _append_metrics(path: Path, row: dict) -> None:
 
 # What an amended resume leaves as it was: the preset (grid, network, loss, optimiser; refusal()
 # refuses another grid or network) and the stream of worlds.
-IDENTITY = ("preset", "run_seed", "frames", "frame_stride", "distinct_worlds")
+IDENTITY = ("preset", "run_seed", "frames", "frame_stride", "distinct_worlds", "still_share", "warm_start",
+            "warm_started")  # fmt: skip
 
 
 def amend(stored: RunSettings, given: RunSettings, samples: int) -> RunSettings:
@@ -318,6 +346,11 @@ def train(
     if resuming:
         run.load()
         log.info("resumed %s: %s", name, run.counters)
+    elif settings.warm_start:  # again if the first start ended before its first checkpoint
+        settings = settings.model_copy(update={"warm_started": run.warm_start(root / settings.warm_start)})
+        run.settings = settings
+        write_atomic(folder / "run.yaml", yaml.safe_dump(settings.model_dump(mode="json"), sort_keys=False).encode())
+        log.info("%s warm-started: %s", name, settings.warm_started)
     for stale in folder.glob(".*.tmp"):  # a write cut by kill -9
         stale.unlink()
     cfg = settings.preset
@@ -392,7 +425,9 @@ def _metrics_row(run: LongRun, settings: RunSettings, scores: dict, losses: list
     }
 
 
-CURVE_SECTION = "run-curve"
+def curve_section(folder: Path) -> str:
+    """The marked section of a document that holds a run's curve: one per run."""
+    return f"run-curve-{folder.name}"
 
 
 def curve_table(folder: Path) -> str:
@@ -404,7 +439,7 @@ def curve_table(folder: Path) -> str:
         raise FileNotFoundError(f"{folder} has no metrics.csv yet: train it first")
     with path.open(newline="") as f:
         rows = list(csv.DictReader(f))
-    begin, end = markers(CURVE_SECTION)
+    begin, end = markers(curve_section(folder))
     head = ("| checkpoint (UTC) | hours | samples | distinct worlds | train loss | samples/s | device | val. accuracy "
             "| val. observable | val. at a start | val. MAE (m) |")  # fmt: skip
     lines = [begin, "", head, "|" + "---|" * 11]

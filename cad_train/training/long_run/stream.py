@@ -45,12 +45,13 @@ class StreamSpec:
     frames: tuple[int, int] = (12, 20)
     frame_stride: int = 2
     distinct_worlds: int | None = None  # the training stream cycles through this many worlds (None: no end)
+    still_share: float = 0.0  # worlds whose ego waits (cad_train.sim.draw)
 
     def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
         """The samples of world `index` of a stream (the training stream wraps at distinct_worlds)."""
         if stream == 0 and self.distinct_worlds is not None:
             index %= self.distinct_worlds
-        config = drawn_world(self.run_seed, index, self.frames, stream)
+        config = drawn_world(self.run_seed, index, self.frames, stream, self.still_share)
         model_frame = config.mount().model_frame()
         scans, poses, labels = [], [], []
         for _, _, pose, scan, depths, categories in frame_stream(config):

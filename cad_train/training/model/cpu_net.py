@@ -49,11 +49,12 @@ class ScaledEmbedding(nn.Module):
     input is spent. BatchNorm only below full resolution: at full resolution it costs more training
     time than the rest of the layer."""
 
-    def __init__(self, scale: torch.Tensor, out_channels: int, stride: int = 1):
+    def __init__(self, scale: torch.Tensor, out_channels: int, stride: int = 1, norm: bool | None = None):
         super().__init__()
         self.stride = stride
-        self.conv = nn.Conv2d(len(scale), out_channels, stride, stride=stride, bias=stride == 1)
-        self.norm = nn.BatchNorm2d(out_channels) if stride > 1 else nn.Identity()
+        norm = stride > 1 if norm is None else norm
+        self.conv = nn.Conv2d(len(scale), out_channels, stride, stride=stride, bias=not norm)
+        self.norm = nn.BatchNorm2d(out_channels) if norm else nn.Identity()
         self.register_buffer("scale", scale.reshape(1, -1, 1, 1), persistent=False)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -103,6 +104,13 @@ def upsample2(x: torch.Tensor) -> torch.Tensor:
     return F.interpolate(x, scale_factor=2.0, mode="nearest")
 
 
+def rays_of_blocks(x: torch.Tensor) -> torch.Tensor:
+    """(B, 4, N_r/2, N_phi/2), channels (radial offset, direction offset) -> logits (B, N_phi, N_r):
+    each half-resolution cell gives its 2 x 2 pillars back, rays first."""
+    b, _, h, w = x.shape
+    return x.reshape(b, 2, 2, h, w).permute(0, 4, 2, 3, 1).reshape(b, 2 * w, 2 * h)
+
+
 class CADNetCPU(nn.Module):
     """forward(stats) -> logits (B, N_phi, N_r).
 
@@ -134,47 +142,88 @@ class CADNetCPU(nn.Module):
                 f"the cpu architecture with {len(deep)} deep stages needs num_radial and num_directions "
                 f"divisible by {step}, not {grid.num_radial} x {grid.num_directions}"
             )
-        self.current = ScaledEmbedding(scale, c0)
-        # Every frame, straight to half resolution: a 2x2 stride-2 conv on the statistics.
-        self.frame_embed = ScaledEmbedding(scale, c0, stride=2)
+        self.half = model.stem == "half"
+        if self.half:  # the current frame too straight to half resolution, its own weights, c1 wide
+            self.current = ScaledEmbedding(scale, c1, stride=2)
+            self.frame_embed = ScaledEmbedding(scale, c0, stride=2)
+        else:
+            self.current = ScaledEmbedding(scale, c0)
+            # Every frame, straight to half resolution: a 2x2 stride-2 conv on the statistics.
+            self.frame_embed = ScaledEmbedding(scale, c0, stride=2)
         self.sam = (
             StabilityAttention(c0, model.embed_channels, model.num_history, fuse_kernel=1)
             if model.fusion == "sam"
             else None
         )
-        self.down1 = PolarConv(c0, c1, stride=2)
+        self.down1 = nn.Identity() if self.half else PolarConv(c0, c1, stride=2)
         self.merge1 = nn.Sequential(PointwiseConv(c1 + c0, c1), SeparableBlock(c1))
         widths = [c1, *deep]
         self.down = nn.ModuleList(Stage(a, b, n) for a, b, n in zip(widths[:-1], deep, blocks, strict=True))
         self.context = RayContext(deep[-1]) if model.ray_context else nn.Identity()
         # Deepest first: each joins the stage below's output with the skip of the stage above.
         self.up = nn.ModuleList(Up(widths[k + 1], widths[k], widths[k]) for k in reversed(range(len(deep))))
-        self.up0 = nn.Sequential(nn.Conv2d(c1 + c0, c0, 1), nn.ReLU(inplace=True))
-        # A 3x3 head: full-resolution context for the border's exact cell.
-        self.head = nn.Conv2d(c0, 1, 3, padding=(1, 0))
+        # The current frame joined back (half: at its c1 channels), a 3x3 head: context for the
+        # border's exact cell (half: the 4 pillars of each cell).
+        joined = c1 if self.half else c0
+        self.up0 = nn.Sequential(nn.Conv2d(c1 + joined, joined, 1), nn.ReLU(inplace=True))
+        self.head = nn.Conv2d(joined, 4 if self.half else 1, 3, padding=(1, 0))
 
     def fused(self, stats: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The frames fused at half resolution (B, C_p, N_r/2, N_phi/2) and the SAM weights
         (B, f, 1, N_r/2, N_phi/2), empty without SAM."""
-        b, frames, h, w, s = stats.shape
-        stats = stats.permute(0, 1, 4, 2, 3)
+        return self._fused_planar(stats.permute(0, 1, 4, 2, 3))
+
+    def _fused_planar(self, stats: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        b, frames, s, h, w = stats.shape
         if self.sam is None:
             return self.frame_embed(stats[:, 0]), torch.zeros(0, device=stats.device)
         f_p = self.frame_embed(stats.reshape(b * frames, s, h, w)).reshape(b, frames, -1, h // 2, w // 2)
         return self.sam(f_p)
 
     def forward(self, stats: torch.Tensor) -> torch.Tensor:
+        if self.half:
+            return self.forward_planar(stats.permute(0, 1, 4, 2, 3))
         x0 = self.current(stats[:, 0].permute(0, 3, 1, 2))  # full resolution, the current frame only
         history, _ = self.fused(stats)
-        skips = [self.merge1(torch.cat([self.down1(x0), history], dim=1))]
+        y = self.up0(torch.cat([upsample2(self._body(torch.cat([self.down1(x0), history], dim=1))), x0], dim=1))
+        return self.head(wrap_directions(y)).squeeze(1).transpose(1, 2)
+
+    def forward_planar(self, stats: torch.Tensor) -> torch.Tensor:
+        """The half stem on planar statistics (B, f+1, S, N_r, N_phi), the layout its exported file
+        reads (cad_layer.pillar_stats(..., layout="planar")): nothing is transposed at run time."""
+        x0 = self.current(stats[:, 0])
+        history, _ = self._fused_planar(stats)
+        y = self.up0(torch.cat([self._body(torch.cat([x0, history], dim=1)), x0], dim=1))
+        return rays_of_blocks(self.head(wrap_directions(y)))
+
+    def _body(self, first: torch.Tensor) -> torch.Tensor:
+        """Half resolution in, half resolution out: the stages down, the ray context, the way up."""
+        skips = [self.merge1(first)]
         for stage in self.down:
             skips.append(stage(skips[-1]))
         y = self.context(skips[-1])
         for i, up in enumerate(self.up):
             y = up(y, skips[-2 - i])
-        y = self.up0(torch.cat([upsample2(y), x0], dim=1))
-        return self.head(wrap_directions(y)).squeeze(1).transpose(1, 2)
+        return y
 
     @torch.jit.export
     def attention_weights(self, stats: torch.Tensor) -> torch.Tensor:
         return self.fused(stats)[1]
+
+
+class PlanarInput(nn.Module):
+    """A half-stem network as its file runs it: on planar statistics (B, f+1, S, N_r, N_phi), so
+    neither the native core nor the backend transposes them (docs/cpu_realtime.md)."""
+
+    def __init__(self, net: CADNetCPU):
+        super().__init__()
+        if not net.half:
+            raise ValueError("only a network with stem 'half' reads planar statistics")
+        self.net = net
+
+    def forward(self, stats: torch.Tensor) -> torch.Tensor:
+        return self.net.forward_planar(stats)
+
+    @torch.jit.export
+    def attention_weights(self, stats: torch.Tensor) -> torch.Tensor:
+        return self.net._fused_planar(stats)[1]

@@ -49,7 +49,11 @@ class StabilityAttention(nn.Module):
         mixed = torch.matmul(mix, keys).reshape(queries.shape)  # (B, f, E, H/2, W/2)
         w_small = torch.sigmoid((queries * mixed).sum(dim=2) * self.scale + self.weight.bias)
         weights = F.interpolate(w_small, size=(h, w), mode="nearest").unsqueeze(2)  # (B, f, 1, H, W)
-        f_h = (f_p[:, 1:] * weights).sum(dim=1)
+        # An explicit sum over the few history frames: ONNX Runtime's ReduceSum over this axis took
+        # longer than the rest of the SAM.
+        f_h = f_p[:, 1] * weights[:, 0]
+        for k in range(1, self.num_history):
+            f_h = f_h + f_p[:, k + 1] * weights[:, k]
         return self.fuse(torch.cat([f_p[:, 0], f_h], dim=1)), weights
 
 

@@ -32,8 +32,13 @@ inline constexpr std::array<std::string_view, kNumStats> kStatNames = {
 
 // log_count = log(1 + n); z in metres in the model frame; z_std the population deviation; dr_mean the
 // mean of (r - r_c) in radial steps, in [-0.5, 0.5); intensity_mean as given.
+// How PillarStats::values is laid out: channels last, frames x num_radial x num_directions x
+// kNumStats (what the full-resolution CPU network reads), or planar, frames x kNumStats x num_radial x
+// num_directions (what a convolution reads without a transpose: the half-stem network's input).
+enum class StatsLayout { kChannelsLast, kPlanar };
+
 struct PillarStats {
-  Buffer<float> values;  // frames x num_radial x num_directions x kNumStats (channels last)
+  Buffer<float> values;  // frames x the layout's three axes
   std::vector<std::int64_t> frame_counts;  // points kept per frame
 };
 
@@ -49,6 +54,7 @@ PillarBatch pillarize(const std::vector<Frame>& frames, const GridSpec& grid,
 
 // The same points as pillarize (same transform, crop and pillars), reduced to PillarStats.
 PillarStats pillar_stats(const std::vector<Frame>& frames, const GridSpec& grid,
-                         const Eigen::Matrix4d& model_frame = Eigen::Matrix4d::Identity());
+                         const Eigen::Matrix4d& model_frame = Eigen::Matrix4d::Identity(),
+                         StatsLayout layout = StatsLayout::kChannelsLast);
 
 }  // namespace cad

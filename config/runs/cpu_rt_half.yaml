@@ -1,0 +1,34 @@
+# The shipped model's long-lived run since stop 35 (cad-train run cpu_rt_half): cpu_rt_worlds's
+# network with nothing at full resolution (stem: half, docs/cpu_realtime.md), which holds the speed
+# targets on an AVX2 CPU in float32 where cpu_rt_worlds's missed them by 40-110%. Its stages below
+# half resolution have cpu_rt_worlds's shapes and start from that run's running average
+# (warm_start); the stem and the head are new. Worlds are drawn anew for every short sequence
+# (cad_train/sim/draw.py); the loss schedule counts epochs of 2,400 samples seen (v2's training set).
+preset:
+  name: cpu-rt-half
+  grid: {radius: 15.0, num_radial: 128, num_directions: 384, z_min: -3.0, z_max: 3.0, min_radius: 0.0}
+  model: {arch: cpu, num_history: 4, fusion: sam, head: cadloss, pillar_channels: 8, pillar_hidden: 16,
+          embed_channels: 8, unet_channels: 16, use_intensity: false, stem: half, deep_channels: [32, 64, 128],
+          deep_blocks: [1, 2, 2], ray_context: true}
+  loss: {alpha: 1.0, beta: 0.01, sigma_g: 9.0, sigma_1: 1.0, mu_1: 4, sigma_2: 1.5, mu_2: 3,
+         unlabeled_weight: 0.5, entropy_group: 8}
+  train: {epochs: 1, batch_size: 8, lr: 0.002, weight_decay: 0.0001, workers: 0, seed: 0}
+run_seed: 0
+frames: [12, 20]
+frame_stride: 2
+pool: 384
+start_pool: 32
+epoch_samples: 2400
+warmup_steps: 200
+ema_decay: 0.999
+checkpoint_minutes: 10
+val_worlds: 28
+val_stride: 6
+# A quarter of the drawn samples keep only 0-3 of their 4 history frames, the older slots repeating
+# the oldest kept one, as the runtime fills them for its first clouds: without it cpu_rt_worlds
+# scored 64% at a start against 87% further on, and saw through nearly everything on SemanticKITTI.
+history_repeat: 0.25
+# ... and 15% of the worlds have an ego that waits: its history is the scene from where it stands
+# (with the sensor's noise and whatever moves), which no world of cpu_rt_worlds had.
+still_share: 0.15
+warm_start: cpu_rt_worlds
