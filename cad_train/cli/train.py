@@ -23,6 +23,12 @@ from cad_train.common.resources import config_file
 VersionOption = version_option("cad-train")
 
 
+class PoseSource(StrEnum):
+    auto = "auto"  # the recording's own (tf, poses.txt) where it has them, KISS-ICP where not
+    recording = "recording"
+    kiss_icp = "kiss-icp"
+
+
 class CandidateWeights(StrEnum):
     average = "average"
     raw = "raw"
@@ -115,7 +121,7 @@ def fit(
 
 @app.command()
 def run(
-    name: Annotated[str, typer.Argument(help="The run: its state lives in models/training/NAME/.")] = "cpu_rt_worlds",
+    name: Annotated[str, typer.Argument(help="The run: its state lives in models/training/NAME/.")] = "cpu_rt_half",
     config: Annotated[
         Path | None, typer.Option(help="Run settings (config/runs/*.yaml); needed to start, checked on a resume.")
     ] = None,
@@ -142,13 +148,15 @@ def run(
     ] = CandidateWeights.average,
 ) -> None:
     """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
-    from cad_train.training.long_run.run import CURVE_SECTION, LongRun, SessionLimits, curve_table, open_run, train
+    from cad_train.training.long_run.run import LongRun, SessionLimits, curve_section, curve_table, open_run, train
 
     with reported_errors():
         if curve_into is not None:
             from cad_train.common.doc_sections import replace_section
 
-            text = replace_section(curve_into.read_text(), CURVE_SECTION, curve_table(root / name), at_end=True)
+            text = replace_section(
+                curve_into.read_text(), curve_section(root / name), curve_table(root / name), at_end=True
+            )
             curve_into.write_text(text)
             typer.echo(f"wrote the curve of {root / name} into {curve_into}")
             return
@@ -168,7 +176,11 @@ def run(
 @app.command()
 def autolabel(
     recording: Annotated[
-        Path, typer.Argument(help="A ROS 1 bag (PointCloud2 + tf) or a KITTI-layout sequence with poses.txt.")
+        Path,
+        typer.Argument(
+            help="A ROS 1 bag (PointCloud2, with tf or without) or a KITTI-layout sequence folder "
+            "(with poses.txt or without)."
+        ),
     ],
     out: Annotated[Path, typer.Option(help="Sequence folder to write: velodyne/, poses.txt, sensor.yaml, cad/.")],
     vehicle: Annotated[str, typer.Option(help="Vehicle profile whose step and height decide what blocks.")] = "ugv",
@@ -176,6 +188,13 @@ def autolabel(
     ego_box: EgoBoxOption = None,
     points_topic: PointsTopicOption = None,
     odom_frame: OdomFrameOption = "odom",
+    poses: Annotated[
+        PoseSource,
+        typer.Option(
+            help="Where the frames' poses come from: the recording (tf, poses.txt), KISS-ICP odometry "
+            "on the scans, or auto: the recording's where it has them, KISS-ICP where not."
+        ),
+    ] = PoseSource.auto,
     window: Annotated[int, typer.Option(min=1, help="Frames labelled from one map.")] = 100,
     margin: Annotated[int, typer.Option(min=0, help="Frames before and after a window in its map.")] = 60,
     overwrite: Annotated[bool, typer.Option(help="Replace --out if it exists.")] = False,
@@ -186,31 +205,50 @@ def autolabel(
 
     from cad_train.common.cli import parse_ego_box
     from cad_train.common.profiles import vehicle_profile
-    from cad_train.data.bags import bag_to_sequence
+    from cad_train.data.bags import UnplacedBag, bag_to_sequence
     from cad_train.data.kitti import find_sequences
     from cad_train.label.autolabel import AutolabelSettings
     from cad_train.label.autolabel import autolabel as run_autolabel
+    from cad_train.label.odometry import lidar_odometry
 
     with reported_errors(), tempfile.TemporaryDirectory(prefix="cad-autolabel-") as tmp:
         box = parse_ego_box(ego_box)
         if out.exists() and not overwrite:
             raise FileExistsError(f"{out} exists: choose another --out or pass --overwrite")
+        use_odometry = poses == PoseSource.kiss_icp
         if recording.is_file():
             if recording.suffix != ".bag":
                 raise ValueError(f"{recording}: give a ROS 1 bag (.bag) or a sequence folder")
-            source = bag_to_sequence(recording, Path(tmp) / recording.stem, points_topic=points_topic,
-                                     odom_frame=odom_frame)  # fmt: skip
-            poses = f"tf ({odom_frame} <- the cloud's frame)"
+            folder = Path(tmp) / recording.stem
+            try:
+                source = bag_to_sequence(recording, folder, points_topic=points_topic, odom_frame=odom_frame,
+                                         placed=not use_odometry)  # fmt: skip
+            except UnplacedBag:
+                if poses == PoseSource.recording:
+                    raise
+                use_odometry = True  # auto: no tf, so KISS-ICP
+                source = bag_to_sequence(recording, folder, points_topic=points_topic, placed=False)
+            recorded = f"tf ({odom_frame} <- the cloud's frame)"
         elif recording.is_dir():
-            source, poses = recording, "poses.txt"
+            source, recorded = recording, "poses.txt"
         else:
             raise FileNotFoundError(f"{recording}: no such bag or folder")
         found = find_sequences(source, sensor_height)
         if len(found) != 1:
             raise ValueError(f"{recording}: {len(found)} sequences; give one sequence folder")
+        sequence = found[0]
+        if poses == PoseSource.auto and not use_odometry and not (sequence.path / "poses.txt").exists():
+            use_odometry = len(sequence) > 1  # a folder without poses.txt
+        placed, used = None, recorded
+        if use_odometry:
+            import kiss_icp
+
+            scans = (sequence.scan(i) for i in range(len(sequence)))
+            placed = lidar_odometry(scans, len(sequence), sequence.mount)
+            used = f"KISS-ICP {kiss_icp.__version__} odometry on the scans"
         settings = AutolabelSettings(window=window, margin=margin, ego_box=box)
-        written = run_autolabel(found[0], out, vehicle_profile(vehicle), settings, overwrite)
-    typer.echo(f"autolabel: poses from {poses}; wrote {len(found[0])} labelled frames to {written}")
+        written = run_autolabel(sequence, out, vehicle_profile(vehicle), settings, overwrite, placed, used)
+    typer.echo(f"autolabel: poses from {used}; wrote {len(sequence)} labelled frames to {written}")
 
 
 def torch_device(name: str):

@@ -99,6 +99,10 @@ class TransformTree:
         return None
 
 
+class UnplacedBag(ValueError):
+    """A bag whose clouds tf cannot place in the odom frame (no /tf, or not that frame)."""
+
+
 def bag_to_sequence(
     bag: str | Path,
     out: str | Path,
@@ -107,12 +111,15 @@ def bag_to_sequence(
     tolerance_s: float = 0.2,
     truth_topic: str | None = None,
     ground_frame: str = "base_footprint",
+    placed: bool = True,
 ) -> Path:
     """Writes out/velodyne/*.bin, out/poses.txt and out/times.txt (stamps, s); returns out. Frames
-        without a pose are skipped. With `truth_topic` (a LaserScan: ranges = accessible depths,
-        intensities = category codes, as cad-sim writes them) a scan with a cloud's exact stamp becomes
-        that frame's label (cad/<frame>.data, .category); clouds without one stay unlabelled. The LiDAR's
-    mount (height and tilt over `ground_frame`, from /tf_static) goes into cad/meta.json when known."""
+    without a pose are skipped; with `placed` False every cloud is kept and no poses.txt is written
+    (their poses come from elsewhere: cad_train.label.odometry). With `truth_topic` (a LaserScan:
+    ranges = accessible depths, intensities = category codes, as cad-sim writes them) a scan with a
+    cloud's exact stamp becomes that frame's label (cad/<frame>.data, .category); clouds without one
+    stay unlabelled. The LiDAR's mount (height and tilt over `ground_frame`, from /tf_static) goes
+    into cad/meta.json when known."""
     bag, out = Path(bag), Path(out)
     store = typestore()
     tree = TransformTree()
@@ -134,8 +141,8 @@ def bag_to_sequence(
         for connection, _, raw in reader.messages(connections=clouds):
             msg = store.deserialize_ros1(raw, connection.msgtype)
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            pose = tree.lookup(odom_frame, msg.header.frame_id, stamp, int(tolerance_s * 1e9))
-            if pose is None:
+            pose = tree.lookup(odom_frame, msg.header.frame_id, stamp, int(tolerance_s * 1e9)) if placed else None
+            if pose is None and placed:
                 skipped += 1
                 continue
             if mount is None:
@@ -147,11 +154,14 @@ def bag_to_sequence(
                 _write_truth(out / "cad", name, *truths[stamp][:2])
             poses.append(pose)
             stamps.append(stamp)
+    if not poses and placed:
+        raise UnplacedBag(f"{bag}: no cloud could be placed in frame {odom_frame!r} (missing /tf?)")
+    if not poses:
+        raise ValueError(f"{bag}: no cloud")
     if skipped:
         log.warning("%s: %d clouds had no transform to %s and were skipped", bag, skipped, odom_frame)
-    if not poses:
-        raise ValueError(f"{bag}: no cloud could be placed in frame {odom_frame!r} (missing /tf?)")
-    np.savetxt(out / "poses.txt", np.array([p[:3].reshape(-1) for p in poses]), fmt="%.9e")
+    if placed:
+        np.savetxt(out / "poses.txt", np.array([p[:3].reshape(-1) for p in poses]), fmt="%.9e")
     (out / "times.txt").write_text("".join(f"{t / 1e9:.9f}\n" for t in stamps))
     meta: dict = {"source": str(bag.name)}
     if truths:

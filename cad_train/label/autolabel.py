@@ -69,16 +69,25 @@ class FrameLabel:
 
 
 def autolabel(
-    sequence: Sequence, out: Path, vehicle: VehicleProfile, settings: AutolabelSettings, overwrite: bool = False
+    sequence: Sequence,
+    out: Path,
+    vehicle: VehicleProfile,
+    settings: AutolabelSettings,
+    overwrite: bool = False,
+    poses: np.ndarray | None = None,
+    pose_source: str = "poses.txt",
 ) -> Path:
-    """Labels every frame of `sequence` (its poses, sensor -> odom with z up, place the frames) into
-    out/ (a sequence folder)."""
+    """Labels every frame of `sequence` into out/ (a sequence folder). The frames are placed by
+    `poses` (sensor -> odom with z up; KISS-ICP's, cad_train.label.odometry) or, without, by the
+    sequence's own; `pose_source` says which, in cad/meta.json."""
     out = Path(out)
     if out.exists() and not overwrite:
         raise FileExistsError(f"{out} exists: choose another --out or pass --overwrite")
     if (out.resolve() == sequence.path.resolve()) or sequence.path.resolve() in out.resolve().parents:
         raise ValueError(f"{out}: write the labels beside the recording, not into it ({sequence.path})")
-    poses = sequence.poses
+    poses = sequence.poses if poses is None else np.asarray(poses, dtype=np.float64)
+    if len(poses) != len(sequence):
+        raise ValueError(f"{sequence.path}: {len(sequence)} scans but {len(poses)} poses")
     travel = float(np.linalg.norm(np.diff(poses[:, :3, 3], axis=0), axis=1).sum()) if len(poses) > 1 else 0.0
     if travel < MIN_TRAVEL:
         raise ValueError(
@@ -98,6 +107,7 @@ def autolabel(
             "generator_version": __version__,
             "source": str(sequence.path),
             "poses": "poses.txt",
+            "pose_source": pose_source,
             "vehicle": vehicle.model_dump(),
             "mount": mount.as_mapping(),
             "grid": {"num_directions": settings.grid.num_directions, "radius": settings.grid.radius},

@@ -1,0 +1,138 @@
+"""KISS-ICP odometry for recordings without poses (cad_train.label.odometry, `cad-train autolabel
+--poses`): a scene with known motion, the real OS1-128 frames, failures that say where, and the
+command choosing its pose source."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.rosbag1 import Reader, Writer
+
+from cad_layer.ground import Mount
+from cad_train.data.kitti import Sequence
+from cad_train.label.odometry import OdometryError, check_step, lidar_odometry
+from cad_train.sim.generate import SequenceConfig, generate_sequence
+
+CLI = [sys.executable, "-m", "cad_train"]
+REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real_unlabelled" / "ouster_os1_128_street"
+HEIGHT = 0.8
+
+
+def structured_world(rng: np.random.Generator) -> np.ndarray:
+    """Ground, 60 poles and 12 walls at random places and headings within 25 m: structure in every
+    direction, so no direction of travel is unobservable (unlike a straight simulated street). The
+    ground points lie at random: a regular grid aliases the motion (0.3 m read as 0.05 m on a
+    0.25 m grid)."""
+    parts = [np.column_stack([rng.uniform(-30, 30, (60_000, 2)), np.zeros(60_000)])]
+    for x, y in rng.uniform(-25, 25, (60, 2)):
+        angle, z = np.meshgrid(np.linspace(0, 2 * np.pi, 16, endpoint=False), np.arange(0.0, 3.0, 0.1))
+        parts.append(np.stack([x + 0.15 * np.cos(angle.ravel()), y + 0.15 * np.sin(angle.ravel()), z.ravel()], 1))
+    for x, y, heading in zip(*rng.uniform(-25, 25, (2, 12)), rng.uniform(0, np.pi, 12), strict=True):
+        along, z = np.meshgrid(np.arange(-3.0, 3.0, 0.1), np.arange(0.0, 2.0, 0.1))
+        parts.append(np.stack([x + along.ravel() * np.cos(heading), y + along.ravel() * np.sin(heading), z.ravel()], 1))
+    return np.concatenate(parts)
+
+
+def drive(world: np.ndarray, frames: int = 12) -> tuple[list[np.ndarray], np.ndarray]:
+    """Scans (sensor frame, within 30 m) of a sensor HEIGHT up driving 0.3 m a frame and turning
+    0.5 deg a frame; and its true sensor -> world poses."""
+    poses, scans = [], []
+    for k in range(frames):
+        yaw = np.deg2rad(0.5 * k)
+        pose = np.eye(4)
+        pose[:3, :3] = [[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]]
+        pose[:3, 3] = [0.3 * k, 0.02 * k * k, HEIGHT]
+        local = (world - pose[:3, 3]) @ pose[:3, :3]
+        local = local[np.linalg.norm(local[:, :2], axis=1) < 30.0]
+        scans.append(np.column_stack([local, np.ones(len(local))]).astype(np.float32))
+        poses.append(pose)
+    return scans, np.stack(poses)
+
+
+def relative(poses: np.ndarray) -> np.ndarray:
+    return np.linalg.inv(poses[0]) @ poses
+
+
+def test_odometry_follows_a_known_drive_through_a_structured_scene():
+    scans, truth = drive(structured_world(np.random.default_rng(0)))
+    poses = lidar_odometry(scans, len(scans), Mount(HEIGHT))
+    np.testing.assert_allclose(poses[0], Mount(HEIGHT).model_frame(), atol=1e-9)  # odom: the first ground frame
+    error = np.linalg.norm(relative(poses)[:, :3, 3] - relative(truth)[:, :3, 3], axis=1)
+    assert error.max() < 0.05, error
+    yaw = np.arctan2(relative(poses)[-1, 1, 0], relative(poses)[-1, 0, 0])
+    assert abs(np.rad2deg(yaw) - 0.5 * (len(scans) - 1)) < 0.3
+
+
+@pytest.mark.skipif(not REAL.exists(), reason="../shared/data/real_unlabelled is not here")
+def test_odometry_agrees_with_the_real_os1_128_frames_poses():
+    """Three consecutive real frames (about 0.25 m apart) and the poses that came with them:
+    measured 1-3 cm apart over 0.5 m (docs/autolabel.md)."""
+    scans = [np.fromfile(REAL / f"{i:06d}.bin", "<f4").reshape(-1, 4) for i in range(3)]
+    given = np.tile(np.eye(4), (3, 1, 1))
+    given[:, :3] = np.loadtxt(REAL / "poses.txt").reshape(-1, 3, 4)
+    poses = lidar_odometry(scans, 3, Mount(2.1))
+    error = np.linalg.norm(relative(poses)[:, :3, 3] - given[:, :3, 3], axis=1)
+    assert error.max() < 0.05, error
+
+
+def test_odometry_that_cannot_work_says_which_scan_and_why():
+    scans, _ = drive(structured_world(np.random.default_rng(1)), frames=3)
+    with pytest.raises(OdometryError, match="at least 2 scans"):
+        lidar_odometry(scans[:1], 1, Mount(HEIGHT))
+    sparse = [scans[0], scans[1][:50]]
+    with pytest.raises(OdometryError, match="scan 1: 50 points"):
+        lidar_odometry(sparse, 2, Mount(HEIGHT))
+    jumped = np.eye(4)
+    jumped[:3, 3] = [4.0, 0.0, 0.0]  # 4 m between two scans: a lost track, not a robot
+    with pytest.raises(OdometryError, match="scan 7: KISS-ICP moved the sensor 4.00 m and 0 deg"):
+        check_step(np.eye(4), jumped, 7)
+    check_step(np.eye(4), np.eye(4), 1)  # standing still is fine
+
+
+@pytest.fixture(scope="module")
+def unposed(tmp_path_factory):
+    """The structured drive as a KITTI-layout folder with its mount and no poses.txt."""
+    folder = tmp_path_factory.mktemp("unposed") / "drive"
+    scans, truth = drive(structured_world(np.random.default_rng(2)), frames=10)
+    (folder / "velodyne").mkdir(parents=True)
+    for k, scan in enumerate(scans):
+        scan.astype("<f4").tofile(folder / "velodyne" / f"{k:06d}.bin")
+    (folder / "sensor.yaml").write_text(yaml.safe_dump(Mount(HEIGHT).as_mapping()))
+    return folder, truth
+
+
+def test_a_folder_without_poses_is_labelled_on_kiss_icp_poses_and_the_command_says_so(unposed, tmp_path):
+    folder, truth = unposed
+    out = subprocess.run([*CLI, "autolabel", str(folder), "--out", str(tmp_path / "auto")], capture_output=True,
+                         text=True)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "poses from KISS-ICP" in out.stdout
+    labelled = Sequence(tmp_path / "auto")
+    assert len(labelled) == 10 and (labelled.path / "cad" / "000009.data").exists()
+    error = np.linalg.norm(relative(labelled.poses)[:, :3, 3] - relative(truth)[:, :3, 3], axis=1)
+    assert error.max() < 0.05
+    assert "KISS-ICP" in (labelled.path / "cad" / "meta.json").read_text()
+    refused = subprocess.run([*CLI, "autolabel", str(folder), "--out", str(tmp_path / "b"), "--poses", "recording"],
+                             capture_output=True, text=True)  # fmt: skip
+    assert refused.returncode == 2 and "no poses.txt" in refused.stderr and not (tmp_path / "b").exists()
+
+
+def test_a_bag_without_tf_falls_back_to_kiss_icp_unless_told_to_use_the_recording(tmp_path):
+    config = SequenceConfig(scenario="street", seed=5, frames=12, sensor="vlp16", sequence="s")
+    generate_sequence(config, tmp_path / "data", bag=tmp_path / "run.bag")
+    with Reader(tmp_path / "run.bag") as reader, Writer(tmp_path / "no_tf.bag") as writer:
+        kept = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, md5sum=c.digest)
+                for c in reader.connections if c.topic not in ("/tf", "/tf_static")}  # fmt: skip
+        for c, stamp, raw in reader.messages():
+            if c.id in kept:
+                writer.write(kept[c.id], stamp, raw)
+    base = [*CLI, "autolabel", str(tmp_path / "no_tf.bag"), "--sensor-height", "0.8"]
+    out = subprocess.run([*base, "--out", str(tmp_path / "auto")], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "poses from KISS-ICP" in out.stdout and len(Sequence(tmp_path / "auto")) == 12
+    refused = subprocess.run([*base, "--out", str(tmp_path / "b"), "--poses", "recording"], capture_output=True,
+                             text=True)  # fmt: skip
+    assert refused.returncode == 2 and "no cloud could be placed" in refused.stderr
