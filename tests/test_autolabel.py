@@ -13,7 +13,7 @@ from cad_train.data.kitti import Sequence, sequence_vehicle
 from cad_train.data.labels import read_confidence
 from cad_train.label import autolabel as autolabel_module
 from cad_train.label.autolabel import FORMAT, AutolabelSettings, autolabel
-from cad_train.label.autolabel_score import score_against_truth
+from cad_train.label.autolabel_score import real_agreement, score_against_truth
 from cad_train.label.static_map import MapSettings, build_static_map
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 
@@ -81,23 +81,46 @@ def test_a_person_crossing_leaves_the_static_map_and_stays_in_its_own_frame():
         assert here[k] and here.sum() <= 2  # where it is in frame k, not where it was
 
 
+def driving_along_x(frames: int, step: float, height: float) -> list[np.ndarray]:
+    """Sensor poses `height` up, `step` m apart along x."""
+    poses = [np.eye(4) for _ in range(frames)]
+    for k, pose in enumerate(poses):
+        pose[:3, 3] = [step * k, 0.0, height]
+    return poses
+
+
 def test_noisy_dense_ground_is_not_an_obstacle_but_a_low_box_on_it_is():
     """A dome's steep beams: hundreds of ground returns per cell with 4 cm of vertical noise, whose
     tail clears the 8 cm step above the cell's 10th percentile; and a 0.25 m box standing on it."""
     rng = np.random.default_rng(0)
-    poses, clouds = [], []
-    for k in range(6):
-        pose = np.eye(4)
-        pose[:3, 3] = [0.3 * k, 0.0, 0.6]
+    poses, clouds = driving_along_x(6, 0.3, 0.6), []
+    for pose in poses:
         xy = rng.uniform(-4.0, 4.0, (40_000, 2)) + pose[:2, 3]
         ground = np.column_stack([xy, rng.normal(0.0, 0.04, len(xy))])
         box = np.column_stack([rng.uniform(2.0, 2.4, (300, 2)), rng.uniform(0.0, 0.25, 300)])
-        poses.append(pose)
         clouds.append(np.concatenate([ground, box]))
     static = build_static_map(poses, clouds, UGV, 6.0, MapSettings())
     xs, ys = np.meshgrid(np.arange(-2.0, 1.6, 0.2) + 0.1, np.arange(-1.5, 1.5, 0.2) + 0.1)
     assert not static.value_at(static.obstacle, xs.ravel(), ys.ravel(), False).any()  # the noise
     assert static.value_at(static.obstacle, np.array([2.2]), np.array([2.2]), False).all()  # the box
+
+
+def test_a_roof_sensors_blind_ring_around_where_the_vehicle_stood_is_ground_not_a_void():
+    """A car's roof LiDAR 2 m up sees no ground within 6.5 m (the roof hides it) and drives 0.25 m a
+    frame: seen ground cannot enclose that disk from both sides, and a void there would put a drop
+    at the car's wheels. It is the blind ring (no frame's beams reach it), so it takes the plane of
+    the seen ground around it; only cells beyond the last return stay voids."""
+    rng = np.random.default_rng(2)
+    poses, clouds = driving_along_x(3, 0.25, 2.0), []
+    for pose in poses:
+        xy = rng.uniform(-12.0, 12.0, (60_000, 2)) + pose[:2, 3]
+        seen = np.hypot(xy[:, 0] - pose[0, 3], xy[:, 1]) > 6.5
+        clouds.append(np.column_stack([xy[seen], np.zeros(seen.sum())]))
+    static = build_static_map(poses, clouds, UGV, 15.0, MapSettings())
+    ring = np.array([[x, y] for x in np.arange(-4.5, 4.6, 0.5) for y in np.arange(-4.5, 4.6, 0.5)])  # within 6.4 m
+    heights = static.height_at(ring[:, 0], ring[:, 1])
+    assert np.isfinite(heights).all() and np.abs(heights).max() < 0.05
+    assert np.isnan(static.height_at(np.array([13.0]), np.array([0.0]))).all()  # beyond the last return
 
 
 def test_returns_that_move_with_the_sensor_are_its_own():
@@ -151,3 +174,12 @@ def test_the_command_refuses_in_one_line(tmp_path):
         out = subprocess.run([*CLI, *args], capture_output=True, text=True)
         assert out.returncode == 2 and "Traceback" not in out.stderr
         assert len(out.stderr.strip().splitlines()) == 1 and "error:" in out.stderr
+
+
+def test_the_hand_labelled_real_os1_128_frames_agree_with_the_hand_labels(tmp_path):
+    """Three real frames from a car's roof (0.5 m of travel; the roof hides the road within 5 m):
+    measured 79.1% within 0.5 m of the hand labels on observable directions, 92.9% where the
+    labeller is sure, 31.3% abstained (tools/autolabel_check.py); before the blind ring took the
+    plane of the ground around it, 0%: every direction a drop at the car's wheels."""
+    scores = real_agreement(tmp_path / "os1_128")
+    assert scores["observable"] >= 0.75 and scores["trusted"] >= 0.88 and scores["abstain"] <= 0.4

@@ -90,14 +90,19 @@ def test_deep_stages_that_do_not_divide_the_grid_are_refused():
         tiny_config(model={"ray_context": True})
 
 
+def tiny_run(tmp_path_factory, name: str, model: dict):
+    """(dataset root, best checkpoint, exported file) of a tiny fit of `model`."""
+    root = tmp_path_factory.mktemp(f"tiny_{name}")
+    tiny_dataset(root, frames=8, sequence="00")
+    out = tmp_path_factory.mktemp(f"{name}_run")
+    train, val = select([root], [])
+    best = fit(tiny_config(model=model), train, val, out)
+    return root, best, export(best, out / "model.pt")
+
+
 @pytest.fixture(scope="module")
 def cpu_run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("tiny_cpu")
-    tiny_dataset(root, frames=8, sequence="00")
-    out = tmp_path_factory.mktemp("cpu_run")
-    train, val = select([root], [])
-    best = fit(tiny_config(model=CPU_MODEL), train, val, out)
-    return root, best, export(best, out / "model.pt")
+    return tiny_run(tmp_path_factory, "cpu", CPU_MODEL)
 
 
 @pytest.mark.parametrize("backend", INSTALLED)
@@ -263,12 +268,7 @@ def test_the_sam_history_sum_is_the_weighted_sum_over_history_frames():
 
 @pytest.fixture(scope="module")
 def half_run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("tiny_half")
-    tiny_dataset(root, frames=8, sequence="00")
-    out = tmp_path_factory.mktemp("half_run")
-    train, val = select([root], [])
-    best = fit(tiny_config(model=HALF_MODEL), train, val, out)
-    return root, best, export(best, out / "model.pt")
+    return tiny_run(tmp_path_factory, "half", HALF_MODEL)
 
 
 @pytest.mark.parametrize("backend", INSTALLED)

@@ -1,5 +1,8 @@
-"""The offline labeller against cad-sim's exact truth, per scene family and sensor: writes the
-table of docs/autolabel.md. python tools/autolabel_check.py [--frames 40] [--sensor vlp16 ...]"""
+"""The offline labeller against cad-sim's exact truth, per scene family and sensor, and against the
+hand labels of the real OS1-128 frames: the tables of docs/autolabel.md.
+
+    python tools/autolabel_check.py [--frames 40] [--sensor vlp16 ...] [--real-only]
+"""
 
 import argparse
 import platform
@@ -9,17 +12,26 @@ from pathlib import Path
 
 from cad_train.data.kitti import Sequence, sequence_vehicle
 from cad_train.label.autolabel import AutolabelSettings, autolabel
-from cad_train.label.autolabel_score import score_against_truth
+from cad_train.label.autolabel_score import real_agreement, score_against_truth
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from cad_train.sim.scenarios import FAMILIES
-
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--frames", type=int, default=40)
     parser.add_argument("--seed", type=int, default=3)
     parser.add_argument("--sensor", action="append", default=None)
+    parser.add_argument("--real-only", action="store_true", help="only the hand-labelled real frames")
     args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        s = real_agreement(Path(tmp) / "os1_128")
+    cats = ", ".join(f"{k} {100 * v:.0f}% ({n})" for k, (v, n) in s["categories"].items())
+    print("| recording | within 0.5 m of the hand labels, observable | trusted | abstained | per category (trusted) |")
+    print("|---|---|---|---|---|")
+    print(f"| OS1-128 street, 3 frames | {100 * s['observable']:.1f}% | {100 * s['trusted']:.1f}% "
+          f"| {100 * s['abstain']:.1f}% | {cats} |\n")  # fmt: skip
+    if args.real_only:
+        return
     sensors = args.sensor or ["vlp16", "os1-64"]
     print(f"{args.frames} frames per recording, seed {args.seed}; {platform.processor() or platform.machine()}")
     print("| family | sensor | within 0.5 m: observable | trusted | abstained | per category (trusted) | s |")

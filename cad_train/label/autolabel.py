@@ -45,7 +45,9 @@ from cad_train.label.static_map import MapSettings, StaticMap, build_static_map
 
 log = logging.getLogger(__name__)
 FORMAT = "cad-autolabel/1"
-MIN_TRAVEL = 0.5  # m; a recording that moves less sees one viewpoint: nothing to learn offline
+# m; a recording that moves less sees one viewpoint: nothing to learn offline (the real OS1-128
+# frames, 0.50 m in 3 frames, label well: docs/autolabel.md)
+MIN_TRAVEL = 0.4
 MARCH_STEP = 0.05  # m between samples along each ray
 SEEN_ENOUGH = 3  # frames that saw what ends a direction before it is trusted fully
 

@@ -1,8 +1,10 @@
-"""How close the offline labeller comes to cad-sim's exact ground truth (tests, tools/autolabel_check.py)."""
+"""How close the offline labeller comes to cad-sim's exact ground truth, and to the hand labels of
+the real OS1-128 frames (tests, tools/autolabel_check.py)."""
 
 from __future__ import annotations
 
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 
@@ -10,6 +12,7 @@ from cad_train.data.kitti import Sequence
 from cad_train.data.labels import CATEGORY_NAMES, CONFIDENCE_SUFFIX, read_confidence
 from cad_train.data.observability import observable_directions
 
+HAND_LABELLED = Path(__file__).resolve().parents[2] / "tests" / "data" / "real" / "ouster_os1_128_street"
 WITHIN = 0.5  # m
 TRUSTED = 0.5  # confidence at and above which a direction counts as labelled (below: abstained)
 
@@ -39,3 +42,15 @@ def score_against_truth(recording: Sequence, labelled: Sequence, radius: float =
         "abstain": 1 - trusted / max(seen, 1),
         "categories": {k: (v[0] / v[1], v[1]) for k, v in per_category.items() if v[1]},
     }
+
+
+def real_agreement(out: Path, recording: Path = HAND_LABELLED) -> dict:
+    """The labeller on a hand-labelled real recording (by default the three OS1-128 frames: a car,
+    0.5 m of travel), scored against its hand labels as score_against_truth scores cad-sim's."""
+    from cad_layer import GridSpec
+    from cad_train.data.kitti import sequence_vehicle
+    from cad_train.label.autolabel import AutolabelSettings, autolabel
+
+    labelled = Sequence(recording)
+    settings = AutolabelSettings(grid=GridSpec(radius=15.0, num_directions=len(labelled.depths(0))))
+    return score_against_truth(labelled, Sequence(autolabel(labelled, out, sequence_vehicle(labelled), settings)))

@@ -129,9 +129,47 @@ def build_static_map(
     counts = np.bincount(flat[obstacle_point], minlength=ny * nx).reshape(ny, nx)
     m.obstacle_frames = _frames_per_cell(flat[obstacle_point], frame_of[obstacle_point], ny * nx).reshape(ny, nx)
     m.obstacle = counts >= s.min_band_points
-    m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height)
-    m.ground = _fill_unseen(m.ground, _voids(m.ground, m.looked), s.fill_cells)
+    blind = _blind_ring(poses, clouds)
+    m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height, blind)
+    void = _voids(m.ground, m.looked)
+    m.ground = _fill_blind_ring(m, poses, blind, void)
+    m.ground = _fill_unseen(m.ground, void, s.fill_cells)
     return m
+
+
+PLANE_REACH = 8.0  # m around a sensor whose seen ground spans the plane under its blind ring
+
+
+def _fill_blind_ring(m: StaticMap, poses: list[np.ndarray], blind: np.ndarray, void: np.ndarray) -> np.ndarray:
+    """The ground with the blind ring filled in: the cells nearer a frame's sensor than its beams
+    reach the ground in their sector (`_blind_ring`), unseen and not a void, take the plane that the
+    seen ground within PLANE_REACH of that sensor spans (least squares over the cells near their
+    median height). They lie between the vehicle, which stands on drivable ground, and the ground
+    seen beyond; a roof-mounted sensor's ring (5-6 m on a car) is wider than seen ground on both
+    sides can enclose. A plane has no seams: filling it from its edges inward left the two sides'
+    heights meeting at a seam that a car's 8 cm step read as a curb at the wheels."""
+    out = m.ground.copy()
+    ny, nx = out.shape
+    ys = m.y0 + (np.arange(ny) + 0.5) * m.cell
+    xs = m.x0 + (np.arange(nx) + 0.5) * m.cell
+    gx, gy = np.meshgrid(xs, ys)
+    cells = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], 1)
+    seen = np.isfinite(m.ground).ravel()
+    heights = m.ground.ravel()
+    for pose in poses:
+        local = (cells - pose[:3, 3]) @ pose[:3, :3]
+        distance = np.hypot(local[:, 0], local[:, 1])
+        inside = (distance < blind[_azimuth_bin(local, SECTORS)]) & np.isnan(out.ravel()) & ~void.ravel()
+        near = seen & (distance < PLANE_REACH)
+        if not inside.any() or near.sum() < 20:
+            continue
+        z = heights[near]
+        typical = np.abs(z - np.median(z)) < 0.3  # the road, not a bin or a step down
+        a = np.column_stack([gx.ravel()[near][typical], gy.ravel()[near][typical], np.ones(typical.sum())])
+        plane, *_ = np.linalg.lstsq(a, z[typical], rcond=None)
+        flat = out.reshape(-1)
+        flat[inside] = gx.ravel()[inside] * plane[0] + gy.ravel()[inside] * plane[1] + plane[2]
+    return out
 
 
 def _inside(m: StaticMap, cloud: np.ndarray) -> np.ndarray:
@@ -310,7 +348,7 @@ ELEVATION_BIN = 0.25  # degrees
 ELEVATION_MIN = -45.0
 
 
-def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float) -> np.ndarray:
+def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, blind: np.ndarray) -> np.ndarray:
     """Frames per cell that should have seen its ground: a beam of the sensor points at it (an
     elevation, in the sensor's own tilted frame, at which the frame has many returns), nothing
     nearer stopped that beam in its 1-degree sector, the cell lies beyond the blind ring of its
@@ -321,7 +359,6 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float) -
     xs = m.x0 + (np.arange(nx) + 0.5) * m.cell
     gx, gy = np.meshgrid(xs, ys)
     looked = np.zeros((ny, nx), np.int32)
-    blind = _blind_ring(poses, clouds)
     bins = int((5.0 - ELEVATION_MIN) / ELEVATION_BIN)
     for pose, cloud in zip(poses, clouds, strict=True):
         origin, rotation = pose[:3, 3], pose[:3, :3]
