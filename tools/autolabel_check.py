@@ -16,6 +16,7 @@ from cad_train.label.autolabel_score import real_agreement, score_against_truth
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from cad_train.sim.scenarios import FAMILIES
 
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--frames", type=int, default=40)
