@@ -157,11 +157,12 @@ def test_a_sequence_labelled_in_part_trains_its_other_frames_unlabelled(data, tm
 
 def test_the_adaptation_preset_fine_tunes_the_shipped_network():
     from cad_layer.model import SHIPPED_MODEL
-    from cad_train.training.config import CADConfig
+    from cad_train.training.config import CADConfig, ModelConfig
 
     shipped = CADModel.load(SHIPPED_MODEL, backend="torchscript").meta.config
     adapt = CADConfig.load("config/adapt.yaml")
-    assert adapt.model.model_dump() == shipped["model"] and adapt.grid.as_dict() == shipped["grid"]
+    # parsed, so that settings added since (with their defaults) compare alike
+    assert adapt.model == ModelConfig(**shipped["model"]) and adapt.grid.as_dict() == shipped["grid"]
     assert adapt.loss.unlabeled_mode == "teacher" and adapt.train.labeled_share == 0.5
 
 

@@ -96,12 +96,20 @@ def _summary(run: StudyRun) -> dict:
     }
 
 
+def _same_config(stored: dict, cfg: CADConfig) -> bool:
+    try:
+        return CADConfig(**stored) == cfg
+    except ValueError:  # a config this version no longer reads: train again
+        return False
+
+
 def trained_model(run: StudyRun, data: Path, work: Path, device: str = "cpu") -> Path:
     """The exported model of a study run: reused when its config and data match, else trained."""
     path = work / "models" / f"{run.slug}.pt"
     if path.exists():
         meta = CADModel.load(path).meta
-        if meta.config == run.cfg.model_dump() and meta.training_data.get("study_run") == _summary(run):
+        # parsed, so that a file from before a setting was added (it has the default) still matches
+        if _same_config(meta.config, run.cfg) and meta.training_data.get("study_run") == _summary(run):
             log.info("reusing %s", path)
             return path
     train, val = run_refs(run, data)
