@@ -49,12 +49,11 @@ class ScaledEmbedding(nn.Module):
     input is spent. BatchNorm only below full resolution: at full resolution it costs more training
     time than the rest of the layer."""
 
-    def __init__(self, scale: torch.Tensor, out_channels: int, stride: int = 1, norm: bool | None = None):
+    def __init__(self, scale: torch.Tensor, out_channels: int, stride: int = 1):
         super().__init__()
         self.stride = stride
-        norm = stride > 1 if norm is None else norm
-        self.conv = nn.Conv2d(len(scale), out_channels, stride, stride=stride, bias=not norm)
-        self.norm = nn.BatchNorm2d(out_channels) if norm else nn.Identity()
+        self.conv = nn.Conv2d(len(scale), out_channels, stride, stride=stride, bias=stride == 1)
+        self.norm = nn.BatchNorm2d(out_channels) if stride > 1 else nn.Identity()
         self.register_buffer("scale", scale.reshape(1, -1, 1, 1), persistent=False)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
