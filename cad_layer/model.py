@@ -112,10 +112,9 @@ class CADModel:
         self.regression = meta.regression
         self.input_kind = meta.input
         self.stats_layout = meta.stats_layout
-        self.threads = threads or default_threads()  # the inference backend's
         self.backend_timings: dict[str, float] = {}
         self.backend: Backend | None = None
-        threads = self.threads
+        threads = threads or default_threads()
         if self.device.type == "cpu":
             torch.set_num_threads(threads)  # TorchScript's intra-op pool (process-wide), as the others get
         if self.input_kind == "pillar_stats":
