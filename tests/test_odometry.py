@@ -136,3 +136,19 @@ def test_a_bag_without_tf_falls_back_to_kiss_icp_unless_told_to_use_the_recordin
     refused = subprocess.run([*base, "--out", str(tmp_path / "b"), "--poses", "recording"], capture_output=True,
                              text=True)  # fmt: skip
     assert refused.returncode == 2 and "no cloud could be placed" in refused.stderr
+
+
+def test_a_recording_kiss_icp_cannot_place_is_refused_in_one_line_and_nothing_is_written(tmp_path):
+    """No tf, no poses.txt, and scans too sparse for odometry: one line naming the scan, exit 2."""
+    folder = tmp_path / "sparse"
+    (folder / "velodyne").mkdir(parents=True)
+    rng = np.random.default_rng(3)
+    for k in range(3):
+        scan = np.column_stack([rng.uniform(-10, 10, (50, 3)), np.ones(50)]).astype("<f4")
+        scan.tofile(folder / "velodyne" / f"{k:06d}.bin")
+    (folder / "sensor.yaml").write_text(yaml.safe_dump(Mount(HEIGHT).as_mapping()))
+    out = subprocess.run([*CLI, "autolabel", str(folder), "--out", str(tmp_path / "auto")], capture_output=True,
+                         text=True)  # fmt: skip
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert out.stderr.strip().splitlines()[-1].startswith("error: scan 0:") and "KISS-ICP needs at least" in out.stderr
+    assert not (tmp_path / "auto").exists()
