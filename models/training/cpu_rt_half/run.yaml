@@ -1,0 +1,83 @@
+preset:
+  name: cpu-rt-half
+  grid:
+    radius: 15.0
+    num_radial: 128
+    num_directions: 384
+    z_min: -3.0
+    z_max: 3.0
+    min_radius: 0.0
+  model:
+    arch: cpu
+    num_history: 4
+    fusion: sam
+    head: cadloss
+    pillar_channels: 8
+    pillar_hidden: 16
+    embed_channels: 8
+    unet_channels: 16
+    deep_channels:
+    - 32
+    - 64
+    - 128
+    deep_blocks:
+    - 1
+    - 2
+    - 2
+    ray_context: true
+    stem: half
+    intensity_scale: 1.0
+    use_intensity: false
+  loss:
+    alpha: 1.0
+    beta: 0.01
+    sigma_g: 9.0
+    sigma_1: 1.0
+    mu_1: 4.0
+    sigma_2: 1.5
+    mu_2: 3.0
+    unlabeled_weight: 0.5
+    entropy_group: 8
+    unlabeled_mode: teacher
+    teacher_decay: 0.99
+    teacher_threshold: 0.7
+    teacher_start: 1
+  train:
+    epochs: 1
+    batch_size: 8
+    lr: 0.002
+    weight_decay: 0.0001
+    workers: 0
+    seed: 0
+    labeled_fraction: 1.0
+    labeled_share: null
+    samples_per_epoch: null
+    max_samples_per_epoch: null
+    frame_stride: 1
+    augment: false
+    thin_points: 0.0
+    min_label_confidence: 0.5
+run_seed: 0
+frames:
+- 12
+- 20
+frame_stride: 2
+pool: 384
+start_pool: 32
+epoch_samples: 2400
+warmup_steps: 200
+ema_decay: 0.999
+checkpoint_minutes: 10.0
+val_worlds: 28
+val_stride: 6
+distinct_worlds: null
+unobservable_weight: 1.0
+history_repeat: 0.25
+still_share: 0.15
+warm_start: cpu_rt_worlds
+warm_started:
+  run: cpu_rt_worlds
+  samples: 85856
+  tensors: 174 of 195
+  parameters: 202,389 of 204,345
+amended: []
