@@ -14,6 +14,7 @@ import numpy as np
 
 from cad_layer.ground import Mount, crop_ego_body
 from cad_layer.model import CADModel
+from cad_layer.transforms import motion_between
 
 log = logging.getLogger(__name__)
 
@@ -121,9 +122,7 @@ class CADRuntime:
         """Why `pose` at `stamp` cannot follow `last` by motion ('' when it can). The slack covers tf's
         jitter between clouds with (nearly) the same stamp."""
         dt = stamp - last.stamp
-        moved = pose[:3, :3].T @ last.pose[:3, :3]  # the relative rotation
-        turn = float(np.arccos(np.clip((np.trace(moved) - 1) / 2, -1.0, 1.0)))
-        shift = float(np.linalg.norm(pose[:3, 3] - last.pose[:3, 3]))
+        shift, turn = motion_between(last.pose, pose)
         if shift > self.max_speed * dt + 0.1:
             return f"{shift:.2f} m in {dt:.3f} s (max_speed {self.max_speed:g} m/s)"
         if turn > self.max_yaw_rate * dt + 0.05:

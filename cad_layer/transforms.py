@@ -1,5 +1,5 @@
 """geometry_msgs/Transform (rospy or rosbags message, duck-typed) -> 4x4 matrix: one conversion for
-the node's tf2 lookups and the bag reader's /tf replay."""
+the node's tf2 lookups and the bag reader's /tf replay; and how far one pose lies from another."""
 
 from __future__ import annotations
 
@@ -17,3 +17,10 @@ def transform_to_matrix(transform) -> np.ndarray:
     ]
     m[:3, 3] = [t.x, t.y, t.z]
     return m
+
+
+def motion_between(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """(m, rad) from rigid pose `a` to `b`: the distance between their origins and the angle of the
+    rotation that turns one into the other (the runtime's and the odometry's sanity checks)."""
+    turn = float(np.arccos(np.clip((np.trace(a[:3, :3].T @ b[:3, :3]) - 1) / 2, -1.0, 1.0)))
+    return float(np.linalg.norm(b[:3, 3] - a[:3, 3])), turn

@@ -17,6 +17,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from cad_layer.ground import Mount
+from cad_layer.transforms import motion_between
 from cad_train.common.progress import progress
 
 MIN_POINTS = 200  # in range, per scan: fewer gives KISS-ICP nothing to align
@@ -30,9 +31,7 @@ class OdometryError(ValueError):
 
 def check_step(previous: np.ndarray, pose: np.ndarray, k: int) -> None:
     """Refuses a step from one scan's pose to the next that no ground robot makes."""
-    step = np.linalg.inv(previous) @ pose
-    shift = float(np.linalg.norm(step[:3, 3]))
-    turn = float(np.arccos(np.clip((np.trace(step[:3, :3]) - 1) / 2, -1.0, 1.0)))
+    shift, turn = motion_between(previous, pose)
     if shift > MAX_STEP or turn > MAX_TURN:
         raise OdometryError(
             f"scan {k}: KISS-ICP moved the sensor {shift:.2f} m and {np.rad2deg(turn):.0f} deg from the scan "

@@ -73,6 +73,11 @@ class StaticMap:
             out[row[inside], col[inside]] = True
         return out
 
+    def centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """x and y (ny, nx) of every cell's centre."""
+        ny, nx = self.ground.shape
+        return np.meshgrid(self.x0 + (np.arange(nx) + 0.5) * self.cell, self.y0 + (np.arange(ny) + 0.5) * self.cell)
+
     def value_at(self, grid: np.ndarray, x: np.ndarray, y: np.ndarray, outside=0):
         row, col, inside = self.cells(x, y)
         return np.where(inside, grid[row, col], outside)
@@ -149,10 +154,7 @@ def _fill_blind_ring(m: StaticMap, poses: list[np.ndarray], blind: np.ndarray, v
     sides can enclose. A plane has no seams: filling it from its edges inward left the two sides'
     heights meeting at a seam that a car's 8 cm step read as a curb at the wheels."""
     out = m.ground.copy()
-    ny, nx = out.shape
-    ys = m.y0 + (np.arange(ny) + 0.5) * m.cell
-    xs = m.x0 + (np.arange(nx) + 0.5) * m.cell
-    gx, gy = np.meshgrid(xs, ys)
+    gx, gy = m.centres()
     cells = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], 1)
     seen = np.isfinite(m.ground).ravel()
     heights = m.ground.ravel()
@@ -355,9 +357,7 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
     sector and within `reliable_range`. A cell beams reached and that returned nothing is a void
     (water, a drop), not a gap between rings or a patch behind a bush."""
     ny, nx = m.ground.shape
-    ys = m.y0 + (np.arange(ny) + 0.5) * m.cell
-    xs = m.x0 + (np.arange(nx) + 0.5) * m.cell
-    gx, gy = np.meshgrid(xs, ys)
+    gx, gy = m.centres()
     looked = np.zeros((ny, nx), np.int32)
     bins = int((5.0 - ELEVATION_MIN) / ELEVATION_BIN)
     for pose, cloud in zip(poses, clouds, strict=True):
