@@ -1,0 +1,116 @@
+"""How far the real scans' ground lies off the frame their recorded mounts give, and how a model
+copes when a mount is off by that much (docs/training.md, "Recorded mounts that are off"):
+
+    python tools/mount_error_check.py [--model M.pt ...] [--v2 data/scorecard/v2_test] [--stride 4]
+
+Part 1, the real scans: the plane through each scan's ground returns 3-15 m out
+(cad_train.label.frames.ground_plane), in the model frame of the mount it was recorded with (its
+sensor.yaml, or 1.73 m level for SemanticKITTI). A correct mount puts that plane level at 0 m.
+
+Part 2, with --model: benchmark v2's test split (every --stride-th frame), scored with the
+sequences' own mounts and with each mount tilted or raised by the offsets a real scan shows; and
+the SemanticKITTI frame's share of directions beyond the first object, as recorded (1.73 m, level)
+and with its fitted plane taken into the mount.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from cad_layer.ground import Mount
+from cad_train.evaluation.real import read_scan
+from cad_train.evaluation.runner import evaluate
+from cad_train.evaluation.session import dataset_selection
+from cad_train.label.frames import ground_plane
+from cad_train.methods.registry import make_method
+from cad_train.reports.real_section import KITTI, REAL
+from cad_train.reports.scorecard import kitti_gates
+
+REAL_SCANS = ("ouster_os1_128_street", "ouster_os1_32", "velodyne_vls128")
+# (roll deg, pitch deg, height m) added to every recorded mount
+OFFSETS = ((0.0, 0.0, 0.0), (2.0, 0.0, 0.0), (-2.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, -2.0, 0.0),
+           (0.0, 0.0, 0.15), (0.0, 0.0, -0.15))  # fmt: skip
+
+
+def offset(mount: Mount, roll: float, pitch: float, height: float) -> Mount:
+    return Mount(mount.height + height, mount.roll_deg + roll, mount.pitch_deg + pitch, source=mount.source)
+
+
+def fitted_plane(scan) -> tuple[float, float, float]:
+    """(roll-like slope deg along y, pitch-like slope deg along x, height offset m) of the scan's ground
+    in its model frame."""
+    p = scan.frames[0][:, :3].astype(np.float64)
+    q = np.c_[p, np.ones(len(p))] @ scan.model_frame.T
+    r = np.hypot(q[:, 0], q[:, 1])
+    near = (r > 3.0) & (r < 15.0)
+    c, gx, gy = ground_plane(q[near, :2], q[near, 2])
+    return math.degrees(math.atan(gy)), math.degrees(math.atan(gx)), c
+
+
+def levelled(mount: Mount, slope_y_deg: float, slope_x_deg: float, offset_m: float) -> Mount:
+    """The mount that takes the fitted plane to level at 0 m. Ry(pitch) Rx(roll): a ground rising
+    along +x by a reads as pitch +a; rising along +y by b as roll -b (REP 103)."""
+    return Mount(mount.height - offset_m, mount.roll_deg - slope_y_deg, mount.pitch_deg + slope_x_deg,
+                 source="the fitted ground plane")  # fmt: skip
+
+
+class OffsetMounts:
+    """A method scored as if every recorded mount were off by (roll, pitch, height)."""
+
+    def __init__(self, method, roll: float, pitch: float, height: float):
+        self.method, self.change = method, (roll, pitch, height)
+
+    def __getattr__(self, name: str):  # the name, grid, frames and description are the method's
+        return getattr(self.method, name)
+
+    def predict(self, frames, poses, vehicle, mount: Mount):
+        return self.method.predict(frames, poses, vehicle, offset(mount, *self.change))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--model", action="append", default=[], help="an exported model (repeatable)")
+    parser.add_argument("--v2", type=Path, default=Path("data/scorecard/v2_test"), help="benchmark v2's test split")
+    parser.add_argument("--stride", type=int, default=4)
+    args = parser.parse_args()
+    print("| real scan | recorded mount | ground slope along x | along y | ground height |")
+    print("|---|---|---|---|---|")
+    scans = [(sorted((REAL / n).glob("*.bin"))[-1], None) for n in REAL_SCANS]
+    scans += [(KITTI, 1.73)] if KITTI.exists() else []
+    for path, height in scans:
+        scan = read_scan(path, 0, height)
+        sy, sx, c = fitted_plane(scan)
+        m = scan.mount
+        print(f"| {path.parent.name} | {m.height:g} m, roll {m.roll_deg:g}, pitch {m.pitch_deg:g} | "
+              f"{sx:+.2f} deg | {sy:+.2f} deg | {c:+.3f} m |")  # fmt: skip
+    if not args.model:
+        return
+    selection = dataset_selection(args.v2, "test", None, args.stride)
+    print("\n| model | " + " | ".join(f"roll {r:+g}, pitch {p:+g}, height {h:+g} m" for r, p, h in OFFSETS) + " |")
+    print("|---|" + "---|" * len(OFFSETS))
+    kitti_rows = []
+    for spec in args.model:
+        method = make_method(spec)
+        cells = []
+        for change in OFFSETS:
+            scores = evaluate(OffsetMounts(method, *change), selection).scores
+            cells.append(f"{100 * scores['total_accuracy']:.1f}% / {100 * scores['observable_accuracy']:.1f}%")
+        print(f"| {method.name} (v2 test: all / observable) | " + " | ".join(cells) + " |")
+        if KITTI.exists():
+            as_recorded = kitti_gates(method)["kitti_beyond"]
+            scan = read_scan(KITTI, method.num_frames - 1, 1.73)
+            level = levelled(scan.mount, *fitted_plane(scan))
+            fixed = kitti_gates(OffsetMounts(method, level.roll_deg, level.pitch_deg, level.height - 1.73))
+            kitti_rows.append(f"| {method.name} | {as_recorded:.1f}% | {fixed['kitti_beyond']:.1f}% |")
+    if kitti_rows:
+        print("\n| model | SemanticKITTI beyond the first object: recorded mount | levelled by its ground plane |")
+        print("|---|---|---|")
+        print("\n".join(kitti_rows))
+
+
+if __name__ == "__main__":
+    main()
