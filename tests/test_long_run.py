@@ -11,7 +11,7 @@ import torch
 import yaml
 from typer.testing import CliRunner
 
-from cad_layer import GridSpec
+from cad_layer import STAT_NAMES, GridSpec
 from cad_train.cli.train import app
 from cad_train.data.kitti import resample_directions
 from cad_train.data.observability import observable_directions
@@ -19,7 +19,14 @@ from cad_train.sim.draw import STILL_SPEED, WORLD_SEED_BASE, car_body, drawn_wor
 from cad_train.sim.generate import frame_stream
 from cad_train.sim.lidar import _ego_body_returns
 from cad_train.training.long_run.run import LongRun, RunSettings, SessionLimits, open_run, train
-from cad_train.training.long_run.stream import SamplePool, StreamSpec, as_training_sample, repeat_history
+from cad_train.training.long_run.stream import (
+    MOUNT_ERROR_STREAM,
+    MountError,
+    SamplePool,
+    StreamSpec,
+    as_training_sample,
+    repeat_history,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = GridSpec(radius=15.0, num_radial=32, num_directions=64)
@@ -292,3 +299,33 @@ def test_a_new_run_starts_from_another_runs_matching_tensors_and_says_which(tmp_
         open_run("new", config, root)
     with pytest.raises(FileNotFoundError, match="holds no run state"):
         held.warm_start(root / "missing")
+
+
+def test_a_mount_error_moves_the_training_statistics_and_nothing_else():
+    """mount_error: each training world's recorded mount is off (uniformly within the bounds, drawn
+    from its own stream): its statistics move as the mount does (here a height error lifts every
+    point by it), its labels and observable flags stay, and validation worlds keep their true mounts."""
+    plain = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(4, 4), frame_stride=2)
+    off = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(4, 4), frame_stride=2,
+                     mount_error=MountError(tilt_deg=0.0, height_m=0.15))  # fmt: skip
+    mount = drawn_world(0, 3, (4, 4)).mount()
+    lifted = MountError(0.0, 0.15).recorded(mount, np.random.default_rng([0, 3, MOUNT_ERROR_STREAM]))
+    rise = lifted.height - mount.height
+    assert 0 < abs(rise) <= 0.15 and (lifted.roll_deg, lifted.pitch_deg) == (mount.roll_deg, mount.pitch_deg)
+    heights = [STAT_NAMES.index(n) for n in ("z_max", "z_min", "z_mean")]
+    for a, b in zip(plain.world_samples(3), off.world_samples(3), strict=True):
+        z = a.stats.astype(np.float64)
+        occupied = z[..., STAT_NAMES.index("log_count")] > 0
+        # pillars clear of the grid's height band, which a point crosses as it moves
+        occupied &= (z[..., heights[1]] > GRID.z_min + 0.2) & (z[..., heights[0]] < GRID.z_max - 0.2)
+        shift = (b.stats.astype(np.float64) - a.stats.astype(np.float64))[..., heights][occupied]
+        np.testing.assert_allclose(shift, rise, atol=4e-3)  # float16 over a few metres
+        np.testing.assert_array_equal(a.depths, b.depths)
+        np.testing.assert_array_equal(a.observable, b.observable)
+    for a, b in zip(plain.world_samples(3, stream=1), off.world_samples(3, stream=1), strict=True):
+        np.testing.assert_array_equal(a.stats, b.stats)
+    tilted = MountError(3.0, 0.15)
+    drawn = [tilted.recorded(mount, np.random.default_rng(k)) for k in range(200)]
+    for name, bound in (("roll_deg", 3.0), ("pitch_deg", 3.0), ("height", 0.15)):
+        change = np.array([getattr(m, name) - getattr(mount, name) for m in drawn])
+        assert np.abs(change).max() <= bound and np.abs(change).max() > 0.8 * bound

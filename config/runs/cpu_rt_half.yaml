@@ -31,4 +31,11 @@ history_repeat: 0.25
 # ... and 15% of the worlds have an ego that waits: its history is the scene from where it stands
 # (with the sensor's noise and whatever moves), which no world of cpu_rt_worlds had.
 still_share: 0.15
+# Amended at 2.2 h: the training worlds' recorded mounts are off by up to 3 degrees in roll and
+# pitch and 0.15 m in height (uniform, per world), as the real scans' are (0.5-2.5 degrees, up to
+# 0.2 m: tools/mount_error_check.py). Without it the 2.0 h model saw through every wall behind the
+# SemanticKITTI frame's tilted sidewalks, and levelling that frame by hand cut its share of
+# directions beyond the first object from 76% to 54% (docs/training.md).
+mount_error_tilt_deg: 3.0
+mount_error_height_m: 0.15
 warm_start: cpu_rt_worlds

@@ -35,7 +35,13 @@ from cad_train.sim.draw import VALIDATION_STREAM
 from cad_train.training.checkpoint import write_checkpoint
 from cad_train.training.config import CADConfig
 from cad_train.training.devices import place, resolve_device, to_device
-from cad_train.training.long_run.stream import SamplePool, StreamSpec, WorldProducers, as_training_sample
+from cad_train.training.long_run.stream import (
+    MountError,
+    SamplePool,
+    StreamSpec,
+    WorldProducers,
+    as_training_sample,
+)
 from cad_train.training.loop import moving_average, predict_depths
 from cad_train.training.losses import semi_supervised_loss
 from cad_train.training.model import build_model, input_kind, run_model
@@ -70,6 +76,12 @@ class RunSettings(Strict):
         description="share of drawn samples whose older history slots repeat a newer frame, as at a start",
     )  # fmt: skip
     still_share: float = Field(0.0, ge=0.0, le=1.0, description="share of worlds whose ego waits in place")
+    mount_error_tilt_deg: float = Field(
+        0.0, ge=0.0, le=10.0, description="training worlds' recorded mounts off in roll and pitch by up to this"
+    )
+    mount_error_height_m: float = Field(
+        0.0, ge=0.0, le=0.5, description="training worlds' recorded mounts off in height by up to this"
+    )
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
         "and shape when this run starts",
@@ -88,8 +100,13 @@ class RunSettings(Strict):
         model = self.preset.model
         return StreamSpec(
             self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
-            self.still_share,
+            self.still_share, self.mount_error(),
         )  # fmt: skip
+
+    def mount_error(self) -> MountError | None:
+        if self.mount_error_tilt_deg == 0 and self.mount_error_height_m == 0:
+            return None
+        return MountError(self.mount_error_tilt_deg, self.mount_error_height_m)
 
 
 def refusal(stored: RunSettings, given: RunSettings) -> str | None:

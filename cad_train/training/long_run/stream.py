@@ -19,11 +19,30 @@ import torch
 
 from cad_layer import GridSpec, pillar_stats
 from cad_layer.decode import depth_to_class
+from cad_layer.ground import Mount
 from cad_train.data.kitti import resample_directions
 from cad_train.data.observability import observable_directions
 from cad_train.data.samples import collate, relabel
 from cad_train.sim.draw import drawn_world
 from cad_train.sim.generate import frame_stream
+
+MOUNT_ERROR_STREAM = 11  # its own random stream: the worlds drawn stay the same with or without it
+
+
+@dataclass(frozen=True)
+class MountError:
+    """How far a recorded mount (tf, sensor.yaml) is off the sensor's real attitude and height over
+    the ground, drawn uniformly per world: a road's camber, a car's lean, a tape measure. On the real
+    scans the ground lies 0.5-2.5 degrees off level and up to 0.2 m off height in the frame their
+    mounts give (tools/mount_error_check.py); cad-sim's own sway and height error stay below about
+    1.5 degrees and 0.1 m."""
+
+    tilt_deg: float  # roll and pitch each within +-tilt_deg
+    height_m: float  # height within +-height_m
+
+    def recorded(self, mount: Mount, rng: np.random.Generator) -> Mount:
+        roll, pitch, height = rng.uniform(-1.0, 1.0, 3) * (self.tilt_deg, self.tilt_deg, self.height_m)
+        return Mount(mount.height + height, mount.roll_deg + roll, mount.pitch_deg + pitch, source=mount.source)
 
 
 @dataclass(frozen=True)
@@ -46,13 +65,18 @@ class StreamSpec:
     frame_stride: int = 2
     distinct_worlds: int | None = None  # the training stream cycles through this many worlds (None: no end)
     still_share: float = 0.0  # worlds whose ego waits (cad_train.sim.draw)
+    mount_error: MountError | None = None  # the training stream's recorded mounts, wrong by this much
 
     def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
         """The samples of world `index` of a stream (the training stream wraps at distinct_worlds)."""
         if stream == 0 and self.distinct_worlds is not None:
             index %= self.distinct_worlds
         config = drawn_world(self.run_seed, index, self.frames, stream, self.still_share)
-        model_frame = config.mount().model_frame()
+        mount = config.mount()
+        drawn_frame = mount.model_frame()
+        if stream == 0 and self.mount_error is not None:
+            mount = self.mount_error.recorded(mount, np.random.default_rng([self.run_seed, index, MOUNT_ERROR_STREAM]))
+        model_frame = mount.model_frame()
         scans, poses, labels = [], [], []
         for _, _, pose, scan, depths, categories in frame_stream(config):
             scans.append(scan.points)
@@ -66,7 +90,8 @@ class StreamSpec:
             depths, categories = resample_directions(labels[i][0], self.grid.num_directions, labels[i][1])
             depths = np.minimum(depths, self.grid.radius)
             z_range = (self.grid.z_min, self.grid.z_max)
-            seen = observable_directions(frames, frame_poses, depths, self.grid.radius, model_frame, z_range)
+            # what the frames show does not depend on how well the mount was measured
+            seen = observable_directions(frames, frame_poses, depths, self.grid.radius, drawn_frame, z_range)
             samples.append(
                 WorldSample(
                     index, stats.astype(np.float16), depths.astype(np.float32), categories.astype(np.uint8), seen

@@ -74,10 +74,21 @@ distinct_worlds: null
 unobservable_weight: 1.0
 history_repeat: 0.25
 still_share: 0.15
+mount_error_tilt_deg: 3.0
+mount_error_height_m: 0.15
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
   samples: 85856
   tensors: 174 of 195
   parameters: 202,389 of 204,345
-amended: []
+amended:
+- samples: 58384
+  utc: '2026-12-17T22:43:53Z'
+  changes:
+    mount_error_tilt_deg:
+    - 0.0
+    - 3.0
+    mount_error_height_m:
+    - 0.0
+    - 0.15
