@@ -329,3 +329,16 @@ def test_a_mount_error_moves_the_training_statistics_and_nothing_else():
     for name, bound in (("roll_deg", 3.0), ("pitch_deg", 3.0), ("height", 0.15)):
         change = np.array([getattr(m, name) - getattr(mount, name) for m in drawn])
         assert np.abs(change).max() <= bound and np.abs(change).max() > 0.8 * bound
+
+
+def test_foliage_depth_scatters_a_training_worlds_plants_and_keeps_its_labels():
+    plain = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(4, 4), frame_stride=2)
+    porous = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(4, 4), frame_stride=2, foliage_depth_m=0.4)
+    for a, b in zip(plain.world_samples(4), porous.world_samples(4), strict=True):  # a park: bushes and trees
+        assert not np.array_equal(a.stats, b.stats)
+        np.testing.assert_array_equal(a.depths, b.depths)
+        np.testing.assert_array_equal(a.categories, b.categories)
+    for a, b in zip(plain.world_samples(0), porous.world_samples(0), strict=True):  # a corridor: no plants
+        np.testing.assert_array_equal(a.stats, b.stats)
+    for a, b in zip(plain.world_samples(4, stream=1), porous.world_samples(4, stream=1), strict=True):
+        np.testing.assert_array_equal(a.stats, b.stats)

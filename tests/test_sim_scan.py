@@ -6,7 +6,8 @@ import pytest
 from cad_train.common.profiles import UGV
 from cad_train.sim.ground import Ground
 from cad_train.sim.ground_truth import accessible_depth
-from cad_train.sim.lidar import simulate_scan
+from cad_train.sim.lidar import SensorEffects, simulate_scan
+from cad_train.sim.objects import VEGETATION, Primitive
 from cad_train.sim.scenarios import build_world
 from cad_train.sim.sensors import SENSORS
 from tests.sim_scenes import GRID, box, cylinder, empty_world, shape
@@ -108,3 +109,30 @@ def test_noise_and_dropout_follow_the_sensor_model():
     wall = noisy.object_id == 1
     x_error = noisy.points[wall, 0] - 8.0 * 1.0  # rays at small azimuths: range error ~ x error
     assert 0.03 < np.std(x_error[np.abs(noisy.points[wall, 1]) < 1.0]) < 0.07
+
+
+def test_foliage_returns_reach_into_the_plant_and_only_there():
+    """foliage_depth_m: a hedge's returns lie inside it, deeper than its face along their rays by an
+    exponential depth of that mean (at most three times it); a wall beside it and the ground keep
+    their surfaces, and the hedge's border in the ground truth stays its face."""
+    world = empty_world()
+    rng = np.random.default_rng(0)
+    hedge = Primitive("box", 0.0, 0.0, 0.0, 1.0, VEGETATION, hx=0.5, hy=1.5)  # 1 m deep, its face at x = 4.5
+    world.add(shape(hedge), rng, 5.0, 0.0)
+    world.add(shape(box(0.5, 1.5, 0.0, 1.0)), rng, 0.0, 5.0)  # a building box to the left
+    primitives, pose = world.primitives_at(0.0), world.ego_pose(0.0, UGV.sensor_height)
+
+    def scan(effects):
+        return simulate_scan(world, primitives, world.ground.native(), EXACT_VLP16, pose, np.random.default_rng(1),
+                             effects=effects)  # fmt: skip
+
+    solid, porous = scan(SensorEffects()), scan(SensorEffects(foliage_depth_m=0.3))
+    assert len(solid.points) == len(porous.points)
+    in_hedge = porous.label & 0xFFFF == VEGETATION
+    assert in_hedge.sum() > 100 and (solid.label & 0xFFFF == VEGETATION).sum() == in_hedge.sum()
+    extra = np.linalg.norm(porous.world_xyz - solid.world_xyz, axis=1)
+    assert np.all(extra[~in_hedge] == 0)  # the wall and the ground as they were
+    assert 0.2 < extra[in_hedge].mean() < 0.35 and extra[in_hedge].max() <= 0.9 + 1e-9
+    assert np.all(porous.world_xyz[in_hedge, 0] > 4.5 - 1e-6)  # behind the face, never before it
+    truth, _ = accessible_depth(world.ground, primitives, pose, np.array([0.0]), UGV, 15.0)
+    assert abs(truth[0] - 4.5) < 0.05

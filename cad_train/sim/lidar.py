@@ -12,6 +12,7 @@ from pydantic import Field
 
 from cad_train.common.strict import Strict
 from cad_train.sim.ground import ABSORBED, MATERIAL_IDS, MATERIALS, VEGETATION
+from cad_train.sim.objects import VEGETATION as FOLIAGE
 from cad_train.sim.raycast import HeightField, cast_rays
 from cad_train.sim.sensors import SensorModel
 from cad_train.sim.world import Primitives, World
@@ -38,6 +39,11 @@ class SensorEffects(Strict):
         description="the robot's body as a box around the sensor's axis: front, back, left, right (m; LiDARs "
         "often sit off the centreline) and its top below the sensor",
     )
+    foliage_depth_m: float = Field(
+        0.0, ge=0.0, le=1.0,
+        description="mean depth (m) that returns reach into foliage (bushes, hedges, crowns): leaves scatter "
+        "a beam over the plant's depth; 0: a solid surface",
+    )  # fmt: skip
     ego_hood: tuple[float, float, float, float, float] | None = Field(
         None,
         description="a second, lower box of the body in the same form: a car's hood and trunk below a roof-rack "
@@ -105,6 +111,8 @@ def simulate_scan(
         keep = ~lost
         returns.keep(keep)
         is_object, row, material = is_object[keep], row[keep], material[keep]
+    if effects.foliage_depth_m > 0 and len(primitives.semantic):
+        _into_foliage(returns, is_object & (primitives.semantic[row] == FOLIAGE), effects.foliage_depth_m, rng)
     remission, intensity = _remission(returns, primitives, is_object, row, material, rng)
     object_id = np.where(is_object, primitives.object_id[row] if len(primitives.object_id) else 0, 0).astype(np.uint32)
     semantic = np.where(
@@ -172,6 +180,18 @@ def _soft_ground(returns: _Returns, material: np.ndarray, rng: np.random.Generat
         if wet.any():
             lost |= wet & (rng.random(n) < share)
     return lost
+
+
+def _into_foliage(returns: _Returns, foliage: np.ndarray, mean_depth: float, rng: np.random.Generator) -> None:
+    """Returns from foliage come from a leaf somewhere inside the plant, not from its hull: each goes
+    deeper along its ray by an exponential depth (mean `mean_depth`, at most three times it), so a
+    hedge gives the scatter over depth a real one does. Only the hits on foliage draw numbers. The
+    ground truth keeps the plant's hull as its border."""
+    if not foliage.any():
+        return
+    depth = np.minimum(rng.exponential(mean_depth, int(foliage.sum())), 3.0 * mean_depth)
+    returns.ranges[foliage] += depth
+    returns.world_xyz[foliage] += returns.world_dirs[foliage] * depth[:, None]
 
 
 def _remission(returns: _Returns, primitives, is_object, row, material, rng) -> tuple[np.ndarray, np.ndarray]:

@@ -38,4 +38,10 @@ still_share: 0.15
 # directions beyond the first object from 76% to 54% (docs/training.md).
 mount_error_tilt_deg: 3.0
 mount_error_height_m: 0.15
+# Amended at stop 36 too: the training worlds' foliage (bushes, hedges, crowns) returns from inside
+# the plant, each return deeper along its ray by an exponential depth whose mean is drawn per world
+# up to 0.4 m (cad_train.sim.lidar, SensorEffects.foliage_depth_m), as real vegetation scatters a
+# beam; cad-sim drew it as solid boxes, and the 2.0 h model read SemanticKITTI's vegetation as
+# nothing at all (removing it changed nothing).
+foliage_depth_m: 0.4
 warm_start: cpu_rt_worlds

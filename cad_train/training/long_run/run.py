@@ -82,6 +82,10 @@ class RunSettings(Strict):
     mount_error_height_m: float = Field(
         0.0, ge=0.0, le=0.5, description="training worlds' recorded mounts off in height by up to this"
     )
+    foliage_depth_m: float = Field(
+        0.0, ge=0.0, le=1.0,
+        description="training worlds' returns from foliage reach into it by a mean depth drawn up to this (m)",
+    )  # fmt: skip
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
         "and shape when this run starts",
@@ -100,7 +104,7 @@ class RunSettings(Strict):
         model = self.preset.model
         return StreamSpec(
             self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
-            self.still_share, self.mount_error(),
+            self.still_share, self.mount_error(), self.foliage_depth_m,
         )  # fmt: skip
 
     def mount_error(self) -> MountError | None:

@@ -26,7 +26,8 @@ from cad_train.data.samples import collate, relabel
 from cad_train.sim.draw import drawn_world
 from cad_train.sim.generate import frame_stream
 
-MOUNT_ERROR_STREAM = 11  # its own random stream: the worlds drawn stay the same with or without it
+# Their own random streams: the worlds drawn stay the same with or without them.
+MOUNT_ERROR_STREAM, FOLIAGE_STREAM = 11, 12
 
 
 @dataclass(frozen=True)
@@ -66,12 +67,18 @@ class StreamSpec:
     distinct_worlds: int | None = None  # the training stream cycles through this many worlds (None: no end)
     still_share: float = 0.0  # worlds whose ego waits (cad_train.sim.draw)
     mount_error: MountError | None = None  # the training stream's recorded mounts, wrong by this much
+    foliage_depth_m: float = 0.0  # the training stream's foliage returns reach this deep, at most (SensorEffects)
 
     def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
         """The samples of world `index` of a stream (the training stream wraps at distinct_worlds)."""
         if stream == 0 and self.distinct_worlds is not None:
             index %= self.distinct_worlds
         config = drawn_world(self.run_seed, index, self.frames, stream, self.still_share)
+        if stream == 0 and self.foliage_depth_m > 0:
+            share = np.random.default_rng([self.run_seed, index, FOLIAGE_STREAM]).uniform(0.25, 1.0)
+            depth = self.foliage_depth_m * share
+            effects = config.effects.model_copy(update={"foliage_depth_m": round(float(depth), 3)})
+            config = config.model_copy(update={"effects": effects})
         mount = config.mount()
         drawn_frame = mount.model_frame()
         if stream == 0 and self.mount_error is not None:

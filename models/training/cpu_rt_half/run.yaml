@@ -76,6 +76,7 @@ history_repeat: 0.25
 still_share: 0.15
 mount_error_tilt_deg: 3.0
 mount_error_height_m: 0.15
+foliage_depth_m: 0.4
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -92,3 +93,9 @@ amended:
     mount_error_height_m:
     - 0.0
     - 0.15
+- samples: 64136
+  utc: '2026-12-17T22:55:09Z'
+  changes:
+    foliage_depth_m:
+    - 0.0
+    - 0.4
