@@ -14,6 +14,7 @@ import numpy as np
 
 from cad_layer.ground import Mount, crop_ego_body
 from cad_layer.model import CADModel
+from cad_layer.mount_check import MountWatch
 from cad_layer.transforms import motion_between
 
 log = logging.getLogger(__name__)
@@ -80,6 +81,7 @@ class CADRuntime:
         self.sensor_frame = sensor_frame  # clouds in any other frame are refused; "": any named frame
         self.mount = mount
         self.ego_box = ego_box  # the robot's own body, cropped from each cloud once, on arrival
+        self.mount_watch = MountWatch()  # warns once per frame whose ground stays off its mount
 
     def clear(self) -> None:
         self.frames.clear()
@@ -97,9 +99,12 @@ class CADRuntime:
             return Refusal("empty", f"an empty or all-NaN cloud ({len(points)} points): nothing published")
         return None
 
-    def push(self, stamp: float, points: np.ndarray, pose: np.ndarray | None, mount: Mount | None = None) -> float:
+    def push(
+        self, stamp: float, points: np.ndarray, pose: np.ndarray | None, mount: Mount | None = None, frame: str = ""
+    ) -> float:
         """Adds the newest cloud; returns the time since the previous one (0 for the first or after a
-        jump back: a LaserScan's scan_time)."""
+        jump back: a LaserScan's scan_time). Every so often its ground is checked against its mount
+        (cad_layer.mount_check): a mount that stays off is logged once per `frame`."""
         period = stamp - self.frames[0].stamp if self.frames and stamp > self.frames[0].stamp else 0.0
         if self.jumped_back(stamp):
             log.warning("time jumped back %.3f s (bag loop?): history cleared", self.frames[0].stamp - stamp)
@@ -112,6 +117,9 @@ class CADRuntime:
                 self.frames.clear()
                 self.pose_jumps += 1
         self.frames.appendleft(_Frame(stamp, crop_ego_body(points, self.ego_box), pose, mount))
+        if (mount or self.mount) is not None:
+            name = frame or self.sensor_frame or "the sensor"
+            self.mount_watch.check(name, self.frames[0].points, mount or self.mount)
         return period
 
     def jumped_back(self, stamp: float) -> bool:

@@ -15,9 +15,10 @@ import pytest
 from rosbags.rosbag1 import Reader, Writer
 from typer.testing import CliRunner
 
+from cad_layer.mount_check import ground_plane
 from cad_train.cli.label import Prefill, SessionOptions, app, open_session
 from cad_train.data.labels import FREE, NEGATIVE, OTHER, THIN, read_categories, read_depths, write_depths
-from cad_train.label.frames import NO_REVISION, Conflict, carry_border, ground_plane, heights_over_the_way
+from cad_train.label.frames import NO_REVISION, Conflict, carry_border, heights_over_the_way
 from cad_train.label.server import LabelServer
 from tests.tiny import tiny_dataset
 

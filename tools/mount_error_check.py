@@ -4,8 +4,9 @@ copes when a mount is off by that much (docs/training.md, "Recorded mounts that 
     python tools/mount_error_check.py [--model M.pt ...] [--v2 data/scorecard/v2_test] [--stride 4]
 
 Part 1, the real scans: the plane through each scan's ground returns 3-15 m out
-(cad_train.label.frames.ground_plane), in the model frame of the mount it was recorded with (its
-sensor.yaml, or 1.73 m level for SemanticKITTI). A correct mount puts that plane level at 0 m.
+(cad_layer.mount_check.fit_ground, as the runtime checks its mounts), in the model frame of the
+mount it was recorded with (its sensor.yaml, or 1.73 m level for SemanticKITTI). A correct mount
+puts that plane level at 0 m.
 
 Part 2, with --model: benchmark v2's test split (every --stride-th frame), scored with the
 sequences' own mounts and with each mount tilted or raised by the offsets a real scan shows; and
@@ -16,16 +17,13 @@ and with its fitted plane taken into the mount.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
-import numpy as np
-
 from cad_layer.ground import Mount
+from cad_layer.mount_check import fit_ground
 from cad_train.evaluation.real import read_scan
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
-from cad_train.label.frames import ground_plane
 from cad_train.methods.registry import make_method
 from cad_train.reports.real_section import KITTI, REAL
 from cad_train.reports.scorecard import kitti_gates
@@ -38,24 +36,6 @@ OFFSETS = ((0.0, 0.0, 0.0), (2.0, 0.0, 0.0), (-2.0, 0.0, 0.0), (0.0, 2.0, 0.0), 
 
 def offset(mount: Mount, roll: float, pitch: float, height: float) -> Mount:
     return Mount(mount.height + height, mount.roll_deg + roll, mount.pitch_deg + pitch, source=mount.source)
-
-
-def fitted_plane(scan) -> tuple[float, float, float]:
-    """(roll-like slope deg along y, pitch-like slope deg along x, height offset m) of the scan's ground
-    in its model frame."""
-    p = scan.frames[0][:, :3].astype(np.float64)
-    q = np.c_[p, np.ones(len(p))] @ scan.model_frame.T
-    r = np.hypot(q[:, 0], q[:, 1])
-    near = (r > 3.0) & (r < 15.0)
-    c, gx, gy = ground_plane(q[near, :2], q[near, 2])
-    return math.degrees(math.atan(gy)), math.degrees(math.atan(gx)), c
-
-
-def levelled(mount: Mount, slope_y_deg: float, slope_x_deg: float, offset_m: float) -> Mount:
-    """The mount that takes the fitted plane to level at 0 m. Ry(pitch) Rx(roll): a ground rising
-    along +x by a reads as pitch +a; rising along +y by b as roll -b (REP 103)."""
-    return Mount(mount.height - offset_m, mount.roll_deg - slope_y_deg, mount.pitch_deg + slope_x_deg,
-                 source="the fitted ground plane")  # fmt: skip
 
 
 class OffsetMounts:
@@ -83,10 +63,9 @@ def main() -> None:
     scans += [(KITTI, 1.73)] if KITTI.exists() else []
     for path, height in scans:
         scan = read_scan(path, 0, height)
-        sy, sx, c = fitted_plane(scan)
-        m = scan.mount
+        fit, m = fit_ground(scan.frames[0], scan.mount), scan.mount
         print(f"| {path.parent.name} | {m.height:g} m, roll {m.roll_deg:g}, pitch {m.pitch_deg:g} | "
-              f"{sx:+.2f} deg | {sy:+.2f} deg | {c:+.3f} m |")  # fmt: skip
+              f"{fit.slope_x_deg:+.2f} deg | {fit.slope_y_deg:+.2f} deg | {fit.height_m:+.3f} m |")  # fmt: skip
     if not args.model:
         return
     selection = dataset_selection(args.v2, "test", None, args.stride)
@@ -103,7 +82,7 @@ def main() -> None:
         if KITTI.exists():
             as_recorded = kitti_gates(method)["kitti_beyond"]
             scan = read_scan(KITTI, method.num_frames - 1, 1.73)
-            level = levelled(scan.mount, *fitted_plane(scan))
+            level = fit_ground(scan.frames[0], scan.mount).levelled(scan.mount)
             fixed = kitti_gates(OffsetMounts(method, level.roll_deg, level.pitch_deg, level.height - 1.73))
             kitti_rows.append(f"| {method.name} | {as_recorded:.1f}% | {fixed['kitti_beyond']:.1f}% |")
     if kitti_rows:

@@ -167,7 +167,7 @@ class CADCostmapNode:
                 5.0, "%s: no tf %s <- %s at %.3f: single-frame prediction", NAME, self.p.odom_frame, frame, stamp
             )
         with self.lock:
-            period = self.runtime.push(stamp, points, pose, mount)
+            period = self.runtime.push(stamp, points, pose, mount, frame)
             inputs = self.runtime.inputs()
         self.slot.put((msg.header, frame, period, inputs), received)
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from cad_layer import GridSpec
 from cad_layer.ground import crop_ego_body
+from cad_layer.mount_check import ground_plane
 from cad_layer.outputs import polar, ray_angles
 from cad_train.common.profiles import UGV, VehicleProfile
 from cad_train.data.kitti import Sequence, resample_directions, sequence_vehicle
@@ -380,20 +381,6 @@ def heights_over_the_way(xy: np.ndarray, height: np.ndarray) -> np.ndarray:
         first = np.where(np.abs(lowest[:, k] - plane[:, k]) < WAY_FIRST, lowest[:, k] - plane[:, k], 0.0)
         ground[:, k] = plane[:, k] + np.where(np.isnan(last), first, last)
     return height - ground[a, r]
-
-
-def ground_plane(xy: np.ndarray, height: np.ndarray) -> np.ndarray:
-    """(c, gx, gy) of the plane c + gx x + gy y through the scan's ground returns: least squares
-    repeated on the points ever nearer the last plane (0.5, 0.25, 0.12, 0.06 m); the mount's plane
-    (zeros) when too few are left."""
-    terms = np.column_stack([np.ones(len(xy)), xy])
-    coefficients = np.zeros(3)
-    for band in (0.5, 0.25, 0.12, 0.06):
-        keep = np.abs(height - terms @ coefficients) < band
-        if keep.sum() < 50:
-            return np.zeros(3)
-        coefficients = np.linalg.lstsq(terms[keep], height[keep], rcond=None)[0]
-    return coefficients
 
 
 def _resampled(depths: np.ndarray, num_directions: int) -> np.ndarray:
