@@ -73,7 +73,9 @@ def openvino_backend(onnx: bytes, threads: int) -> Backend:
     request = compiled.create_infer_request()
 
     def run(stats: np.ndarray) -> np.ndarray:
-        return next(iter(request.infer({0: stats}).values()))
+        # share_inputs: the request reads the caller's array in place instead of copying its 7 MB
+        # (about 1 ms of the VLP-16 path's 13 here); infer is synchronous, so the array outlives it.
+        return next(iter(request.infer({0: stats}, share_inputs=True).values()))
 
     return Backend("openvino" if precision == "f32" else f"openvino-{precision}", run)
 

@@ -294,13 +294,16 @@ void visit_frame(const std::vector<Frame>& frames, std::size_t k, const FramePla
 }
 
 // Turns one frame's sums into its values, N_r x N_phi x kNumStats (channels last) or kNumStats x
-// N_r x N_phi (planar); empty pillars are all 0.
-void write_stats(const std::vector<PillarSums>& sums, float* values, StatsLayout layout) {
+// N_r x N_phi (planar); empty pillars are all 0. The pass also empties the sums for the next frame
+// (only the pillars it finds filled: the rest are empty already) and returns the points they held,
+// so no separate pass over the 1.5 MB of sums is paid per frame.
+std::int64_t write_stats(std::vector<PillarSums>& sums, float* values, StatsLayout layout) {
   const bool planar = layout == StatsLayout::kPlanar;
   const std::size_t pillars = sums.size();
   const std::size_t channel = planar ? pillars : 1, pillar = planar ? 1 : kNumStats;
+  std::int64_t kept = 0;
   for (std::size_t q = 0; q < pillars; ++q) {
-    const PillarSums& s = sums[q];
+    PillarSums& s = sums[q];
     float* v = values + q * pillar;
     if (s.count == 0.0f) {  // most pillars of a sparse scan: no log1p, sqrt or division for them
       for (int k = 0; k < kNumStats; ++k) v[k * channel] = 0.0f;
@@ -315,7 +318,10 @@ void write_stats(const std::vector<PillarSums>& sums, float* values, StatsLayout
     v[kZStd * channel] = std::sqrt(std::max(s.dzz * inv - mean_offset * mean_offset, 0.0f));
     v[kDrMean * channel] = s.dr * inv;
     v[kIntensityMean * channel] = s.intensity * inv;
+    kept += static_cast<std::int64_t>(s.count);
+    s = PillarSums{};
   }
+  return kept;
 }
 
 }  // namespace
@@ -357,13 +363,9 @@ PillarStats pillar_stats(const std::vector<Frame>& frames, const GridSpec& grid,
   auto block = std::make_unique<Block>();
   // One thread: reducing frames in parallel made CADModel.infer slower, the second thread taking
   // the core the inference backend's pool had just used (docs/cpu_realtime.md).
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    std::fill(sums.begin(), sums.end(), PillarSums{});
+  for (std::size_t k = 0; k < frames.size(); ++k) {  // sums start empty and write_stats empties them
     visit_frame(frames, k, plan, tables, *block, sink);
-    write_stats(sums, out.values.data() + k * kNumStats * pillars, layout);
-    std::int64_t kept = 0;
-    for (const PillarSums& s : sums) kept += static_cast<std::int64_t>(s.count);
-    out.frame_counts.push_back(kept);
+    out.frame_counts.push_back(write_stats(sums, out.values.data() + k * kNumStats * pillars, layout));
   }
   return out;
 }
