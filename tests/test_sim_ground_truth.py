@@ -114,3 +114,23 @@ def test_step_height_is_measured_from_the_local_ground():
     depth, category = truth(world)
     forward = np.argmin(np.abs(ANGLES))
     assert depth[forward] == pytest.approx(3.0 / math.cos(ANGLES[forward]), abs=0.01) and category[forward] == OTHER
+
+
+def test_a_street_sidewalk_rises_by_its_cross_slope_and_its_curb_cuts_meet_it():
+    from cad_train.sim.scenarios import build_world
+
+    params = {"road_half_width": 3.5, "sidewalk_width": 4.0, "curb_height": (0.06, 0.06)}
+    flat = build_world("street", 3, **params).ground
+    sloped = build_world("street", 3, **params, sidewalk_cross_slope=0.04).ground
+    xs = np.linspace(-20, 20, 400)
+    for sign in (1, -1):
+        for y, expected in ((3.6, 0.06 + 0.004), (5.5, 0.06 + 0.08), (7.4, 0.06 + 0.156), (9.0, 0.06 + 0.16)):
+            heights = sloped.height_at(xs, np.full_like(xs, sign * y))
+            # every x but the curb cuts' (two per side, 2 m wide), within the pavement's 1 cm roughness
+            assert np.mean(np.abs(heights - expected) < 0.011) > 0.85, (sign, y)
+        np.testing.assert_allclose(flat.height_at(xs, np.full_like(xs, sign * 5.5)), 0.06, atol=0.011)
+    # across the sloped sidewalk and its curb cuts, nothing steps up or down more than the roughness
+    ys = np.arange(3.6, 7.4, 0.05)
+    for x in xs[::20]:
+        profile = sloped.height_at(np.full_like(ys, x), ys)
+        assert np.abs(np.diff(profile)).max() < 0.03

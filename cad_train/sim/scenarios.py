@@ -34,6 +34,9 @@ class StreetParams(FamilyParams):
     road_half_width: float = Field(3.5, ge=2.5, le=8.0)
     sidewalk_width: float = Field(4.0, ge=2.0, le=8.0)
     curb_height: tuple[float, float] = (0.11, 0.17)
+    sidewalk_cross_slope: float = Field(
+        0.0, ge=0.0, le=0.08, description="the sidewalks rise away from the road by this much per metre (drainage)"
+    )
     ego_on: str = Field("sidewalk", pattern="^(sidewalk|road)$")
     parked_cars: int = Field(6, ge=0, le=40)
     moving_cars: int = Field(2, ge=0, le=20)
@@ -132,14 +135,22 @@ class _StreetSize(NamedTuple):
 
 
 def _street_ground(p: StreetParams, rng: np.random.Generator, size: _StreetSize) -> Ground:
-    """The crowned road, the sidewalks a curb above it with drivable curb cuts, terrain behind."""
+    """The crowned road, the sidewalks a curb above it (rising away from it by their cross slope)
+    with drivable curb cuts, terrain behind."""
     half, road, edge = size
     curb = float(rng.uniform(*p.curb_height))
-    g = Ground.flat(-half - MARGIN, -edge - MARGIN, half + MARGIN, edge + MARGIN, material="terrain", height=curb)
+    slope = p.sidewalk_cross_slope
+    outer = curb + slope * (edge - road)  # the sidewalks' outer edge, where the terrain starts
+    g = Ground.flat(-half - MARGIN, -edge - MARGIN, half + MARGIN, edge + MARGIN, material="terrain", height=outer)
     g.fill(-half - MARGIN, -road, half + MARGIN, road, 0.0, "road")
     for sign in (1, -1):
         lo, hi = sorted((sign * road, sign * edge))
-        g.fill(-half - MARGIN, lo, half + MARGIN, hi, curb, "sidewalk")
+        if slope > 0:
+            g.ramp(-half - MARGIN, lo, half + MARGIN, hi, *((curb, outer) if sign > 0 else (outer, curb)), axis="y",
+                   material="sidewalk")  # fmt: skip
+        else:
+            g.fill(-half - MARGIN, lo, half + MARGIN, hi, curb, "sidewalk")
+        top = curb + slope * 1.5  # the cut meets the sidewalk where it ends
         for cx in rng.uniform(-half + 10, half - 10, 2):  # curb cuts: drivable ramps down to the road
             ramp_lo, ramp_hi = (road, road + 1.5) if sign > 0 else (-road - 1.5, -road)
             g.ramp(
@@ -147,7 +158,7 @@ def _street_ground(p: StreetParams, rng: np.random.Generator, size: _StreetSize)
                 ramp_lo,
                 cx + 1.0,
                 ramp_hi,
-                *((0.0, curb) if sign > 0 else (curb, 0.0)),
+                *((0.0, top) if sign > 0 else (top, 0.0)),
                 axis="y",
                 material="sidewalk",
             )

@@ -44,4 +44,10 @@ mount_error_height_m: 0.15
 # beam; cad-sim drew it as solid boxes, and the 2.0 h model read SemanticKITTI's vegetation as
 # nothing at all (removing it changed nothing).
 foliage_depth_m: 0.4
+# And kerbs as real streets have them (stop 36): half the training streets' and parking lots'
+# curbs are 0.04-0.11 m, either side of the 8 cm step (cad-sim draws 0.10-0.20 m; the labelled
+# OS1-128 street's kerb is 7-10 cm, and the 2.0 h model crossed it in 90 of 384 directions), and
+# street sidewalks rise away from the road by up to 5% (that street's: 4%).
+low_curb_share: 0.5
+sidewalk_cross_slope: 0.05
 warm_start: cpu_rt_worlds

@@ -36,6 +36,7 @@ from cad_train.training.checkpoint import write_checkpoint
 from cad_train.training.config import CADConfig
 from cad_train.training.devices import place, resolve_device, to_device
 from cad_train.training.long_run.stream import (
+    KerbVariety,
     MountError,
     SamplePool,
     StreamSpec,
@@ -86,6 +87,12 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=1.0,
         description="training worlds' returns from foliage reach into it by a mean depth drawn up to this (m)",
     )  # fmt: skip
+    low_curb_share: float = Field(
+        0.0, ge=0.0, le=1.0, description="share of training streets and parking lots whose curbs are 0.04-0.11 m"
+    )
+    sidewalk_cross_slope: float = Field(
+        0.0, ge=0.0, le=0.08, description="training streets' sidewalks rise away from the road by up to this"
+    )
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
         "and shape when this run starts",
@@ -104,8 +111,13 @@ class RunSettings(Strict):
         model = self.preset.model
         return StreamSpec(
             self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
-            self.still_share, self.mount_error(), self.foliage_depth_m,
+            self.still_share, self.mount_error(), self.foliage_depth_m, self.kerbs(),
         )  # fmt: skip
+
+    def kerbs(self) -> KerbVariety | None:
+        if self.low_curb_share == 0 and self.sidewalk_cross_slope == 0:
+            return None
+        return KerbVariety(self.low_curb_share, self.sidewalk_cross_slope)
 
     def mount_error(self) -> MountError | None:
         if self.mount_error_tilt_deg == 0 and self.mount_error_height_m == 0:

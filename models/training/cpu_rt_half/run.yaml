@@ -77,6 +77,8 @@ still_share: 0.15
 mount_error_tilt_deg: 3.0
 mount_error_height_m: 0.15
 foliage_depth_m: 0.4
+low_curb_share: 0.5
+sidewalk_cross_slope: 0.05
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -99,3 +101,12 @@ amended:
     foliage_depth_m:
     - 0.0
     - 0.4
+- samples: 73432
+  utc: '2026-12-17T23:13:26Z'
+  changes:
+    low_curb_share:
+    - 0.0
+    - 0.5
+    sidewalk_cross_slope:
+    - 0.0
+    - 0.05
