@@ -19,14 +19,9 @@ from cad_train.common.cli import (
     version_option,
 )
 from cad_train.common.resources import config_file
+from cad_train.label.recording import PoseSource
 
 VersionOption = version_option("cad-train")
-
-
-class PoseSource(StrEnum):
-    auto = "auto"  # the recording's own (tf, poses.txt) where it has them, KISS-ICP where not
-    recording = "recording"
-    kiss_icp = "kiss-icp"
 
 
 class CandidateWeights(StrEnum):
@@ -205,49 +200,18 @@ def autolabel(
 
     from cad_train.common.cli import parse_ego_box
     from cad_train.common.profiles import vehicle_profile
-    from cad_train.data.bags import UnplacedBag, bag_to_sequence
-    from cad_train.data.kitti import find_sequences
     from cad_train.label.autolabel import AutolabelSettings
     from cad_train.label.autolabel import autolabel as run_autolabel
-    from cad_train.label.odometry import lidar_odometry
+    from cad_train.label.recording import open_recording
 
     with reported_errors(), tempfile.TemporaryDirectory(prefix="cad-autolabel-") as tmp:
         box = parse_ego_box(ego_box)
         if out.exists() and not overwrite:
             raise FileExistsError(f"{out} exists: choose another --out or pass --overwrite")
-        use_odometry = poses == PoseSource.kiss_icp
-        if recording.is_file():
-            if recording.suffix != ".bag":
-                raise ValueError(f"{recording}: give a ROS 1 bag (.bag) or a sequence folder")
-            folder = Path(tmp) / recording.stem
-            try:
-                source = bag_to_sequence(recording, folder, points_topic=points_topic, odom_frame=odom_frame,
-                                         placed=not use_odometry)  # fmt: skip
-            except UnplacedBag:
-                if poses == PoseSource.recording:
-                    raise
-                use_odometry = True  # auto: no tf, so KISS-ICP
-                source = bag_to_sequence(recording, folder, points_topic=points_topic, placed=False)
-            recorded = f"tf ({odom_frame} <- the cloud's frame)"
-        elif recording.is_dir():
-            source, recorded = recording, "poses.txt"
-        else:
-            raise FileNotFoundError(f"{recording}: no such bag or folder")
-        found = find_sequences(source, sensor_height)
-        if len(found) != 1:
-            raise ValueError(f"{recording}: {len(found)} sequences; give one sequence folder")
-        sequence = found[0]
-        if poses == PoseSource.auto and not use_odometry and not (sequence.path / "poses.txt").exists():
-            use_odometry = len(sequence) > 1  # a folder without poses.txt
-        placed, used = None, recorded
-        if use_odometry:
-            import kiss_icp
-
-            scans = (sequence.scan(i) for i in range(len(sequence)))
-            placed = lidar_odometry(scans, len(sequence), sequence.mount)
-            used = f"KISS-ICP {kiss_icp.__version__} odometry on the scans"
+        opened = open_recording(recording, Path(tmp), poses, sensor_height, points_topic, odom_frame)
+        sequence, used = opened.sequence, opened.source
         settings = AutolabelSettings(window=window, margin=margin, ego_box=box)
-        written = run_autolabel(sequence, out, vehicle_profile(vehicle), settings, overwrite, placed, used)
+        written = run_autolabel(sequence, out, vehicle_profile(vehicle), settings, overwrite, opened.poses, used)
     typer.echo(f"autolabel: poses from {used}; wrote {len(sequence)} labelled frames to {written}")
 
 
