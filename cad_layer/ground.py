@@ -99,6 +99,9 @@ class Mount:
             raise ValueError(f"{path}: not YAML ({error.__class__.__name__})") from None
         return cls.from_mapping(values, str(path))
 
+    def __str__(self) -> str:  # for logs and messages; repr stays the dataclass's
+        return f"height {self.height:.2f} m, roll {self.roll_deg:+.1f} deg, pitch {self.pitch_deg:+.1f} deg"
+
     def as_mapping(self) -> dict[str, float]:
         """The file form (sensor.yaml, meta.json): sensor_height, roll_deg, pitch_deg."""
         return {"sensor_height": self.height, "roll_deg": self.roll_deg, "pitch_deg": self.pitch_deg}

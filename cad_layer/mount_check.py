@@ -115,10 +115,6 @@ class MountWatch:
             log.warning(
                 "mount of %s looks off: over %d clouds %s (%s). The model reads heights in this mount's "
                 "frame; if the robot stood on level ground, correct the mount (tf or ~sensor_height); "
-                "levelled it would be %s", frame, len(fits), median, _short(mount), _short(median.levelled(mount)),
+                "levelled it would be %s", frame, len(fits), median, mount, median.levelled(mount),
             )  # fmt: skip
         return median
-
-
-def _short(mount: Mount) -> str:
-    return f"height {mount.height:.2f} m, roll {mount.roll_deg:+.1f} deg, pitch {mount.pitch_deg:+.1f} deg"

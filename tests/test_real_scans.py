@@ -44,6 +44,9 @@ def test_real_reports_the_blocked_share_with_top_views(tmp_path):
     # the VLS-128 sees its own car within 2 m: a height band blocks a third of the circle there
     assert rows[2]["blocked_2m"] > 0.2 and rows[0]["blocked_2m"] < 0.05
     assert (tmp_path / "real_velodyne_vls128_000000.png").read_bytes()[:4] == b"\x89PNG"
+    # each scan's ground against its mount: the OS1-128 street's 2.1 m puts its ground 0.15 m high
+    assert out.count("mount check:") == 3
+    assert 0.1 < rows[0]["ground_fit"]["height_m"] < 0.2 and "the mount looks off" in out.split("\n")[1]
 
 
 def test_real_needs_a_sensor_height(tmp_path):
@@ -54,6 +57,7 @@ def test_real_needs_a_sensor_height(tmp_path):
     assert code != 0 and "no sensor height" in out
     code, out = cad_eval("real", scan, "--method", "height-band", "--sensor-height", "1.2")
     assert code == 0, out
+    assert "mount check: too little ground seen" in out
     code, out = cad_eval("real", REAL / "SOURCE.txt", "--method", "height-band")
     assert code != 0 and "not a .bin scan" in out
 

@@ -171,6 +171,7 @@ def run_real(
     baseline_params: Path | None,
     ego_box: tuple[float, float, float, float] | None = None,
 ) -> list[dict]:
+    from cad_layer.mount_check import fit_ground
     from cad_train.evaluation.real import crop_scan, read_scan, score_scan, top_view
 
     # A folder stands for its newest scan, so that the ones before it are its history.
@@ -185,12 +186,21 @@ def run_real(
     for path in files:
         scan = crop_scan(read_scan(path, max(m.num_frames for m in methods) - 1, sensor_height), ego_box)
         rows = {m.name: score_scan(m, scan) for m in methods}
+        fit = fit_ground(scan.frames[0], scan.mount)  # what the node would warn about (docs/ros.md)
         for name, row in rows.items():
             entry = {"scan": scan.name, "method": name, "sensor_height": scan.mount.height}
+            if fit is not None:
+                entry["ground_fit"] = {"slope_x_deg": fit.slope_x_deg, "slope_y_deg": fit.slope_y_deg,
+                                       "height_m": fit.height_m}  # fmt: skip
             entry |= {k: v for k, v in row.items() if k != "depths"}
             table.append(entry)
             acc = f"  accuracy {100 * row['accuracy']:5.1f}%" if "accuracy" in row else ""
             typer.echo(f"{scan.name:28s} {name:20s} blocked < 2 m {100 * row['blocked_2m']:5.1f}%{acc}")
+        if fit is None:
+            typer.echo("  mount check: too little ground seen 3-15 m out to fit")
+        else:
+            advice = f": the mount looks off (levelled: {fit.levelled(scan.mount)})" if fit.is_off() else ""
+            typer.echo(f"  mount check: {fit}{advice}")
         if plots is not None:
             typer.echo(f"  top view: {top_view(scan, rows, plots / f'real_{scan.name}.png')}")
     if json_out is not None:
