@@ -27,7 +27,10 @@ val_stride: 6
 # A quarter of the drawn samples keep only 0-3 of their 4 history frames, the older slots repeating
 # the oldest kept one, as the runtime fills them for its first clouds: without it cpu_rt_worlds
 # scored 64% at a start against 87% further on, and saw through nearly everything on SemanticKITTI.
-history_repeat: 0.25
+# Amended to 0.4 at stop 36 (from 0.25): validation at a start had flattened at 67-68% from 1.7 h
+# to 2.8 h while the gates that are starts (SemanticKITTI's single frame, the labelled frames as a
+# first frame) are the ones that regress; a draw keeps 0-3 frames, so 10% of samples are now starts.
+history_repeat: 0.4
 # ... and 15% of the worlds have an ego that waits: its history is the scene from where it stands
 # (with the sensor's noise and whatever moves), which no world of cpu_rt_worlds had.
 still_share: 0.15

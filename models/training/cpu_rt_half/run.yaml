@@ -72,7 +72,7 @@ val_worlds: 28
 val_stride: 6
 distinct_worlds: null
 unobservable_weight: 1.0
-history_repeat: 0.25
+history_repeat: 0.4
 still_share: 0.15
 mount_error_tilt_deg: 3.0
 mount_error_height_m: 0.15
@@ -110,3 +110,9 @@ amended:
     sidewalk_cross_slope:
     - 0.0
     - 0.05
+- samples: 84832
+  utc: '2026-12-17T23:29:03Z'
+  changes:
+    history_repeat:
+    - 0.25
+    - 0.4
