@@ -70,7 +70,8 @@ def fit_ground(points: np.ndarray, mount: Mount) -> GroundFit | None:
     points = np.asarray(points)
     xyz = points[:: max(1, len(points) // MAX_POINTS), :3].astype(np.float64)  # a plane needs no more
     xyz = xyz[np.isfinite(xyz).all(axis=1)]
-    q = xyz @ mount.model_frame()[:3, :3].T + mount.model_frame()[:3, 3]
+    frame = mount.model_frame()
+    q = xyz @ frame[:3, :3].T + frame[:3, 3]
     r = np.hypot(q[:, 0], q[:, 1])
     q = q[(r > NEAR) & (r < FAR)]
     if len(q) < 50:
