@@ -106,6 +106,12 @@ class Mount:
         """The file form (sensor.yaml, meta.json): sensor_height, roll_deg, pitch_deg."""
         return {"sensor_height": self.height, "roll_deg": self.roll_deg, "pitch_deg": self.pitch_deg}
 
+    def moved(self, roll_deg: float = 0.0, pitch_deg: float = 0.0, height: float = 0.0, source: str = "") -> Mount:
+        """This mount with its roll, pitch and height changed by the given amounts (a mount that is
+        off, or one corrected); `source` defaults to this one's."""
+        return Mount(self.height + height, self.roll_deg + roll_deg, self.pitch_deg + pitch_deg,
+                     source=source or self.source)  # fmt: skip
+
     def with_height(self, height: float, source: str) -> Mount:
         """The same tilt at another height (an override such as --sensor-height)."""
         return Mount(height, self.roll_deg, self.pitch_deg, source)

@@ -53,11 +53,15 @@ class GroundFit:
     def is_off(self, tilt_deg: float = TILT_WARN_DEG, height_m: float = HEIGHT_WARN_M) -> bool:
         return self.tilt_deg > tilt_deg or abs(self.height_m) > height_m
 
+    def correction(self) -> tuple[float, float, float]:
+        """(roll deg, pitch deg, height m) that, added to the mount, lay this ground level at 0 m
+        (small angles): a ground rising along +x reads as pitch, one rising along +y as negative
+        roll (R = Ry(pitch) Rx(roll))."""
+        return -self.slope_y_deg, self.slope_x_deg, -self.height_m
+
     def levelled(self, mount: Mount) -> Mount:
-        """The mount under which this ground lies level at 0 m (small angles): a ground rising along
-        +x reads as pitch, one rising along +y as negative roll (R = Ry(pitch) Rx(roll))."""
-        return Mount(mount.height - self.height_m, mount.roll_deg - self.slope_y_deg,
-                     mount.pitch_deg + self.slope_x_deg, source=f"{mount.source}, levelled by its ground")  # fmt: skip
+        """The mount under which this ground lies level at 0 m."""
+        return mount.moved(*self.correction(), source=f"{mount.source}, levelled by its ground")
 
     def __str__(self) -> str:
         return (f"the ground rises {self.slope_x_deg:+.1f} deg ahead and {self.slope_y_deg:+.1f} deg to the left "

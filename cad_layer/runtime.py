@@ -117,9 +117,9 @@ class CADRuntime:
                 self.frames.clear()
                 self.pose_jumps += 1
         self.frames.appendleft(_Frame(stamp, crop_ego_body(points, self.ego_box), pose, mount))
-        if (mount or self.mount) is not None:
-            name = frame or self.sensor_frame or "the sensor"
-            self.mount_watch.check(name, self.frames[0].points, mount or self.mount)
+        placed = mount or self.mount
+        if placed is not None:
+            self.mount_watch.check(frame or self.sensor_frame or "the sensor", self.frames[0].points, placed)
         return period
 
     def jumped_back(self, stamp: float) -> bool:

@@ -34,10 +34,6 @@ OFFSETS = ((0.0, 0.0, 0.0), (2.0, 0.0, 0.0), (-2.0, 0.0, 0.0), (0.0, 2.0, 0.0), 
            (0.0, 0.0, 0.15), (0.0, 0.0, -0.15))  # fmt: skip
 
 
-def offset(mount: Mount, roll: float, pitch: float, height: float) -> Mount:
-    return Mount(mount.height + height, mount.roll_deg + roll, mount.pitch_deg + pitch, source=mount.source)
-
-
 class OffsetMounts:
     """A method scored as if every recorded mount were off by (roll, pitch, height)."""
 
@@ -48,7 +44,7 @@ class OffsetMounts:
         return getattr(self.method, name)
 
     def predict(self, frames, poses, vehicle, mount: Mount):
-        return self.method.predict(frames, poses, vehicle, offset(mount, *self.change))
+        return self.method.predict(frames, poses, vehicle, mount.moved(*self.change))
 
 
 def main() -> None:
@@ -82,8 +78,7 @@ def main() -> None:
         if KITTI.exists():
             as_recorded = kitti_gates(method)["kitti_beyond"]
             scan = read_scan(KITTI, method.num_frames - 1, 1.73)
-            level = fit_ground(scan.frames[0], scan.mount).levelled(scan.mount)
-            fixed = kitti_gates(OffsetMounts(method, level.roll_deg, level.pitch_deg, level.height - 1.73))
+            fixed = kitti_gates(OffsetMounts(method, *fit_ground(scan.frames[0], scan.mount).correction()))
             kitti_rows.append(f"| {method.name} | {as_recorded:.1f}% | {fixed['kitti_beyond']:.1f}% |")
     if kitti_rows:
         print("\n| model | SemanticKITTI beyond the first object: recorded mount | levelled by its ground plane |")

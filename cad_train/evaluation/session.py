@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import asdict
 from pathlib import Path
 
 import typer
@@ -190,8 +191,7 @@ def run_real(
         for name, row in rows.items():
             entry = {"scan": scan.name, "method": name, "sensor_height": scan.mount.height}
             if fit is not None:
-                entry["ground_fit"] = {"slope_x_deg": fit.slope_x_deg, "slope_y_deg": fit.slope_y_deg,
-                                       "height_m": fit.height_m}  # fmt: skip
+                entry["ground_fit"] = asdict(fit)
             entry |= {k: v for k, v in row.items() if k != "depths"}
             table.append(entry)
             acc = f"  accuracy {100 * row['accuracy']:5.1f}%" if "accuracy" in row else ""

@@ -45,7 +45,7 @@ class MountError:
 
     def recorded(self, mount: Mount, rng: np.random.Generator) -> Mount:
         roll, pitch, height = rng.uniform(-1.0, 1.0, 3) * (self.tilt_deg, self.tilt_deg, self.height_m)
-        return Mount(mount.height + height, mount.roll_deg + roll, mount.pitch_deg + pitch, source=mount.source)
+        return mount.moved(roll, pitch, height)
 
 
 @dataclass(frozen=True)
