@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from cad_train.sim.generate import SequenceConfig, frame_stream
+from cad_train.sim.ground import Ground
 from cad_train.sim.lidar import EGO_HIT, SensorEffects, simulate_scan
 from cad_train.sim.objects import Path
 from cad_train.sim.randomise import randomised
@@ -106,6 +107,20 @@ def test_sweep_motion_skews_a_wall_by_the_distance_driven():
     assert np.allclose(wall_x(still, 1), 10.0, atol=0.01) and np.allclose(wall_x(still, -1), 10.0, atol=0.01)
     shift = 10.0 - np.concatenate([wall_x(moving, 1), wall_x(moving, -1)])
     assert shift.min() >= -0.01 and shift.max() <= 1.0 and shift.max() > 0.3
+
+
+def test_the_first_frame_of_a_moving_sweep_shows_the_world_ahead_of_the_ego():
+    # The sweep of frame 0 starts before t = 0: the ego is still driving in along its path there,
+    # not coming back along it (which rotated 70% of the drawn worlds' first frames by 180 degrees).
+    world = World("test", Ground.flat(-40, -40, 60, 40), Path(np.array([[0.0, 0.0], [20.0, 0.0]]), 5.0))
+    world.add(shape(box(0.5, 30.0, 0.0, 3.0)), np.random.default_rng(0), 10.5, 0.0)  # a wall ahead only
+    before = world.ego_path.pose_at(-0.05)
+    assert before == pytest.approx((-0.25, 0.0, 0.0))
+    config = SequenceConfig(scenario="street", frames=2, sensor="vlp16", effects=SensorEffects(sweep_motion=True))
+    for k, _, _, scan, _, _ in frame_stream(config, world):
+        above = scan.points[scan.points[:, 2] > -0.4]  # the wall's returns, in the sensor's frame
+        assert len(above) > 100, k
+        assert (above[:, 0] > 9.4).all() and (above[:, 0] < 10.6).all(), k  # 0.5 m driven per sweep
 
 
 def test_randomised_entries_are_reproducible_and_within_the_documented_ranges():

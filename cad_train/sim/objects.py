@@ -59,8 +59,15 @@ class Path:
         return float(self._cumulative[-1])
 
     def pose_at(self, t: float) -> tuple[float, float, float]:
-        """(x, y, yaw) at time t; yaw faces the direction of travel."""
-        s = (self.phase + self.speed * t) % (2 * self.length)
+        """(x, y, yaw) at time t; yaw faces the direction of travel. Before the path's start (a sweep
+        fired before t = 0 by an ego with phase 0) it is still coming in along the first segment:
+        back and forth would turn it round within that sweep and show its first frame rotated."""
+        travelled = self.phase + self.speed * t
+        if travelled < 0:
+            a, b = self.waypoints[0], self.waypoints[1]
+            x, y = a + travelled / self._lengths[0] * (b - a)
+            return float(x), float(y), math.atan2(b[1] - a[1], b[0] - a[0])
+        s = travelled % (2 * self.length)
         backwards = s > self.length
         s = 2 * self.length - s if backwards else s
         k = int(np.clip(np.searchsorted(self._cumulative, s, side="right") - 1, 0, len(self._lengths) - 1))
