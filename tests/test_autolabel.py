@@ -81,6 +81,21 @@ def test_a_person_crossing_leaves_the_static_map_and_stays_in_its_own_frame():
         assert here[k] and here.sum() <= 2  # where it is in frame k, not where it was
 
 
+def test_a_lone_return_that_moves_blocks_nothing_but_the_person_still_does():
+    # A mixed return at the robot's edge lands somewhere else every frame, so carving finds it
+    # moving; one return in a cell is noise for movers as it is for the static map.
+    poses, clouds = synthetic_crossing()
+    rng = np.random.default_rng(0)
+    strays = [pose[:3, 3] + [rng.uniform(0.5, 0.9), rng.uniform(-0.3, 0.3), -0.5] for pose in poses]  # 0.3 m up
+    clouds = [np.vstack([cloud, stray]) for cloud, stray in zip(clouds, strays, strict=True)]
+    static = build_static_map(poses, clouds, UGV, 15.0, MapSettings())
+    for k in (2, 7):
+        moving = static.moving_cells(k)
+        assert not static.value_at(moving, strays[k][:1], strays[k][1:2], False).any()
+        assert static.value_at(moving, np.array([6.0]), np.array([-2.0 + 0.4 * k]), False).all()
+    assert not static.value_at(static.obstacle, np.array([s[0] for s in strays]), np.array([s[1] for s in strays]), False).any()
+
+
 def driving_along_x(frames: int, step: float, height: float) -> list[np.ndarray]:
     """Sensor poses `height` up, `step` m apart along x."""
     poses = [np.eye(4) for _ in range(frames)]

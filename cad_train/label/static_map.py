@@ -50,6 +50,7 @@ class StaticMap:
     looked: np.ndarray  # (ny, nx) int32
     dynamic_points: int = 0  # points carved out as moving
     moving: list[np.ndarray] = field(default_factory=list)  # per mapped frame: xy of its moving points
+    min_points: int = 1  # points of a frame's movers in a cell before it blocks (MapSettings.min_band_points)
 
     def cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(row, col, inside) of positions; row and col are clipped where outside."""
@@ -66,12 +67,14 @@ class StaticMap:
         return np.where(inside, self.ground[row, col], np.nan)
 
     def moving_cells(self, k: int) -> np.ndarray:
-        """(ny, nx) bool: cells holding frame k's moving points (in band), obstacles of that frame only."""
-        out = np.zeros(self.ground.shape, bool)
+        """(ny, nx) bool: cells holding at least min_points of frame k's moving points (in band),
+        obstacles of that frame only. A lone return is noise here as in the static map: the mixed
+        returns at the robot's edge land somewhere else every frame, so carving finds them moving."""
+        counts = np.zeros(self.ground.shape, np.int32)
         if k < len(self.moving) and len(self.moving[k]):
             row, col, inside = self.cells(self.moving[k][:, 0], self.moving[k][:, 1])
-            out[row[inside], col[inside]] = True
-        return out
+            np.add.at(counts, (row[inside], col[inside]), 1)
+        return counts >= self.min_points
 
     def centres(self) -> tuple[np.ndarray, np.ndarray]:
         """x and y (ny, nx) of every cell's centre."""
@@ -98,6 +101,7 @@ def build_static_map(
     empty = np.zeros((ny, nx))
     counts = empty.astype(np.int32)
     m = StaticMap(lo[0], lo[1], s.cell, empty + np.nan, empty.astype(bool), counts, counts, counts)
+    m.min_points = s.min_band_points
     keep = [_inside(m, c) for c in clouds]
     clouds = [c[k] for c, k in zip(clouds, keep, strict=True)]
     points = np.concatenate(clouds)
