@@ -93,7 +93,8 @@ def test_a_lone_return_that_moves_blocks_nothing_but_the_person_still_does():
         moving = static.moving_cells(k)
         assert not static.value_at(moving, strays[k][:1], strays[k][1:2], False).any()
         assert static.value_at(moving, np.array([6.0]), np.array([-2.0 + 0.4 * k]), False).all()
-    assert not static.value_at(static.obstacle, np.array([s[0] for s in strays]), np.array([s[1] for s in strays]), False).any()
+    xy = np.array(strays)[:, :2]
+    assert not static.value_at(static.obstacle, xy[:, 0], xy[:, 1], False).any()
 
 
 def driving_along_x(frames: int, step: float, height: float) -> list[np.ndarray]:
