@@ -21,10 +21,10 @@ from cad_train.sim.lidar import _ego_body_returns
 from cad_train.training.long_run.run import LongRun, RunSettings, SessionLimits, open_run, train
 from cad_train.training.long_run.stream import (
     MOUNT_ERROR_STREAM,
-    KerbVariety,
     MountError,
     SamplePool,
     StreamSpec,
+    StreetVariety,
     as_training_sample,
     repeat_history,
 )
@@ -348,18 +348,21 @@ def test_foliage_depth_scatters_a_training_worlds_plants_and_keeps_its_labels():
 def test_kerb_variety_lowers_curbs_and_slopes_sidewalks_of_curbed_worlds_only():
     street = drawn_world(0, 15, (4, 4))
     assert street.scenario == "street"
-    varied = KerbVariety(low_share=1.0, max_cross_slope=0.05).apply(street, np.random.default_rng(0))
+    varied = StreetVariety(low_share=1.0, max_cross_slope=0.05).apply(street, np.random.default_rng(0))
     low, high = varied.params["curb_height"]
     assert low == high and 0.04 <= low <= 0.11 and 0.0 <= varied.params["sidewalk_cross_slope"] <= 0.05
     assert {k: v for k, v in varied.params.items() if k not in ("curb_height", "sidewalk_cross_slope")} == {
         k: v for k, v in street.params.items() if k not in ("curb_height", "sidewalk_cross_slope")}  # fmt: skip
-    assert KerbVariety(0.0, 0.0).apply(street, np.random.default_rng(0)).params == street.params
+    assert StreetVariety(0.0, 0.0).apply(street, np.random.default_rng(0)).params == street.params
+    hedged = StreetVariety(1.0, 0.05, max_hedges=0.8).apply(street, np.random.default_rng(0))
+    assert 0.0 <= hedged.params["hedges"] <= 0.8 and "hedges" not in varied.params
+    assert {k: v for k, v in hedged.params.items() if k != "hedges"} == varied.params  # the kerb draws come first
     corridor = drawn_world(0, 0, (4, 4))
     assert corridor.scenario == "indoor_corridor"
-    assert KerbVariety(1.0, 0.05).apply(corridor, np.random.default_rng(0)) == corridor
+    assert StreetVariety(1.0, 0.05).apply(corridor, np.random.default_rng(0)) == corridor
     plain = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(4, 4), frame_stride=2)
     kerbed = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(4, 4), frame_stride=2,
-                        kerbs=KerbVariety(1.0, 0.05))  # fmt: skip
+                        streets=StreetVariety(1.0, 0.05))  # fmt: skip
     a, b = plain.world_samples(15)[0], kerbed.world_samples(15)[0]
     assert not np.array_equal(a.stats, b.stats)
     np.testing.assert_array_equal(

@@ -134,3 +134,43 @@ def test_a_street_sidewalk_rises_by_its_cross_slope_and_its_curb_cuts_meet_it():
     for x in xs[::20]:
         profile = sloped.height_at(np.full_like(ys, x), ys)
         assert np.abs(np.diff(profile)).max() < 0.03
+
+
+def test_a_hedge_bare_at_its_foot_blocks_at_its_face_and_shows_the_ground_under_it():
+    from cad_train.sim import objects as ob
+    from cad_train.sim.lidar import simulate_scan
+    from cad_train.sim.sensors import SENSORS
+
+    world = empty_world()
+    world.add(ob.hedge(8.0, 1.0, 0.3, 1.2), np.random.default_rng(1), 0.0, 5.5)  # along x, its face near y = 5
+    hedge = world.objects[-1]
+    assert {p.semantic for p in hedge.primitives} == {ob.VEGETATION} and len(hedge.primitives) >= 5
+    face = min(5.5 + p.y - p.hy for p in hedge.primitives)
+    assert 4.9 <= face <= 5.2 and all(p.z0 == 0.3 and p.z1 >= 0.6 for p in hedge.primitives)
+    depth, category = truth(world)
+    left = np.argmin(np.abs(ANGLES - math.pi / 2))
+    assert 4.9 <= depth[left] <= 5.2 and category[left] == OTHER  # 0.3 m of bare stems: no robot passes under
+    pose = pose_of(world)
+    scan = simulate_scan(world, world.primitives_at(0.0), world.ground.native(), SENSORS["os1-64"], pose,
+                         np.random.default_rng(0))  # fmt: skip
+    xyz = scan.world_xyz
+    under = (np.abs(xyz[:, 0]) < 3.5) & (xyz[:, 1] > 5.3) & (xyz[:, 1] < 5.7)
+    assert (xyz[under, 2] < 0.05).any()  # a beam below the leaves reaches the ground beneath the hedge
+
+
+def test_hedges_line_a_streets_sidewalks_and_leave_every_other_draw_as_it_was():
+    from cad_train.sim.scenarios import build_world
+
+    params = {"road_half_width": 3.5, "sidewalk_width": 4.0}
+    plain, hedged = build_world("street", 3, **params), build_world("street", 3, **params, hedges=0.8)
+    same = [(o.name, o.x, o.y, o.primitives) for o in plain.objects]
+    assert [(o.name, o.x, o.y, o.primitives) for o in hedged.objects[: len(same)]] == same
+    hedges = hedged.objects[len(same) :]
+    assert hedges and {o.name for o in hedges} == {"hedge"}
+    assert all(7.5 + 0.35 <= abs(o.y) <= 7.5 + 0.9 for o in hedges)  # on the terrain behind the 7.5 m edge
+    for sign in (1, -1):  # about 0.8 of each edge within the street's 90 m
+        xs = np.linspace(-45, 45, 901)
+        covered = np.zeros_like(xs, bool)
+        for o in (o for o in hedges if np.sign(o.y) == sign):
+            covered |= np.abs(xs - o.x) <= sum(2 * p.hx for p in o.primitives) / 2
+        assert 0.55 <= covered.mean() <= 0.98, (sign, covered.mean())

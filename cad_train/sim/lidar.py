@@ -40,7 +40,7 @@ class SensorEffects(Strict):
         "often sit off the centreline) and its top below the sensor",
     )
     foliage_depth_m: float = Field(
-        0.0, ge=0.0, le=1.0,
+        0.0, ge=0.0, le=2.0,
         description="mean depth (m) that returns reach into foliage (bushes, hedges, crowns): leaves scatter "
         "a beam over the plant's depth; 0: a solid surface",
     )  # fmt: skip

@@ -235,6 +235,23 @@ def bush(rng):
     )
 
 
+def hedge(length: float, depth: float, bottom: float, top: float):
+    """A hedge or a shrub bed along x: foliage boxes 0.6-1.6 m long, each a little higher or lower,
+    from `bottom` (bare stems below; 0 where the leaves reach the ground) to about `top`."""
+
+    def make(rng):
+        pieces, x = [], -length / 2
+        while x < length / 2 - 1e-6:
+            w = min(rng.uniform(0.6, 1.6), length / 2 - x)
+            height = max(bottom + 0.3, top * rng.uniform(0.85, 1.15))
+            hy = depth / 2 * rng.uniform(0.8, 1.0)
+            pieces.append(_box(x + w / 2, rng.uniform(-0.1, 0.1) * depth, w / 2, hy, bottom, height, VEGETATION))
+            x += w
+        return "hedge", pieces, rng.uniform(0.2, 0.4), False, 0.0
+
+    return make
+
+
 def rock(rng):
     """A boulder or a stump off the trail: low, but above any step height."""
     size, height = rng.uniform(0.25, 0.6), rng.uniform(0.15, 0.6)

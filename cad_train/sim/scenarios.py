@@ -37,6 +37,10 @@ class StreetParams(FamilyParams):
     sidewalk_cross_slope: float = Field(
         0.0, ge=0.0, le=0.08, description="the sidewalks rise away from the road by this much per metre (drainage)"
     )
+    hedges: float = Field(
+        0.0, ge=0.0, le=1.0, description="share of the sidewalks' outer edge lined by hedges and shrub beds (drawn "
+        "after everything else: 0 draws nothing)",
+    )  # fmt: skip
     ego_on: str = Field("sidewalk", pattern="^(sidewalk|road)$")
     parked_cars: int = Field(6, ge=0, le=40)
     moving_cars: int = Field(2, ge=0, le=20)
@@ -125,6 +129,8 @@ def street(p: StreetParams, rng: np.random.Generator) -> World:
     world = World("street", g, Path(np.array([[-half + 5, ego_y], [half - 5, ego_y]]), p.ego_speed))
     _street_sides(world, rng, size)
     _street_traffic(world, p, rng, size, ego_y)
+    if p.hedges > 0:
+        _street_hedges(world, rng, size, p.hedges)
     return world
 
 
@@ -204,6 +210,23 @@ def _street_sides(world: World, rng: np.random.Generator, size: _StreetSize) -> 
                 sign * rng.uniform(road + 0.4, edge - 0.4),
                 rng.uniform(-math.pi, math.pi) if factory is not ob.barrier else 0.0,
             )
+
+
+def _street_hedges(world: World, rng: np.random.Generator, size: _StreetSize, share: float) -> None:
+    """Hedges and shrub beds on the terrain along the sidewalks' outer edge, 0.6-2 m high and
+    0.5-1.6 m deep, half of them bare for their lowest 0.1-0.35 m, in runs of 3-15 m with gaps;
+    about `share` of the edge. Front yards are at least 2 m deep, so they stop short of buildings."""
+    half, _, edge = size
+    for sign in (1, -1):
+        x = -half - MARGIN
+        while x < half + MARGIN:
+            length, gap = rng.uniform(3.0, 15.0), rng.uniform(0.5, 5.0)
+            if rng.random() < share * (length + gap) / length:
+                depth = rng.uniform(0.5, 1.6)
+                bottom = rng.uniform(0.1, 0.35) if rng.random() < 0.5 else 0.0
+                shape = ob.hedge(length, depth, bottom, rng.uniform(0.6, 2.0))
+                world.add(shape, rng, x + length / 2, sign * (edge + 0.1 + depth / 2))
+            x += length + gap
 
 
 def _street_traffic(world: World, p: StreetParams, rng: np.random.Generator, size: _StreetSize, ego_y: float) -> None:

@@ -46,11 +46,19 @@ mount_error_height_m: 0.15
 # up to 0.4 m (cad_train.sim.lidar, SensorEffects.foliage_depth_m), as real vegetation scatters a
 # beam; cad-sim drew it as solid boxes, and the 2.0 h model read SemanticKITTI's vegetation as
 # nothing at all (removing it changed nothing).
-foliage_depth_m: 0.4
+# Amended again at stop 37, to 1.2: SemanticKITTI's vegetation returns lie beyond the first one in
+# their direction by an exponential depth of about 1 m (63% deeper than 0.5 m, 40% than 1 m, 13%
+# than 2 m within 3 m of it), not 0.1-0.4 m.
+foliage_depth_m: 1.2
 # And kerbs as real streets have them (stop 36): half the training streets' and parking lots'
 # curbs are 0.04-0.11 m, either side of the 8 cm step (cad-sim draws 0.10-0.20 m; the labelled
 # OS1-128 street's kerb is 7-10 cm, and the 2.0 h model crossed it in 90 of 384 directions), and
 # street sidewalks rise away from the road by up to 5% (that street's: 4%).
 low_curb_share: 0.5
 sidewalk_cross_slope: 0.05
+# And hedges (stop 37): cad-sim's front yards had a few bushes; on SemanticKITTI's frame vegetation is
+# the first object in 111 of the 161 directions that have one. Each training street lines up to 60%
+# of its sidewalks' outer edge with hedges and shrub beds, 0.6-2 m high, half of them bare for
+# their lowest 0.1-0.35 m (cad_train.sim.scenarios, StreetParams.hedges).
+hedges: 0.6
 warm_start: cpu_rt_worlds

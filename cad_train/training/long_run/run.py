@@ -36,10 +36,10 @@ from cad_train.training.checkpoint import write_checkpoint
 from cad_train.training.config import CADConfig
 from cad_train.training.devices import place, resolve_device, to_device
 from cad_train.training.long_run.stream import (
-    KerbVariety,
     MountError,
     SamplePool,
     StreamSpec,
+    StreetVariety,
     WorldProducers,
     as_training_sample,
 )
@@ -84,7 +84,7 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=0.5, description="training worlds' recorded mounts off in height by up to this"
     )
     foliage_depth_m: float = Field(
-        0.0, ge=0.0, le=1.0,
+        0.0, ge=0.0, le=2.0,
         description="training worlds' returns from foliage reach into it by a mean depth drawn up to this (m)",
     )  # fmt: skip
     low_curb_share: float = Field(
@@ -93,6 +93,10 @@ class RunSettings(Strict):
     sidewalk_cross_slope: float = Field(
         0.0, ge=0.0, le=0.08, description="training streets' sidewalks rise away from the road by up to this"
     )
+    hedges: float = Field(
+        0.0, ge=0.0, le=1.0, description="training streets' sidewalk edges are lined by hedges, a share per world "
+        "drawn up to this",
+    )  # fmt: skip
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
         "and shape when this run starts",
@@ -111,13 +115,13 @@ class RunSettings(Strict):
         model = self.preset.model
         return StreamSpec(
             self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
-            self.still_share, self.mount_error(), self.foliage_depth_m, self.kerbs(),
+            self.still_share, self.mount_error(), self.foliage_depth_m, self.streets(),
         )  # fmt: skip
 
-    def kerbs(self) -> KerbVariety | None:
-        if self.low_curb_share == 0 and self.sidewalk_cross_slope == 0:
+    def streets(self) -> StreetVariety | None:
+        if self.low_curb_share == 0 and self.sidewalk_cross_slope == 0 and self.hedges == 0:
             return None
-        return KerbVariety(self.low_curb_share, self.sidewalk_cross_slope)
+        return StreetVariety(self.low_curb_share, self.sidewalk_cross_slope, self.hedges)
 
     def mount_error(self) -> MountError | None:
         if self.mount_error_tilt_deg == 0 and self.mount_error_height_m == 0:

@@ -27,7 +27,7 @@ from cad_train.sim.draw import drawn_world
 from cad_train.sim.generate import frame_stream
 
 # Their own random streams: the worlds drawn stay the same with or without them.
-MOUNT_ERROR_STREAM, FOLIAGE_STREAM, KERB_STREAM = 11, 12, 13
+MOUNT_ERROR_STREAM, FOLIAGE_STREAM, STREET_STREAM = 11, 12, 13
 LOW_CURBS = (0.04, 0.11)  # m: either side of a robot's 8 cm step, where real kerbs often are
 CURBED = ("street", "parking_lot")
 
@@ -49,16 +49,19 @@ class MountError:
 
 
 @dataclass(frozen=True)
-class KerbVariety:
-    """Kerbs and sidewalks as real streets have them: cad-sim's curbs are 0.10-0.20 m, all above a
-    robot's 8 cm step, and its sidewalks flat; a real kerb is often 0.07-0.10 m, and a sidewalk
-    rises away from the road for drainage (the labelled OS1-128 street: a 7-10 cm kerb, then 4%)."""
+class StreetVariety:
+    """Kerbs, sidewalks and front yards as real streets have them: cad-sim's curbs are 0.10-0.20 m,
+    all above a robot's 8 cm step, its sidewalks flat and its yards sparse bushes; a real kerb is
+    often 0.07-0.10 m, a sidewalk rises away from the road for drainage (the labelled OS1-128
+    street: a 7-10 cm kerb, then 4%), and hedges and shrub beds line it (SemanticKITTI's frame:
+    vegetation is the first object in 111 of its 161 directions that have one)."""
 
     low_share: float  # share of curbed worlds whose curbs are drawn within LOW_CURBS
     max_cross_slope: float  # street sidewalks rise away from the road by up to this, uniform per world
+    max_hedges: float = 0.0  # share of a street's sidewalk edge lined by hedges, uniform per world up to this
 
     def apply(self, config, rng: np.random.Generator):
-        """The sequence config with this world's kerb (an unchanged one outside CURBED)."""
+        """The sequence config with this world's kerb and yards (an unchanged one outside CURBED)."""
         if config.scenario not in CURBED:
             return config
         params = dict(config.params)
@@ -67,6 +70,8 @@ class KerbVariety:
             params["curb_height"] = (height, height)
         if config.scenario == "street" and self.max_cross_slope > 0:
             params["sidewalk_cross_slope"] = round(float(rng.uniform(0.0, self.max_cross_slope)), 4)
+        if config.scenario == "street" and self.max_hedges > 0:  # drawn last: the kerbs above stay theirs
+            params["hedges"] = round(float(rng.uniform(0.0, self.max_hedges)), 3)
         return config.model_copy(update={"params": params})
 
 
@@ -92,7 +97,7 @@ class StreamSpec:
     still_share: float = 0.0  # worlds whose ego waits (cad_train.sim.draw)
     mount_error: MountError | None = None  # the training stream's recorded mounts, wrong by this much
     foliage_depth_m: float = 0.0  # the training stream's foliage returns reach this deep, at most (SensorEffects)
-    kerbs: KerbVariety | None = None  # the training stream's kerbs and sidewalks
+    streets: StreetVariety | None = None  # the training stream's kerbs, sidewalks and hedges
 
     def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
         """The samples of world `index` of a stream (the training stream wraps at distinct_worlds)."""
@@ -104,8 +109,8 @@ class StreamSpec:
             depth = self.foliage_depth_m * share
             effects = config.effects.model_copy(update={"foliage_depth_m": round(float(depth), 3)})
             config = config.model_copy(update={"effects": effects})
-        if stream == 0 and self.kerbs is not None:
-            config = self.kerbs.apply(config, np.random.default_rng([self.run_seed, index, KERB_STREAM]))
+        if stream == 0 and self.streets is not None:
+            config = self.streets.apply(config, np.random.default_rng([self.run_seed, index, STREET_STREAM]))
         mount = config.mount()
         drawn_frame = mount.model_frame()
         if stream == 0 and self.mount_error is not None:
