@@ -121,6 +121,26 @@ def test_noisy_dense_ground_is_not_an_obstacle_but_a_low_box_on_it_is():
     assert static.value_at(static.obstacle, np.array([2.2]), np.array([2.2]), False).all()  # the box
 
 
+def test_a_tree_crown_over_a_sidewalk_is_overhead_not_an_obstacle_nor_the_ground():
+    """A crown 2.5-4 m up over a 3 x 3 m patch of a sidewalk 0.15 m high: its returns outnumber the
+    sidewalk's 20 to 1 there, so the cells' 10th percentile is a leaf. The trunk blocks; the crown
+    is far above a 1 m UGV, and the ground under it is the sidewalk's."""
+    rng = np.random.default_rng(3)
+    poses, clouds = driving_along_x(6, 0.3, 0.7), []
+    for pose in poses:
+        xy = rng.uniform(-8.0, 8.0, (20_000, 2)) + pose[:2, 3]
+        ground = np.column_stack([xy, np.where(xy[:, 1] > 2.0, 0.15, 0.0)])
+        crown = np.column_stack([rng.uniform(3.5, 6.5, 6000), rng.uniform(3.5, 6.5, 6000), rng.uniform(2.5, 4.0, 6000)])
+        trunk = np.column_stack([rng.normal(5.0, 0.05, 200), rng.normal(5.0, 0.05, 200), rng.uniform(0.15, 2.6, 200)])
+        clouds.append(np.concatenate([ground, crown, trunk]))
+    static = build_static_map(poses, clouds, UGV, 8.0, MapSettings())
+    xs, ys = np.meshgrid(np.arange(3.6, 6.4, 0.2) + 0.1, np.arange(3.6, 6.4, 0.2) + 0.1)
+    away = np.hypot(xs - 5.0, ys - 5.0).ravel() > 0.5  # clear of the trunk
+    assert not static.value_at(static.obstacle, xs.ravel()[away], ys.ravel()[away], False).any()
+    np.testing.assert_allclose(static.height_at(xs.ravel()[away], ys.ravel()[away]), 0.15, atol=0.02)
+    assert static.value_at(static.obstacle, np.array([5.0]), np.array([5.0]), False).all()
+
+
 def test_a_roof_sensors_blind_ring_around_where_the_vehicle_stood_is_ground_not_a_void():
     """A car's roof LiDAR 2 m up sees no ground within 6.5 m (the roof hides it) and drives 0.25 m a
     frame: seen ground cannot enclose that disk from both sides, and a void there would put a drop

@@ -108,7 +108,8 @@ def build_static_map(
     frame_of = np.concatenate([np.full(len(c), k) for k, c in enumerate(clouds)])
     row, col, _ = m.cells(points[:, 0], points[:, 1])
     flat = row * nx + col
-    first_ground = _percentile_per_cell(flat, points[:, 2], s.ground_percentile, ny * nx)
+    canopy = _canopy_points(flat, points[:, 2], vehicle.vehicle_height, ny * nx)
+    first_ground = _percentile_per_cell(flat[~canopy], points[~canopy, 2], s.ground_percentile, ny * nx)
     lowest_near = _neighbour_min(first_ground.reshape(ny, nx)).reshape(-1)
     around = _neighbour_median(first_ground.reshape(ny, nx)).reshape(-1)
     # The band starts at the cell's own ground, unless the cell's lowest points stand more than a
@@ -195,6 +196,24 @@ def _percentile_per_cell(flat: np.ndarray, z: np.ndarray, percentile: float, siz
     rank = start + np.floor(percentile / 100.0 * (count - 1)).astype(np.int64)
     out[cells] = z[order][rank]
     return out
+
+
+CANOPY_SPREAD = 0.3  # m: leaves spread over height; a floor seen above a stairwell does not
+
+
+def _canopy_points(flat: np.ndarray, z: np.ndarray, clearance: float, size: int) -> np.ndarray:
+    """Points more than `clearance` above their cell's lowest one, in cells where those points
+    spread over height (a crown): a tree's crown over a sidewalk can outnumber the sidewalk's
+    returns in its cells many times, and would be taken for the ground. A flat level above
+    (the floor at a stairwell's edge) stays."""
+    lowest = np.full(size, np.inf)
+    np.minimum.at(lowest, flat, z)
+    high = z > lowest[flat] + clearance
+    count = np.bincount(flat[high], minlength=size)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.bincount(flat[high], z[high], size) / count
+        spread = np.sqrt(np.maximum(np.bincount(flat[high], z[high] ** 2, size) / count - mean**2, 0.0))
+    return high & (spread[flat] > CANOPY_SPREAD)
 
 
 def _ground_noise(flat: np.ndarray, z: np.ndarray, floor: np.ndarray, window: float, size: int) -> np.ndarray:
