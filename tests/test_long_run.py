@@ -343,6 +343,13 @@ def test_foliage_depth_scatters_a_training_worlds_plants_and_keeps_its_labels():
         np.testing.assert_array_equal(a.stats, b.stats)
     for a, b in zip(plain.world_samples(4, stream=1), porous.world_samples(4, stream=1), strict=True):
         np.testing.assert_array_equal(a.stats, b.stats)
+    gappy = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(4, 4), frame_stride=2, foliage_depth_m=0.4,
+                       foliage_gaps=0.3)  # fmt: skip
+    for a, b in zip(porous.world_samples(4), gappy.world_samples(4), strict=True):  # the same depth, and gaps
+        assert not np.array_equal(a.stats, b.stats)
+        np.testing.assert_array_equal(a.depths, b.depths)
+    for a, b in zip(plain.world_samples(4, stream=1), gappy.world_samples(4, stream=1), strict=True):
+        np.testing.assert_array_equal(a.stats, b.stats)
 
 
 def test_kerb_variety_lowers_curbs_and_slopes_sidewalks_of_curbed_worlds_only():

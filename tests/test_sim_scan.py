@@ -136,3 +136,32 @@ def test_foliage_returns_reach_into_the_plant_and_only_there():
     assert np.all(porous.world_xyz[in_hedge, 0] > 4.5 - 1e-6)  # behind the face, never before it
     truth, _ = accessible_depth(world.ground, primitives, pose, np.array([0.0]), UGV, 15.0)
     assert abs(truth[0] - 4.5) < 0.05
+
+
+def test_a_share_of_the_beams_meeting_foliage_find_a_gap_and_return_from_behind_it():
+    """foliage_gaps: that share of the beams meeting a hedge 4.5-5.5 m ahead go on to the wall 3 m
+    behind it or to the ground; the rest still end on the hedge, the ground truth at its face."""
+    world = empty_world()
+    rng = np.random.default_rng(0)
+    world.add(shape(Primitive("box", 0.0, 0.0, 0.0, 1.0, VEGETATION, hx=0.5, hy=1.5)), rng, 5.0, 0.0)
+    world.add(shape(box(0.2, 4.0, 0.0, 3.0)), rng, 8.7, 0.0)  # a wall, its face at x = 8.5
+    primitives, pose = world.primitives_at(0.0), world.ego_pose(0.0, UGV.sensor_height)
+
+    def scan(effects):
+        return simulate_scan(world, primitives, world.ground.native(), EXACT_VLP16, pose, np.random.default_rng(1),
+                             effects=effects)  # fmt: skip
+
+    solid, gappy = scan(SensorEffects()), scan(SensorEffects(foliage_gaps=0.3))
+    hedge_before = solid.label & 0xFFFF == VEGETATION
+    hedge_after = gappy.label & 0xFFFF == VEGETATION
+    assert hedge_before.sum() > 100
+    assert 0.6 < hedge_after.sum() / hedge_before.sum() < 0.8  # about 30% went through
+    assert np.all(gappy.world_xyz[hedge_after, 0] > 4.5 - 1e-6)
+    behind = (gappy.world_xyz[:, 0] > 5.5) & (np.abs(gappy.world_xyz[:, 1]) < 3.0)
+    on_wall = behind & (np.abs(gappy.world_xyz[:, 0] - 8.5) < 1e-6)
+    on_ground = behind & (np.abs(gappy.world_xyz[:, 2]) < 1e-6)
+    assert on_wall.sum() > 20 and (on_wall | on_ground).sum() == behind.sum()
+    was_behind = (solid.world_xyz[:, 0] > 5.5) & (np.abs(solid.world_xyz[:, 1]) < 3.0)  # beside and over the hedge
+    assert behind.sum() - was_behind.sum() > 0.2 * hedge_before.sum()
+    truth, _ = accessible_depth(world.ground, primitives, pose, np.array([0.0]), UGV, 15.0)
+    assert abs(truth[0] - 4.5) < 0.05

@@ -21,6 +21,7 @@ GROUND_HIT, OBJECT_HIT = 1, 2
 # A return from the robot's own body: no object, SemanticKITTI class 0 (unlabeled). The caster's
 # kinds are 0 none, 1 ground, 2 object, 3 absorbed (water, glass).
 EGO_HIT = 4
+GAP_STEP = 0.02  # m: a beam through a gap in foliage goes on from just past the leaf it met
 INTENSITY_SCALE = {"unit": 1.0, "byte": 255.0, "reflectivity": 255.0, "none": 0.0}
 
 
@@ -43,6 +44,11 @@ class SensorEffects(Strict):
         0.0, ge=0.0, le=2.0,
         description="mean depth (m) that returns reach into foliage (bushes, hedges, crowns): leaves scatter "
         "a beam over the plant's depth; 0: a solid surface",
+    )  # fmt: skip
+    foliage_gaps: float = Field(
+        0.0, ge=0.0, le=0.9,
+        description="share of the beams meeting foliage that find a gap and return from what lies behind it "
+        "(the ground, a wall); 0: foliage stops every beam",
     )  # fmt: skip
     ego_hood: tuple[float, float, float, float, float] | None = Field(
         None,
@@ -103,6 +109,8 @@ def simulate_scan(
     """
     effects = effects or SensorEffects()
     returns = _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, sweep_poses)
+    if effects.foliage_gaps > 0 and len(primitives.semantic):
+        _through_foliage(returns, primitives, ground, sensor.max_range, effects.foliage_gaps, rng)
     is_object = returns.kind == OBJECT_HIT
     row = np.where(is_object, returns.primitive_id.astype(np.int64) - 1, 0)
     material = world.ground.material_at(returns.world_xyz[:, 0], returns.world_xyz[:, 1])
@@ -180,6 +188,35 @@ def _soft_ground(returns: _Returns, material: np.ndarray, rng: np.random.Generat
         if wet.any():
             lost |= wet & (rng.random(n) < share)
     return lost
+
+
+def _through_foliage(returns: _Returns, primitives: Primitives, ground: HeightField, max_range: float,
+                     share: float, rng: np.random.Generator) -> None:  # fmt: skip
+    """A `share` of the beams that meet foliage pass through a gap and return from what lies behind
+    it: the ground, a wall, another object (in place; beams that then meet nothing in range are
+    dropped). Behind SemanticKITTI's vegetation about a quarter of the returns within 3 m are ground.
+    Only the hits on foliage draw numbers; the ground truth keeps the plant's hull as its border."""
+    semantic = primitives.semantic[np.maximum(returns.primitive_id.astype(np.int64) - 1, 0)]
+    foliage = np.flatnonzero((returns.kind == OBJECT_HIT) & (semantic == FOLIAGE))
+    through = foliage[rng.random(len(foliage)) < share]
+    if not len(through):
+        return
+    solid = [a[primitives.semantic[a[:, -1].astype(np.int64) - 1] != FOLIAGE] if len(a) else a
+             for a in (primitives.boxes, primitives.cylinders)]  # fmt: skip
+    start = returns.world_xyz[through] + returns.world_dirs[through] * GAP_STEP
+    dirs = np.ascontiguousarray(returns.world_dirs[through])
+    beyond, cos_incidence, primitive_id, kind = cast_rays(
+        ground, solid[0], solid[1], np.ascontiguousarray(start), dirs, max_range
+    )
+    ranges = returns.ranges[through] + GAP_STEP + beyond
+    found = ((kind == GROUND_HIT) | (kind == OBJECT_HIT)) & (ranges <= max_range)
+    hit = through[found]
+    returns.ranges[hit], returns.cos_incidence[hit] = ranges[found], cos_incidence[found]
+    returns.primitive_id[hit], returns.kind[hit] = primitive_id[found], kind[found]
+    returns.world_xyz[hit] = start[found] + dirs[found] * beyond[found, None]
+    keep = np.ones(len(returns.ranges), bool)
+    keep[through[~found]] = False
+    returns.keep(keep)
 
 
 def _into_foliage(returns: _Returns, foliage: np.ndarray, mean_depth: float, rng: np.random.Generator) -> None:

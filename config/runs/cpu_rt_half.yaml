@@ -50,6 +50,10 @@ mount_error_height_m: 0.15
 # their direction by an exponential depth of about 1 m (63% deeper than 0.5 m, 40% than 1 m, 13%
 # than 2 m within 3 m of it), not 0.1-0.4 m.
 foliage_depth_m: 1.2
+# ... and lets beams through its gaps (stop 37): within 3 m behind the first vegetation return of a
+# SemanticKITTI direction, a median 27% of the returns are ground (9-42%, quartiles). Each training
+# world's foliage passes a share drawn up to 0.4 of the beams that meet it on to what lies behind.
+foliage_gaps: 0.4
 # And kerbs as real streets have them (stop 36): half the training streets' and parking lots'
 # curbs are 0.04-0.11 m, either side of the 8 cm step (cad-sim draws 0.10-0.20 m; the labelled
 # OS1-128 street's kerb is 7-10 cm, and the 2.0 h model crossed it in 90 of 384 directions), and

@@ -87,6 +87,10 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=2.0,
         description="training worlds' returns from foliage reach into it by a mean depth drawn up to this (m)",
     )  # fmt: skip
+    foliage_gaps: float = Field(
+        0.0, ge=0.0, le=0.9,
+        description="training worlds' foliage lets a share of the beams through to what lies behind, drawn up to this",
+    )  # fmt: skip
     low_curb_share: float = Field(
         0.0, ge=0.0, le=1.0, description="share of training streets and parking lots whose curbs are 0.04-0.11 m"
     )
@@ -115,7 +119,8 @@ class RunSettings(Strict):
         model = self.preset.model
         return StreamSpec(
             self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
-            self.still_share, self.mount_error(), self.foliage_depth_m, self.streets(),
+            self.still_share, self.mount_error(), foliage_depth_m=self.foliage_depth_m, foliage_gaps=self.foliage_gaps,
+            streets=self.streets(),
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

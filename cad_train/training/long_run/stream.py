@@ -97,6 +97,7 @@ class StreamSpec:
     still_share: float = 0.0  # worlds whose ego waits (cad_train.sim.draw)
     mount_error: MountError | None = None  # the training stream's recorded mounts, wrong by this much
     foliage_depth_m: float = 0.0  # the training stream's foliage returns reach this deep, at most (SensorEffects)
+    foliage_gaps: float = 0.0  # the training stream's foliage lets up to this share of beams through
     streets: StreetVariety | None = None  # the training stream's kerbs, sidewalks and hedges
 
     def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
@@ -104,11 +105,13 @@ class StreamSpec:
         if stream == 0 and self.distinct_worlds is not None:
             index %= self.distinct_worlds
         config = drawn_world(self.run_seed, index, self.frames, stream, self.still_share)
-        if stream == 0 and self.foliage_depth_m > 0:
-            share = np.random.default_rng([self.run_seed, index, FOLIAGE_STREAM]).uniform(0.25, 1.0)
-            depth = self.foliage_depth_m * share
-            effects = config.effects.model_copy(update={"foliage_depth_m": round(float(depth), 3)})
-            config = config.model_copy(update={"effects": effects})
+        if stream == 0 and (self.foliage_depth_m > 0 or self.foliage_gaps > 0):
+            rng = np.random.default_rng([self.run_seed, index, FOLIAGE_STREAM])
+            share = rng.uniform(0.25, 1.0)  # drawn first, as before there were gaps
+            update = {"foliage_depth_m": round(float(self.foliage_depth_m * share), 3)}
+            if self.foliage_gaps > 0:
+                update["foliage_gaps"] = round(float(rng.uniform(0.0, self.foliage_gaps)), 3)
+            config = config.model_copy(update={"effects": config.effects.model_copy(update=update)})
         if stream == 0 and self.streets is not None:
             config = self.streets.apply(config, np.random.default_rng([self.run_seed, index, STREET_STREAM]))
         mount = config.mount()

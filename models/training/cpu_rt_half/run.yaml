@@ -76,9 +76,10 @@ history_repeat: 0.4
 still_share: 0.15
 mount_error_tilt_deg: 3.0
 mount_error_height_m: 0.15
-foliage_depth_m: 0.4
+foliage_depth_m: 1.2
 low_curb_share: 0.5
 sidewalk_cross_slope: 0.05
+hedges: 0.6
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -116,3 +117,12 @@ amended:
     history_repeat:
     - 0.25
     - 0.4
+- samples: 165696
+  utc: '2026-12-18T02:15:27Z'
+  changes:
+    foliage_depth_m:
+    - 0.4
+    - 1.2
+    hedges:
+    - 0.0
+    - 0.6
