@@ -77,6 +77,7 @@ still_share: 0.15
 mount_error_tilt_deg: 3.0
 mount_error_height_m: 0.15
 foliage_depth_m: 1.2
+foliage_gaps: 0.4
 low_curb_share: 0.5
 sidewalk_cross_slope: 0.05
 hedges: 0.6
@@ -126,3 +127,9 @@ amended:
     hedges:
     - 0.0
     - 0.6
+- samples: 175416
+  utc: '2026-12-18T02:40:04Z'
+  changes:
+    foliage_gaps:
+    - 0.0
+    - 0.4
