@@ -161,7 +161,7 @@ class CADModel:
         return cls(module, meta, torch.device(device), onnx if isinstance(onnx, bytes) else None, backend, threads)
 
     def _result(self, output: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
-        depth, confidence = decode_output(output, self.grid, self.regression)
+        depth, confidence = decode_output(output, self.grid, self.regression, self.meta.decode_quantile)
         if confidence is None:
             confidence = torch.ones_like(depth)
         return depth[0].cpu().numpy().astype(np.float64), confidence[0].cpu().numpy().astype(np.float64)

@@ -7,9 +7,10 @@ import json
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
 
 from cad_layer import __version__
+from cad_layer.decode import check_quantile
 from cad_layer.grid import GridSpec
 from cad_layer.ground import INPUT_FRAME
 from cad_layer.pillarize import FEATURE_NAMES, STAT_NAMES, STATS_LAYOUTS
@@ -38,6 +39,10 @@ class ModelMeta(BaseModel):
     stats_layout: Literal["channels_last", "planar"] = "channels_last"
     fusion: str = "unknown"
     head: str
+    # How a ray's class distribution becomes a depth (cad_layer.decode): None is the paper's argmax
+    # (and every file from before the entry); q in (0, 1) the first class where the cumulative
+    # probability reaches q.
+    decode_quantile: float | None = None
     intensity_scale: float = 1.0
     use_intensity: bool = True
     input_frame: str = "sensor"  # files from before the ground frame carried no entry
@@ -45,6 +50,17 @@ class ModelMeta(BaseModel):
     best_val_mae: float | None = None
     training_data: dict[str, Any] = {}
     config: dict[str, Any] = {}
+
+    @field_validator("decode_quantile")
+    @classmethod
+    def _quantile(cls, value: float | None) -> float | None:
+        return check_quantile(value)
+
+    @model_validator(mode="after")
+    def _quantile_needs_classes(self) -> ModelMeta:
+        if self.decode_quantile is not None and self.regression:
+            raise ValueError("decode_quantile: the regression head gives one depth, no distribution to take it from")
+        return self
 
     @property
     def num_frames(self) -> int:

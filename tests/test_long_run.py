@@ -375,3 +375,26 @@ def test_kerb_variety_lowers_curbs_and_slopes_sidewalks_of_curbed_worlds_only():
     np.testing.assert_array_equal(
         plain.world_samples(15, stream=1)[0].stats, kerbed.world_samples(15, stream=1)[0].stats
     )
+
+
+def test_head_on_worlds_drive_at_a_border_and_tall_mounts_lift_robots_only():
+    plain = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5)
+    amended = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5, head_on=1.0,
+                         tall_mounts=1.0)  # fmt: skip
+    ahead = GRID.num_directions // 2  # the direction centred nearest straight ahead
+    for index in (1, 5):  # a stair hall and a parking lot, robots both
+        config = drawn_world(0, index, (6, 6))
+        lifted = amended._tall_mount(config, index)
+        assert config.vehicle == "ugv" and 1.2 <= lifted.sensor_height <= 2.2 and config.sensor_height <= 1.2
+        world = amended._head_on_world(lifted, index)
+        assert world is not None and len(world.ego_path.waypoints) == 2
+        first, last = amended.world_samples(index)  # frames 0 and 5, 0.5 s apart
+        # the border ahead comes nearer by the distance driven, and the sequence ends 0.3-7 m before it
+        driven = np.linalg.norm(np.subtract(*world.ego_path.waypoints)) - 0.05
+        assert 0.3 <= last.depths[ahead] <= 7.5 and last.depths[ahead] < GRID.radius
+        assert first.depths[ahead] - last.depths[ahead] == pytest.approx(driven, abs=0.5)
+        for a, b in zip(plain.world_samples(index, stream=1), amended.world_samples(index, stream=1), strict=True):
+            np.testing.assert_array_equal(a.stats, b.stats)  # validation worlds keep their paths and mounts
+    car = next(i for i in range(40) if drawn_world(0, i, (6, 6)).vehicle == "car")
+    assert amended._tall_mount(drawn_world(0, car, (6, 6)), car) == drawn_world(0, car, (6, 6))
+    assert plain._head_on_world(drawn_world(0, 1, (6, 6)), 1) is None

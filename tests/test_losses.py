@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from cad_layer import GridSpec
-from cad_layer.decode import class_to_depth, decode, depth_to_class
+from cad_layer.decode import class_to_depth, decode, decode_output, depth_to_class
 from cad_train.training.config import LossConfig
 from cad_train.training.losses import (
     cad_loss,
@@ -171,6 +171,32 @@ def test_decode_takes_argmax_and_its_probability():
     )
     with pytest.raises(ValueError, match="radial bins"):
         decode(torch.zeros(1, 384, 64), GRID)
+
+
+def test_a_decode_quantile_takes_the_first_class_whose_cumulative_probability_reaches_it():
+    # Free to R 0.3, an object 0.7 spread evenly over classes 50-54: argmax says free, the median and
+    # the 1/3 quantile stop at the object (cumulative 0.14, 0.28, 0.42, 0.56, 0.70 over 50-54).
+    probabilities = torch.zeros(1, 2, 128)
+    probabilities[0, 0, 127] = 0.3
+    probabilities[0, 0, 50:55] = 0.14
+    probabilities[0, 1, 30] = 1.0  # one sure class: every rule agrees
+    logits = torch.log(probabilities.clamp_min(1e-12))
+    argmax, confidence = decode(logits, GRID)
+    median, median_confidence = decode(logits, GRID, 0.5)
+    third, _ = decode(logits, GRID, 1 / 3)
+    assert argmax[0, 0].item() == 15.0
+    assert median[0, 0].item() == pytest.approx(53.5 * 15 / 128) and third[0, 0].item() == pytest.approx(
+        52.5 * 15 / 128
+    )
+    assert argmax[0, 1].item() == median[0, 1].item() == third[0, 1].item() == pytest.approx(30.5 * 15 / 128)
+    torch.testing.assert_close(median_confidence, confidence)  # the peak's probability either way
+    high, _ = decode(logits, GRID, 0.75)  # past the object's mass: free
+    assert high[0, 0].item() == 15.0
+    for bad in (0.0, 1.0, -0.2, 1.5):
+        with pytest.raises(ValueError, match="strictly between 0 and 1"):
+            decode(logits, GRID, bad)
+    with pytest.raises(ValueError, match="regression head"):
+        decode_output(torch.zeros(1, 2), GRID, True, 0.5)
 
 
 def test_direction_weights_by_hand():

@@ -95,6 +95,26 @@ def test_exported_model_equals_the_eager_model_and_carries_its_metadata(trained,
     assert depth_one.shape == depth.shape
 
 
+def test_an_exported_decode_quantile_is_how_the_runtime_decodes(trained, data, tmp_path):
+    _, best = trained
+    net, cfg, _ = load_checkpoint(best)
+    model = CADModel.load(export(best, tmp_path / "median.pt", decode_quantile=0.5))
+    assert (
+        model.meta.decode_quantile == 0.5
+        and CADModel.load(export(best, tmp_path / "a.pt")).meta.decode_quantile is None
+    )
+    seq = find_sequences(data)[0]
+    frames, poses = [seq.scan(i) for i in (4, 3, 2)], [seq.poses[i] for i in (4, 3, 2)]
+    batch = pillarize(frames, poses, cfg.grid, seq.model_frame)
+    with torch.no_grad():
+        logits = net(torch.from_numpy(batch.features), torch.from_numpy(batch.pillar_index), 1)
+    depth, _ = model.infer(frames, poses, seq.mount)
+    np.testing.assert_allclose(depth, decode(logits, cfg.grid, 0.5)[0][0].numpy(), atol=1e-6)
+    with pytest.raises(ValueError, match="strictly between 0 and 1"):
+        export(best, tmp_path / "bad.pt", decode_quantile=1.0)
+    assert not (tmp_path / "bad.pt").exists()
+
+
 def test_models_that_do_not_match_the_runtime_refuse_to_load(trained, tmp_path):
     _, best = trained
     good = export(best, tmp_path / "good.pt")
@@ -107,6 +127,8 @@ def test_models_that_do_not_match_the_runtime_refuse_to_load(trained, tmp_path):
         ({"input_frame": "sensor"}, "trained on points in the 'sensor' frame"),
         ({"num_history": "four"}, "bad model metadata: num_history"),
         ({"grid": {"radius": -1.0}}, "bad model metadata: GridSpec: radius"),
+        ({"decode_quantile": 1.2}, "bad model metadata: decode_quantile"),
+        ({"head": "regression", "decode_quantile": 0.5}, "bad model metadata"),
     ]:
         bad = tmp_path / "bad.pt"
         torch.jit.save(module, str(bad), _extra_files={METADATA_FILE: json.dumps({**meta, **change})})

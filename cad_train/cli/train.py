@@ -225,13 +225,22 @@ def torch_device(name: str):
 def export(
     checkpoint: Annotated[Path, typer.Argument(help="A checkpoint written by `cad-train fit`.")],
     out: Annotated[Path, typer.Option(help="TorchScript model file to write.")] = Path("model.pt"),
+    decode_quantile: Annotated[
+        float | None,
+        typer.Option(
+            help="Decode each ray to the first distance whose cumulative probability reaches this "
+            "(0 < q < 1; 1/3: passing the border costs twice falling short of it); default the most probable "
+            "distance (argmax). docs/training.md says how the shipped model's was chosen.",
+        ),
+    ] = None,
 ) -> None:
     """Export a checkpoint as a TorchScript model carrying its metadata."""
     from cad_train.training.export import export as run_export
 
     with reported_errors():
-        path = run_export(checkpoint, out)
-    typer.echo(f"wrote {path}")
+        path = run_export(checkpoint, out, decode_quantile)
+    rule = "argmax" if decode_quantile is None else f"the {decode_quantile:g} quantile"
+    typer.echo(f"wrote {path} (rays decode to {rule})")
 
 
 @app.command()

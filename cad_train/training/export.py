@@ -13,6 +13,7 @@ from pathlib import Path
 import torch
 
 from cad_layer import FEATURE_NAMES, STAT_NAMES, __version__
+from cad_layer.decode import check_quantile
 from cad_layer.ground import INPUT_FRAME
 from cad_layer.model import METADATA_FILE, ONNX_FILE, archive_kind, quiet_torchscript
 from cad_layer.model_meta import MODEL_FORMAT, ModelMeta
@@ -39,7 +40,7 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, CADConfig, dict]
     return net.eval(), cfg, state
 
 
-def metadata(cfg: CADConfig, state: dict) -> ModelMeta:
+def metadata(cfg: CADConfig, state: dict, decode_quantile: float | None = None) -> ModelMeta:
     meta = {
         "format": MODEL_FORMAT,
         "version": __version__,
@@ -52,6 +53,7 @@ def metadata(cfg: CADConfig, state: dict) -> ModelMeta:
         "stats_layout": stats_layout(cfg.model),
         "fusion": cfg.model.fusion,
         "head": cfg.model.head,
+        "decode_quantile": decode_quantile,
         "intensity_scale": cfg.model.intensity_scale,
         "use_intensity": cfg.model.use_intensity,
         "input_frame": INPUT_FRAME,
@@ -103,10 +105,14 @@ def to_onnx(net: torch.nn.Module, cfg: CADConfig) -> bytes:
     return buffer.getvalue()
 
 
-def export(checkpoint: str | Path, out: str | Path) -> Path:
+def export(checkpoint: str | Path, out: str | Path, decode_quantile: float | None = None) -> Path:
+    """The checkpoint as a model file; `decode_quantile` is how the runtime turns each ray's class
+    distribution into a depth (cad_layer.decode; None: argmax)."""
+    check_quantile(decode_quantile)
     net, cfg, state = load_checkpoint(checkpoint)
+    meta = metadata(cfg, state, decode_quantile)  # checked before anything is written
     scripted = script(as_run(net, cfg))
-    extra = {METADATA_FILE: metadata(cfg, state).to_json()}
+    extra = {METADATA_FILE: meta.to_json()}
     if input_kind(cfg.model) == "pillar_stats":
         extra[ONNX_FILE] = to_onnx(net, cfg)
     out = Path(out)

@@ -66,3 +66,12 @@ sidewalk_cross_slope: 0.05
 # their lowest 0.1-0.35 m (cad_train.sim.scenarios, StreetParams.hedges).
 hedges: 0.6
 warm_start: cpu_rt_worlds
+# Amended at stop 38: every family's path passed its drops side-on (the stair hall's beside the
+# stairwell), and no robot world had its LiDAR above 1.2 m. The 6.5 h candidate said free to the
+# stairwell's landing from 7 m to 1 m before its edge (cad_train.nav.blind_zone), and past the
+# curb of a street seen from a 1.8-2.2 m mast (tests/test_shipped_model.py's mounts). Now 40% of the
+# training worlds drive head-on at a border found by the exact truth (a drop where one is in reach,
+# 6 in 10), ending 0.3-7 m before it (cad_train.sim.approach); 30% of the robot worlds carry their
+# LiDAR 1.2-2.2 m up.
+head_on: 0.4
+tall_mounts: 0.3

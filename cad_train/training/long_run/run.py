@@ -101,6 +101,13 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=1.0, description="training streets' sidewalk edges are lined by hedges, a share per world "
         "drawn up to this",
     )  # fmt: skip
+    head_on: float = Field(
+        0.0, ge=0.0, le=1.0, description="share of training worlds whose ego drives head-on at a border (a drop "
+        "where the world has one in reach), stopping 0.3-7 m before it",
+    )  # fmt: skip
+    tall_mounts: float = Field(
+        0.0, ge=0.0, le=1.0, description="share of training robot worlds whose LiDAR sits 1.2-2.2 m up, on a mast"
+    )
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
         "and shape when this run starts",
@@ -120,7 +127,7 @@ class RunSettings(Strict):
         return StreamSpec(
             self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
             self.still_share, self.mount_error(), foliage_depth_m=self.foliage_depth_m, foliage_gaps=self.foliage_gaps,
-            streets=self.streets(),
+            streets=self.streets(), head_on=self.head_on, tall_mounts=self.tall_mounts,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

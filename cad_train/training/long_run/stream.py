@@ -23,11 +23,17 @@ from cad_layer.ground import Mount
 from cad_train.data.kitti import resample_directions
 from cad_train.data.observability import observable_directions
 from cad_train.data.samples import collate, relabel
+from cad_train.sim.approach import head_on_path
 from cad_train.sim.draw import drawn_world
-from cad_train.sim.generate import frame_stream
+from cad_train.sim.generate import SequenceConfig, frame_stream
+from cad_train.sim.scenarios import build_world
+from cad_train.sim.world import World
 
 # Their own random streams: the worlds drawn stay the same with or without them.
-MOUNT_ERROR_STREAM, FOLIAGE_STREAM, STREET_STREAM = 11, 12, 13
+MOUNT_ERROR_STREAM, FOLIAGE_STREAM, STREET_STREAM, HEAD_ON_STREAM, TALL_MOUNT_STREAM = 11, 12, 13, 14, 15
+# m: a robot's LiDAR on a mast, above the 0.3-1.2 m that randomise draws for robots (its 1.5-2.2 m
+# are cars, which keep off sidewalks and so never look down a curb from there)
+TALL_MOUNTS = (1.2, 2.2)
 LOW_CURBS = (0.04, 0.11)  # m: either side of a robot's 8 cm step, where real kerbs often are
 CURBED = ("street", "parking_lot")
 
@@ -99,6 +105,31 @@ class StreamSpec:
     foliage_depth_m: float = 0.0  # the training stream's foliage returns reach this deep, at most (SensorEffects)
     foliage_gaps: float = 0.0  # the training stream's foliage lets up to this share of beams through
     streets: StreetVariety | None = None  # the training stream's kerbs, sidewalks and hedges
+    head_on: float = 0.0  # share of training worlds whose ego drives head-on at a border (sim.approach)
+    tall_mounts: float = 0.0  # share of training robot worlds whose LiDAR sits TALL_MOUNTS high
+
+    def _tall_mount(self, config: SequenceConfig, index: int) -> SequenceConfig:
+        if self.tall_mounts == 0 or config.resolved_vehicle().name != "ugv":
+            return config
+        rng = np.random.default_rng([self.run_seed, index, TALL_MOUNT_STREAM])
+        if rng.random() >= self.tall_mounts:
+            return config
+        return config.model_copy(update={"sensor_height": round(float(rng.uniform(*TALL_MOUNTS)), 3)})
+
+    def _head_on_world(self, config: SequenceConfig, index: int) -> World | None:
+        """The world with its ego's path replaced by a head-on route (None: the family's own path)."""
+        if self.head_on == 0:
+            return None
+        rng = np.random.default_rng([self.run_seed, index, HEAD_ON_STREAM])
+        if rng.random() >= self.head_on:
+            return None
+        world = build_world(config.scenario, config.seed, **config.params)
+        duration = (config.frames - 1) / config.resolved_sensor().rate_hz
+        route = head_on_path(world, config.resolved_vehicle(), config.radius, duration, rng)
+        if route is None:
+            return None
+        world.ego_path = route
+        return world
 
     def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
         """The samples of world `index` of a stream (the training stream wraps at distinct_worlds)."""
@@ -114,13 +145,17 @@ class StreamSpec:
             config = config.model_copy(update={"effects": config.effects.model_copy(update=update)})
         if stream == 0 and self.streets is not None:
             config = self.streets.apply(config, np.random.default_rng([self.run_seed, index, STREET_STREAM]))
+        world = None
+        if stream == 0:
+            config = self._tall_mount(config, index)
+            world = self._head_on_world(config, index)
         mount = config.mount()
         drawn_frame = mount.model_frame()
         if stream == 0 and self.mount_error is not None:
             mount = self.mount_error.recorded(mount, np.random.default_rng([self.run_seed, index, MOUNT_ERROR_STREAM]))
         model_frame = mount.model_frame()
         scans, poses, labels = [], [], []
-        for _, _, pose, scan, depths, categories in frame_stream(config):
+        for _, _, pose, scan, depths, categories in frame_stream(config, world):
             scans.append(scan.points)
             poses.append(pose)
             labels.append((depths, categories))
