@@ -48,7 +48,7 @@ def stages(model: CADModel, frames, poses, mount: Mount, repeats: int) -> dict[s
         with torch.no_grad():
             logits = model.module(features, index, 1)
             network = median_ms(lambda: model.module(features, index, 1), repeats)
-    decoding = median_ms(lambda: decode(logits, grid), repeats)
+    decoding = median_ms(lambda: decode(logits, grid, model.meta.decode_quantile), repeats)  # as infer decodes
     total = median_ms(lambda: model.infer(frames, poses, mount), repeats)
     return {"inputs": inputs, "network": network, "decode": decoding, "total": total}
 
