@@ -9,6 +9,7 @@ import pytest
 
 import cad_layer
 import cad_train
+from cad_layer.model import SHIPPED_MODEL, CADModel
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -69,7 +70,8 @@ def test_the_runtime_runs_without_the_tools_extras():
         "points = np.array([[5, 0, -0.8, 0], [5, 0.1, 0.2, 0]], np.float32)\n"
         "print(m.infer([points], [np.eye(4)], Mount(0.8))[0].shape)"
     )
-    assert run_without(EXTRAS_ONLY, code).strip() == "(192,)"
+    rays = CADModel.load(SHIPPED_MODEL, backend="torchscript").grid.num_directions
+    assert run_without(EXTRAS_ONLY, code).strip() == f"({rays},)"
 
 
 TOOL_EXTRA = EXTRAS_ONLY - {"typer", "tqdm", "matplotlib", "rosbags", "cad_train"}  # [sim] and [label] bring these

@@ -16,7 +16,10 @@ def test_the_readme_python_example_runs_and_prints_the_border():
     out = subprocess.run([sys.executable, "-c", example], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
     first, second = out.stdout.strip().splitlines()
-    assert re.fullmatch(r"192 directions, median border \d+\.\d m, \d+% within 2 m", first), first
+    from cad_layer.model import SHIPPED_MODEL, CADModel
+
+    rays = CADModel.load(SHIPPED_MODEL, backend="torchscript").grid.num_directions  # 384 at the paper's grid
+    assert re.fullmatch(rf"{rays} directions, median border \d+\.\d m, \d+% within 2 m", first), first
     assert re.fullmatch(r"\(\d+, 8\) \(\d+,\)", second), second
 
 
