@@ -398,3 +398,13 @@ def test_head_on_worlds_drive_at_a_border_and_tall_mounts_lift_robots_only():
     car = next(i for i in range(40) if drawn_world(0, i, (6, 6)).vehicle == "car")
     assert amended._tall_mount(drawn_world(0, car, (6, 6)), car) == drawn_world(0, car, (6, 6))
     assert plain._head_on_world(drawn_world(0, 1, (6, 6)), 1) is None
+
+
+def test_still_head_on_worlds_wait_before_their_border():
+    spec = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5, head_on=1.0,
+                      head_on_still=1.0)  # fmt: skip
+    world = spec._head_on_world(drawn_world(0, 1, (6, 6)), 1)
+    assert world.ego_path.speed == STILL_SPEED
+    first, last = spec.world_samples(1)
+    ahead = GRID.num_directions // 2
+    assert 0.3 <= last.depths[ahead] <= 7.5 and abs(first.depths[ahead] - last.depths[ahead]) < 0.05

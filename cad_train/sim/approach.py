@@ -37,12 +37,19 @@ def _inside(world: World, x: float, y: float, margin: float) -> bool:
 
 
 def head_on_path(
-    world: World, vehicle: VehicleProfile, radius: float, duration: float, rng: np.random.Generator
+    world: World,
+    vehicle: VehicleProfile,
+    radius: float,
+    duration: float,
+    rng: np.random.Generator,
+    speed: float | None = None,
 ) -> Path | None:
-    """A straight route at the world's path speed that ends `STOP` m before a border it faces; None
-    where no border lies within reach of the family's path. It starts on that path (drivable ground)
-    and runs along a ray the truth calls drivable up to the border, so the ego never passes one."""
-    path, speed = world.ego_path, world.ego_path.speed
+    """A straight route at `speed` (default the world's path speed) that ends `STOP` m before a
+    border it faces; None where no border lies within reach of the family's path. It starts on that
+    path (drivable ground) and runs along a ray the truth calls drivable up to the border, so the
+    ego never passes one."""
+    path = world.ego_path
+    speed = path.speed if speed is None else speed
     margin = radius + 0.5  # cad_train.sim.generate.check_margin
     primitives = world.primitives_at(0.0)
     headings = rng.uniform(-math.pi, math.pi, (POSITIONS, HEADINGS))

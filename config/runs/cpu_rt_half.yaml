@@ -75,3 +75,8 @@ warm_start: cpu_rt_worlds
 # LiDAR 1.2-2.2 m up.
 head_on: 0.4
 tall_mounts: 0.3
+# 14,000 samples later the stairwell was found from 7, 5 and 4 m (60-74% of the forward directions
+# within 0.5 m) but not from 3 m in, inside the VLP-16's blind ring, where cad_train.nav.blind_zone
+# puts a still robot. A still robot before a border was 15% of 40% of the worlds; a third of the
+# head-on worlds now wait there (amended at stop 38 too).
+head_on_still: 0.3

@@ -105,6 +105,10 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=1.0, description="share of training worlds whose ego drives head-on at a border (a drop "
         "where the world has one in reach), stopping 0.3-7 m before it",
     )  # fmt: skip
+    head_on_still: float = Field(
+        0.0, ge=0.0, le=1.0, description="share of the head-on worlds whose ego waits 0.3-7 m before the border, "
+        "as a robot stopped at an edge does",
+    )  # fmt: skip
     tall_mounts: float = Field(
         0.0, ge=0.0, le=1.0, description="share of training robot worlds whose LiDAR sits 1.2-2.2 m up, on a mast"
     )
@@ -127,7 +131,8 @@ class RunSettings(Strict):
         return StreamSpec(
             self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
             self.still_share, self.mount_error(), foliage_depth_m=self.foliage_depth_m, foliage_gaps=self.foliage_gaps,
-            streets=self.streets(), head_on=self.head_on, tall_mounts=self.tall_mounts,
+            streets=self.streets(), head_on=self.head_on, head_on_still=self.head_on_still,
+            tall_mounts=self.tall_mounts,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

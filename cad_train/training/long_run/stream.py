@@ -24,7 +24,7 @@ from cad_train.data.kitti import resample_directions
 from cad_train.data.observability import observable_directions
 from cad_train.data.samples import collate, relabel
 from cad_train.sim.approach import head_on_path
-from cad_train.sim.draw import drawn_world
+from cad_train.sim.draw import STILL_SPEED, drawn_world
 from cad_train.sim.generate import SequenceConfig, frame_stream
 from cad_train.sim.scenarios import build_world
 from cad_train.sim.world import World
@@ -106,6 +106,7 @@ class StreamSpec:
     foliage_gaps: float = 0.0  # the training stream's foliage lets up to this share of beams through
     streets: StreetVariety | None = None  # the training stream's kerbs, sidewalks and hedges
     head_on: float = 0.0  # share of training worlds whose ego drives head-on at a border (sim.approach)
+    head_on_still: float = 0.0  # of those, the share whose ego waits before the border (a robot at an edge)
     tall_mounts: float = 0.0  # share of training robot worlds whose LiDAR sits TALL_MOUNTS high
 
     def _tall_mount(self, config: SequenceConfig, index: int) -> SequenceConfig:
@@ -125,7 +126,9 @@ class StreamSpec:
             return None
         world = build_world(config.scenario, config.seed, **config.params)
         duration = (config.frames - 1) / config.resolved_sensor().rate_hz
-        route = head_on_path(world, config.resolved_vehicle(), config.radius, duration, rng)
+        still = self.head_on_still > 0 and rng.random() < self.head_on_still
+        speed = STILL_SPEED if still else None
+        route = head_on_path(world, config.resolved_vehicle(), config.radius, duration, rng, speed)
         if route is None:
             return None
         world.ego_path = route
