@@ -60,6 +60,40 @@ def test_patchwork_sees_no_drop_either():
     assert result.outcome == "collision" and result.contact.kind == "negative", result.summary()
 
 
+class _BusyClock:
+    """cad_train.nav.loop's clock on a busy machine: each reading 50-200 ms after the last, so a
+    scan's perception seems to take that long, past the 100 ms between scans or not."""
+
+    def __init__(self, seed: int):
+        self.now, self.rng = 0.0, np.random.default_rng(seed)
+
+    def perf_counter(self) -> float:
+        self.now += self.rng.uniform(0.05, 0.2)
+        return self.now
+
+
+def test_a_fixed_latency_makes_a_run_repeat_whatever_the_machine_does(monkeypatch):
+    """The scorecard's runs: each costmap NAV_LATENCY_S late instead of after the method's wall
+    time, which moved the same weights' counts by two runs on a busy machine."""
+    from cad_train.nav import loop
+    from cad_train.reports.scorecard import NAV_LATENCY_S
+
+    built = build_scenario("sidewalk", "static", 1)  # a barrier on the route: the timing matters
+
+    def drive(seed: int, latency_s: float | None):
+        monkeypatch.setattr(loop, "time", _BusyClock(seed))
+        return run(built, make_perception("height-band"), latency_s=latency_s)
+
+    measured = [drive(seed, None) for seed in (1, 2)]
+    assert not np.array_equal(measured[0].trajectory, measured[1].trajectory)
+    fixed = [drive(seed, NAV_LATENCY_S) for seed in (1, 2)]
+    assert fixed[0].outcome == fixed[1].outcome and fixed[0].time == fixed[1].time
+    np.testing.assert_array_equal(fixed[0].trajectory, fixed[1].trajectory)
+    assert np.median(fixed[0].compute_ms) >= 50  # the wall time is still measured and reported
+    with pytest.raises(ValueError, match="latency_s"):
+        run(built, make_perception("height-band"), latency_s=-0.1)
+
+
 @pytest.mark.realtime  # the costmap waits for the model's real compute time: no test may run beside it
 def test_the_shipped_model_reaches_the_goal_of_a_clear_driveway():
     built = build_scenario("driveway", "static", 0)

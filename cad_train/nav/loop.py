@@ -87,8 +87,13 @@ def run(
     params: PlannerParams | None = None,
     sensor: str = "vlp16",
     record: bool = False,
+    latency_s: float | None = None,
 ) -> RunResult:
-    """The run to its end; an exception inside it becomes a 'crashed' result, never a lost run."""
+    """The run to its end; an exception inside it becomes a 'crashed' result, never a lost run.
+    Each costmap arrives after the method's measured compute time, or after `latency_s` where
+    given: a run that repeats whatever else the machine is doing (the scorecard's)."""
+    if latency_s is not None and not latency_s >= 0:
+        raise ValueError(f"latency_s must be >= 0 s, got {latency_s}")
     spec = spec or RobotSpec()
     trajectory: list[tuple[float, float, float, float]] = []
     compute: list[float] = []
@@ -96,7 +101,8 @@ def run(
         scenario.name, scenario.mode, scenario.seed, perception.name, "timeout", 0.0, 0.0, np.zeros((0, 4)), np.zeros(0)
     )
     try:
-        _drive(scenario, perception, spec, params or PlannerParams(), sensor, record, result, trajectory, compute)
+        _drive(scenario, perception, spec, params or PlannerParams(), sensor, record, result, trajectory, compute,
+               latency_s)  # fmt: skip
     except Exception as error:  # a crashed run is reported, never dropped (issue: table integrity)
         log.error(
             "%s %s seed %d, %s crashed:\n%s",
@@ -114,7 +120,7 @@ def run(
     return result
 
 
-def _drive(scenario, perception, spec, params, sensor_name, record, result, trajectory, compute) -> None:
+def _drive(scenario, perception, spec, params, sensor_name, record, result, trajectory, compute, latency_s) -> None:
     sim = WorldSim(scenario, spec, sensor_name)
     vehicle = scenario.vehicle
     raster = OdomRaster.around(scenario.route, margin=params.window + 16.0)
@@ -140,7 +146,7 @@ def _drive(scenario, perception, spec, params, sensor_name, record, result, traj
                     fresh = perception.process(frames, poses, mount, sim.odom.pose(), raster, t, vehicle)
                     elapsed = time.perf_counter() - start
                     compute.append(1e3 * elapsed)
-                    busy_until = t + elapsed
+                    busy_until = t + (elapsed if latency_s is None else latency_s)
                     pending = (busy_until, fresh)
                 else:
                     result.skipped += 1

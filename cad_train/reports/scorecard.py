@@ -169,15 +169,23 @@ def speed_gates(model: CADModel, v2: Path, repeats: int = 15) -> dict[str, float
     return out
 
 
+# The costmap's delay in the navigation gates: the node's p95 target at 10 Hz. With each model's
+# measured compute time instead, the same weights scored 11 / 4 and 9 / 5 (successes / collisions)
+# minutes apart on the shared 2 cores (docs/training.md, stop 38); the speed gates time the model.
+NAV_LATENCY_S = 0.08
+
+
 def nav_gates(model_path: Path, seeds: int) -> dict[str, float]:
-    """The model through cad-nav's ObstacleLayer and planner: every scenario and mode, seeds 0..seeds-1."""
+    """The model through cad-nav's ObstacleLayer and planner: every scenario and mode, seeds
+    0..seeds-1, each costmap NAV_LATENCY_S late."""
     if seeds == 0:
         return {}
     outcomes = []
     for scenario in LAYOUTS:
         for mode in MODES:
             for seed in range(seeds):
-                outcomes.append(run(build_scenario(scenario, mode, seed), make_perception("cad", model_path)))
+                built = build_scenario(scenario, mode, seed)
+                outcomes.append(run(built, make_perception("cad", model_path), latency_s=NAV_LATENCY_S))
     return {
         "nav_success": float(sum(r.outcome == "success" for r in outcomes)),
         "nav_collisions": float(sum(r.outcome == "collision" for r in outcomes)),
