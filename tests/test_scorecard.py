@@ -111,7 +111,8 @@ def test_the_nav_gates_count_successes_collisions_and_drops_over_every_scenario_
 
     outcomes = iter(["success", "collision", "collision", "timeout"] * 8)
 
-    def fake_run(built, perception):
+    def fake_run(built, perception, latency_s=None):
+        assert latency_s == scorecard.NAV_LATENCY_S  # the runs repeat whatever the machine's load
         outcome = next(outcomes)
         kind = "negative" if outcome == "collision" and built.mode == "static" else "obstacle"
         return SimpleNamespace(outcome=outcome, contact=SimpleNamespace(kind=kind))
