@@ -81,6 +81,9 @@ foliage_gaps: 0.4
 low_curb_share: 0.5
 sidewalk_cross_slope: 0.05
 hedges: 0.6
+head_on: 0.4
+head_on_still: 0.3
+tall_mounts: 0.3
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -133,3 +136,18 @@ amended:
     foliage_gaps:
     - 0.0
     - 0.4
+- samples: 222984
+  utc: '2026-12-18T05:06:20Z'
+  changes:
+    head_on:
+    - 0.0
+    - 0.4
+    tall_mounts:
+    - 0.0
+    - 0.3
+- samples: 238344
+  utc: '2026-12-18T05:42:11Z'
+  changes:
+    head_on_still:
+    - 0.0
+    - 0.3
