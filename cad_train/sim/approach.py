@@ -15,6 +15,7 @@ import numpy as np
 
 from cad_train.common.profiles import VehicleProfile
 from cad_train.data.labels import FREE, NEGATIVE
+from cad_train.sim.generate import within_margin
 from cad_train.sim.ground_truth import accessible_depth
 from cad_train.sim.objects import Path
 from cad_train.sim.world import World
@@ -31,11 +32,6 @@ def _level_pose(world: World, x: float, y: float, height: float) -> np.ndarray:
     return pose
 
 
-def _inside(world: World, x: float, y: float, margin: float) -> bool:
-    x0, y0, x1, y1 = world.ground.extent
-    return min(x - x0, x1 - x, y - y0, y1 - y) >= margin
-
-
 def head_on_path(
     world: World,
     vehicle: VehicleProfile,
@@ -50,7 +46,7 @@ def head_on_path(
     ego never passes one."""
     path = world.ego_path
     speed = path.speed if speed is None else speed
-    margin = radius + 0.5  # cad_train.sim.generate.check_margin
+    margin = radius + 0.5  # as check_margin asks of every pose
     primitives = world.primitives_at(0.0)
     headings = rng.uniform(-math.pi, math.pi, (POSITIONS, HEADINGS))
     stops = rng.uniform(*STOP, (POSITIONS, HEADINGS))
@@ -66,7 +62,7 @@ def head_on_path(
                 continue
             end = (x + (d - stop) * math.cos(heading), y + (d - stop) * math.sin(heading))
             start = (end[0] - travel * math.cos(heading), end[1] - travel * math.sin(heading))
-            if _inside(world, *start, margin) and _inside(world, *end, margin):
+            if within_margin(world, *start, margin) and within_margin(world, *end, margin):
                 found.append((start, end, bool(c == NEGATIVE)))
     if not found:
         return None

@@ -69,10 +69,15 @@ class SequenceConfig(Strict):
         return Mount(round(height, 4), roll, pitch, source="the sequence's mount")
 
 
-def check_margin(world: World, pose: np.ndarray, radius: float) -> None:
+def within_margin(world: World, x: float, y: float, margin: float) -> bool:
+    """Whether (x, y) lies at least `margin` m inside the world's ground."""
     x0, y0, x1, y1 = world.ground.extent
+    return min(x - x0, x1 - x, y - y0, y1 - y) >= margin
+
+
+def check_margin(world: World, pose: np.ndarray, radius: float) -> None:
     x, y = pose[0, 3], pose[1, 3]
-    if min(x - x0, x1 - x, y - y0, y1 - y) < radius + 0.5:
+    if not within_margin(world, x, y, radius + 0.5):
         raise ValueError(
             f"scenario {world.name}: the ego at ({x:.1f}, {y:.1f}) is within R = {radius} m of the "
             f"world's edge; its ground truth would end at the edge"
