@@ -50,14 +50,14 @@ def head_on_path(
     primitives = world.primitives_at(0.0)
     headings = rng.uniform(-math.pi, math.pi, (POSITIONS, HEADINGS))
     stops = rng.uniform(*STOP, (POSITIONS, HEADINGS))
-    found = []  # (start x, y, heading, border depth, stop, is a drop)
+    travel = speed * duration + 0.05  # the route outlasts the sequence: no turn at its end
+    found = []  # (start xy, end xy, whether the border is a drop)
     for k, s in enumerate(rng.uniform(0.0, path.length, POSITIONS)):
-        x, y, _ = path.pose_at((s - path.phase) / speed)
+        x, y, _ = path.pose_at((s - path.phase) / path.speed)  # s m along the family's path
         depth, category = accessible_depth(
             world.ground, primitives, _level_pose(world, x, y, vehicle.sensor_height), headings[k], vehicle, radius
         )
         for heading, d, c, stop in zip(headings[k], depth, category, stops[k], strict=True):
-            travel = speed * duration + 0.05  # the route outlasts the sequence: no turn at its end
             if c == FREE or d < stop + travel:
                 continue
             end = (x + (d - stop) * math.cos(heading), y + (d - stop) * math.sin(heading))
