@@ -397,6 +397,12 @@ def test_head_on_worlds_drive_at_a_border_and_tall_mounts_lift_robots_only():
             np.testing.assert_array_equal(a.stats, b.stats)  # validation worlds keep their paths and mounts
     car = next(i for i in range(40) if drawn_world(0, i, (6, 6)).vehicle == "car")
     assert amended._tall_mount(drawn_world(0, car, (6, 6)), car) == drawn_world(0, car, (6, 6))
+    assert lifted.vehicle_height is None  # the profile's 1 m, as the run drew them before tall_mounts_mast
+    masts = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5, tall_mounts=1.0,
+                       tall_mounts_mast=True)  # fmt: skip
+    on_a_mast = masts._tall_mount(config, index)
+    assert on_a_mast.sensor_height == lifted.sensor_height  # the same draw, now as tall as its mast
+    assert on_a_mast.resolved_vehicle().vehicle_height == pytest.approx(lifted.sensor_height + 0.1)
     assert plain._head_on_world(drawn_world(0, 1, (6, 6)), 1) is None
 
 

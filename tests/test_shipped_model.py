@@ -10,6 +10,7 @@ import pytest
 
 from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
+from cad_train.common.profiles import UGV
 from cad_train.data.kitti import resample_directions
 from cad_train.evaluation.real import read_scan
 from cad_train.sim.generate import SequenceConfig, frame_stream
@@ -50,8 +51,10 @@ def test_shipped_model_leaves_an_open_real_street_open(model, street):
 
 
 def synthetic_accuracy(model, sensor, height, tilt=(0.0, 0.0), scenario="street", seed=999, frames=8):
+    # a robot as tall as the mast its LiDAR rides on: a canopy just above a 2.2 m LiDAR blocks it
     config = SequenceConfig(scenario=scenario, seed=seed, frames=frames, sensor=sensor, vehicle="ugv",
-                            sensor_height=height, mount_tilt_deg=tilt, params={"clear_ego_track": True})  # fmt: skip
+                            sensor_height=height, vehicle_height=UGV.mast_height(height), mount_tilt_deg=tilt,
+                            params={"clear_ego_track": True})  # fmt: skip
     mount = config.mount()
     history, poses, errors = [], [], []
     for k, _, pose, scan, depths, _ in frame_stream(config):

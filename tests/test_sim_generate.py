@@ -110,6 +110,7 @@ def test_debian_rosbag_reads_and_plays_the_bag(generated):
         ({"frames": 0}, "greater than or equal to 1"),
         ({"sequence": "../x"}, "pattern"),
         ({"radius": -1.0}, "greater than 0"),
+        ({"vehicle_height": 0.05}, "step_height must be below vehicle_height"),
     ],
 )
 def test_bad_configs_are_refused_with_the_reason(changes, message):
@@ -130,6 +131,17 @@ def test_an_ego_too_close_to_the_world_edge_is_refused(tmp_path):
     config = CONFIG.model_copy(update={"params": {"ego_speed": 30.0}, "frames": 1, "start_time": 1.0})
     with pytest.raises(ValueError, match="edge"):
         generate_sequence(config.model_copy(update={"radius": 40.0}), tmp_path)
+
+
+def test_a_robot_is_as_tall_as_the_mast_its_lidar_rides_on():
+    from cad_train.common.profiles import MAST_TOP, UGV
+
+    assert UGV.mast_height(0.8) == UGV.vehicle_height  # the LiDAR sits below the robot's top
+    assert UGV.mast_height(2.2) == pytest.approx(2.2 + MAST_TOP)
+    lifted = SequenceConfig(scenario="street", sensor_height=2.2, vehicle_height=UGV.mast_height(2.2))
+    vehicle = lifted.resolved_vehicle()
+    assert (vehicle.sensor_height, vehicle.vehicle_height, vehicle.step_height) == (2.2, 2.3, UGV.step_height)
+    assert SequenceConfig(scenario="street", sensor_height=2.2).resolved_vehicle().vehicle_height == 1.0
 
 
 def test_cli_generate_and_preview(tmp_path):
@@ -208,6 +220,9 @@ def test_an_interrupted_benchmark_keeps_its_finished_sequences_and_redoes_the_re
     with pytest.raises(KeyboardInterrupt):
         generate_benchmark_set(spec, tmp_path)
     finished = tmp_path / "sequences" / "first" / "cad" / "meta.json"
+    older = json.loads(finished.read_text())
+    del older["config"]["vehicle_height"]  # written before that field was added: its default
+    finished.write_text(json.dumps(older))
     stamp = finished.stat().st_mtime_ns
     monkeypatch.setattr(benchmark_set, "generate_sequence", real)
     generate_benchmark_set(spec, tmp_path)

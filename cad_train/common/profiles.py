@@ -30,6 +30,19 @@ class VehicleProfile(Strict):
         """The same vehicle with its LiDAR `height` m above the ground (validated, unlike model_copy)."""
         return VehicleProfile(**{**self.model_dump(), "sensor_height": float(height)})
 
+    def with_vehicle_height(self, height: float) -> VehicleProfile:
+        """The same vehicle, `height` m tall (validated)."""
+        return VehicleProfile(**{**self.model_dump(), "vehicle_height": float(height)})
+
+    def mast_height(self, sensor_height: float) -> float:
+        """How tall this vehicle is with its LiDAR on a mast `sensor_height` m up: never lower than
+        the LiDAR's housing (MAST_TOP above its origin). A 1 m robot whose LiDAR sits at 2.2 m cannot
+        pass under a canopy at 2.25 m, which the profile's own 1 m would call free."""
+        return round(max(self.vehicle_height, sensor_height + MAST_TOP), 3)
+
+
+MAST_TOP = 0.1  # m from a LiDAR's origin to the top of its housing and mount (an OS1's is 0.04 m)
+
 
 # The paper's UGV carries a VLP-16 at about 0.8 m; the default step sits below a low curb, so that
 # curbs block in both directions.

@@ -64,11 +64,11 @@ def _finished(folder: Path, config: SequenceConfig) -> bool:
     meta = folder / "cad" / "meta.json"
     if not meta.exists():
         return False
-    try:
-        written = json.loads(meta.read_text()).get("config")
-    except json.JSONDecodeError:
+    try:  # read back as a config: one written before a field was added has that field's default
+        written = SequenceConfig(**json.loads(meta.read_text()).get("config"))
+    except (json.JSONDecodeError, TypeError, ValueError):
         return False
-    return written == json.loads(json.dumps(config.model_dump()))
+    return written == config
 
 
 def generate_benchmark_set(spec: BenchmarkSet, out: str | Path, bags: bool = False) -> list[Path]:

@@ -34,6 +34,7 @@ class SequenceConfig(Strict):
     sensor: str = "vlp16"
     vehicle: str | None = None
     sensor_height: float | None = Field(None, gt=0.0, le=5.0, description="overrides the vehicle's mount height")
+    vehicle_height: float | None = Field(None, gt=0.0, le=5.0, description="overrides the vehicle's height (a mast)")
     params: dict = Field(default_factory=dict)
     start_time: float = Field(0.0, ge=0.0)
     ego_tilt_deg: float = Field(0.5, ge=0.0, le=10.0, description="amplitude of the ego's pitch and roll sway")
@@ -49,7 +50,7 @@ class SequenceConfig(Strict):
         if self.scenario not in FAMILIES:
             raise ValueError(f"unknown scenario {self.scenario!r}; known: {', '.join(sorted(FAMILIES))}")
         sensor_model(self.sensor)
-        vehicle_profile(self.vehicle or DEFAULT_VEHICLE.get(self.sensor, "ugv"))
+        self.resolved_vehicle()  # a vehicle height at or below the step height is refused here
         return self
 
     def resolved_sensor(self) -> SensorModel:
@@ -57,7 +58,8 @@ class SequenceConfig(Strict):
 
     def resolved_vehicle(self) -> VehicleProfile:
         profile = vehicle_profile(self.vehicle or DEFAULT_VEHICLE.get(self.sensor, "ugv"))
-        return profile.with_sensor_height(self.sensor_height) if self.sensor_height else profile
+        profile = profile.with_sensor_height(self.sensor_height) if self.sensor_height else profile
+        return profile.with_vehicle_height(self.vehicle_height) if self.vehicle_height else profile
 
     def grid(self) -> GridSpec:
         return GridSpec(radius=self.radius, num_directions=self.num_directions)

@@ -74,9 +74,17 @@ warm_start: cpu_rt_worlds
 # 6 in 10), ending 0.3-7 m before it (cad_train.sim.approach); 30% of the robot worlds carry their
 # LiDAR 1.2-2.2 m up.
 head_on: 0.4
-tall_mounts: 0.3
+tall_mounts: 0.4
 # 14,000 samples later the stairwell was found from 7, 5 and 4 m (60-74% of the forward directions
 # within 0.5 m) but not from 3 m in, inside the VLP-16's blind ring, where cad_train.nav.blind_zone
 # puts a still robot. A still robot before a border was 15% of 40% of the worlds; a third of the
 # head-on worlds now wait there (amended at stop 38 too).
 head_on_still: 0.3
+# Amended at stop 39: a robot whose LiDAR sits on a 2.2 m mast was drawn as the UGV profile's 1 m
+# tall, so a canopy 0.1 m above its LiDAR was "free" in its truth. On the mount test's street the
+# 8.9 h candidate stopped under such a canopy (the forward sector at 1.1 m; cutting the canopy's
+# points raised the row from 32% to 50%), and so would a real robot of that height. The tall-mount
+# robots are now as tall as their mast (VehicleProfile.mast_height: the LiDAR + 0.1 m), as the
+# mount test's truth is. And a tenth more robot worlds are tall: at 0.3 the 1.8 m row rose from
+# 59% to 76% in 36,000 samples, the 2.2 m row (the curb seen from there) from 27% to 32%.
+tall_mounts_mast: true

@@ -112,6 +112,10 @@ class RunSettings(Strict):
     tall_mounts: float = Field(
         0.0, ge=0.0, le=1.0, description="share of training robot worlds whose LiDAR sits 1.2-2.2 m up, on a mast"
     )
+    tall_mounts_mast: bool = Field(
+        False, description="those robots are as tall as their mast (VehicleProfile.mast_height): canopies below "
+        "its top block",
+    )  # fmt: skip
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
         "and shape when this run starts",
@@ -132,7 +136,7 @@ class RunSettings(Strict):
             self.run_seed, self.preset.grid, model.num_history, self.frames, self.frame_stride, self.distinct_worlds,
             self.still_share, self.mount_error(), foliage_depth_m=self.foliage_depth_m, foliage_gaps=self.foliage_gaps,
             streets=self.streets(), head_on=self.head_on, head_on_still=self.head_on_still,
-            tall_mounts=self.tall_mounts,
+            tall_mounts=self.tall_mounts, tall_mounts_mast=self.tall_mounts_mast,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

@@ -108,6 +108,7 @@ class StreamSpec:
     head_on: float = 0.0  # share of training worlds whose ego drives head-on at a border (sim.approach)
     head_on_still: float = 0.0  # of those, the share whose ego waits before the border (a robot at an edge)
     tall_mounts: float = 0.0  # share of training robot worlds whose LiDAR sits TALL_MOUNTS high
+    tall_mounts_mast: bool = False  # those robots are as tall as their mast (VehicleProfile.mast_height)
 
     def _tall_mount(self, config: SequenceConfig, index: int) -> SequenceConfig:
         if self.tall_mounts == 0 or config.resolved_vehicle().name != "ugv":
@@ -115,7 +116,11 @@ class StreamSpec:
         rng = np.random.default_rng([self.run_seed, index, TALL_MOUNT_STREAM])
         if rng.random() >= self.tall_mounts:
             return config
-        return config.model_copy(update={"sensor_height": round(float(rng.uniform(*TALL_MOUNTS)), 3)})
+        height = round(float(rng.uniform(*TALL_MOUNTS)), 3)
+        update = {"sensor_height": height}
+        if self.tall_mounts_mast:
+            update["vehicle_height"] = config.resolved_vehicle().mast_height(height)
+        return config.model_copy(update=update)
 
     def _head_on_world(self, config: SequenceConfig, index: int) -> World | None:
         """The world with its ego's path replaced by a head-on route (None: the family's own path)."""
