@@ -123,3 +123,21 @@ def test_the_nav_gates_count_successes_collisions_and_drops_over_every_scenario_
     gates = scorecard.nav_gates(Path("model.pt"), seeds=2)
     assert gates == {"nav_success": 4.0, "nav_collisions": 8.0, "nav_drops": 4.0, "nav_runs": 16.0}
     assert scorecard.nav_gates(Path("model.pt"), seeds=0) == {}
+
+
+def test_the_robot_gates_give_nothing_to_a_model_that_calls_everything_free():
+    """A model that says "free to R" everywhere: from 3 m the stairwell fills the forward sector
+    (0%), from 5 m a few of its directions pass beside it; on the mount street it is right only where
+    the truth is free."""
+    from cad_train.reports.scorecard import robot_gates
+
+    class AllFree:
+        grid, num_frames = GridSpec(radius=15.0, num_radial=128, num_directions=96), 2
+
+        def infer(self, frames, poses, mount):
+            n = self.grid.num_directions
+            return np.full(n, self.grid.radius), np.full(n, 0.5)
+
+    gates = robot_gates(AllFree())
+    assert gates["stairwell_3m"] == 0.0 and gates["stairwell_5m"] <= 15.0
+    assert 0.0 < gates["mount_worst"] < 100.0

@@ -10,8 +10,8 @@ import pytest
 
 from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
-from cad_train.common.profiles import UGV
 from cad_train.data.kitti import resample_directions
+from cad_train.evaluation.mounts import MOUNT_ROWS, mount_accuracy
 from cad_train.evaluation.real import read_scan
 from cad_train.sim.generate import SequenceConfig, frame_stream
 
@@ -50,24 +50,6 @@ def test_shipped_model_leaves_an_open_real_street_open(model, street):
     assert (depths < 2.0).mean() <= 0.10
 
 
-def synthetic_accuracy(model, sensor, height, tilt=(0.0, 0.0), scenario="street", seed=999, frames=8):
-    # a robot as tall as the mast its LiDAR rides on: a canopy just above a 2.2 m LiDAR blocks it
-    config = SequenceConfig(scenario=scenario, seed=seed, frames=frames, sensor=sensor, vehicle="ugv",
-                            sensor_height=height, vehicle_height=UGV.mast_height(height), mount_tilt_deg=tilt,
-                            params={"clear_ego_track": True})  # fmt: skip
-    mount = config.mount()
-    history, poses, errors = [], [], []
-    for k, _, pose, scan, depths, _ in frame_stream(config):
-        history.insert(0, scan.points)
-        poses.insert(0, pose)
-        if k >= model.num_frames - 1:
-            n = model.num_frames
-            predicted, confidence = model.infer(history[:n], poses[:n], mount)
-            assert ((confidence > 0) & (confidence <= 1)).all()
-            errors.append(np.abs(predicted - resample_directions(depths, model.grid.num_directions)[0]))
-    return float((np.concatenate(errors) <= 0.5).mean())
-
-
 @pytest.mark.parametrize("height, roll, pitch", [(0.3, 0, 0), (1.2, 3.0, -5.0), (2.2, -5.0, 2.0)])
 def test_the_same_cloud_at_another_mount_gives_the_same_borders(model, height, roll, pitch):
     """The ground frame makes the model blind to the mount: one VLP-16 cloud taken 0.8 m above the
@@ -84,12 +66,11 @@ def test_the_same_cloud_at_another_mount_gives_the_same_borders(model, height, r
     assert (np.abs(depths - reference) < 1e-6).mean() >= 0.99  # float rounding may move a point across a bin
 
 
-@pytest.mark.parametrize("height, tilt", [(0.3, (0, 0)), (0.8, (0, 0)), (1.5, (0, 0)), (2.2, (0, 0)),
-                                          (1.2, (0, 5.0)), (1.2, (-5.0, 0))])  # fmt: skip
-def test_shipped_model_finds_the_borders_from_every_mount(model, height, tilt):
-    """One unseen street seen by an OS1-64 from 0.3 to 2.2 m and tilted by 5 degrees; what differs
-    between mounts is what the LiDAR sees (a 2.2 m mount cannot see the ground within 5.3 m)."""
-    assert synthetic_accuracy(model, "os1-64", height, tilt) >= MOUNT_ACCURACY
+@pytest.mark.parametrize("row", MOUNT_ROWS, ids=lambda r: r.name)
+def test_shipped_model_finds_the_borders_from_every_mount(model, row):
+    """One unseen street seen by an OS1-64 from 0.3 m to a 2.2 m mast and tilted by 5 degrees
+    (cad_train.evaluation.mounts); the scorecard gates the worst of these rows."""
+    assert mount_accuracy(model, row) >= MOUNT_ACCURACY
 
 
 @pytest.mark.skipif(not KITTI.exists(), reason="../shared/data/semantickitti_sample is not here")

@@ -9,8 +9,8 @@ A candidate replaces the shipped model when (docs/training.md, "The ship rule"):
 The gates read data that every machine can make or has: benchmark v2's and v1's test splits
 (generated once into DATA by the simulator, from the same configs as `cad-sim benchmark`), the
 committed real scans (tests/data/real: the three OS1-128 street frames are labelled), the
-SemanticKITTI sample where ../shared has it, and a cad-nav subset (every scenario and mode, the
-first seeds). A report above evaluation and navigation: it imports both.
+SemanticKITTI sample where ../shared has it, what tests/test_shipped_model.py asks of a robot (every
+mount, a stairwell faced head-on), and a cad-nav subset (every scenario and mode, the first seeds). A report above evaluation and navigation: it imports both.
 """
 
 from __future__ import annotations
@@ -27,10 +27,12 @@ from cad_train.common.profiles import CAR
 from cad_train.common.resources import config_file
 from cad_train.data.kitti import find_sequences
 from cad_train.data.semantickitti import first_objects
+from cad_train.evaluation.mounts import MOUNT_ROWS, mount_accuracy
 from cad_train.evaluation.real import crop_scan, read_scan, score_scan
 from cad_train.evaluation.runner import evaluate
 from cad_train.evaluation.session import dataset_selection
 from cad_train.methods.registry import CADMethod
+from cad_train.nav.blind_zone import blind_zone_rows
 from cad_train.nav.loop import run
 from cad_train.nav.perception import make_perception
 from cad_train.nav.scenarios import LAYOUTS, MODES, build_scenario
@@ -65,6 +67,9 @@ GATES = (
     Gate("real_labelled_first", "labelled OS1-128 frames as a first frame (history = the frame repeated)", True, 1.0),
     Gate("kitti_beyond", "SemanticKITTI: border > 0.5 m beyond the first object", False, 1.0),
     Gate("kitti_road", "SemanticKITTI: accuracy where the way to the first object is road", True, 2.0),
+    Gate("mount_worst", "OS1-64 street from every mount (0.3 m to a 2.2 m mast, tilted): the worst", True, 2.0),
+    Gate("stairwell_5m", "VLP-16 facing a stairwell, 5 m before its edge: within 0.5 m", True, 5.0),
+    Gate("stairwell_3m", "the same, 3 m before it (inside the blind ring)", True, 5.0),
     Gate("nav_success", "cad-nav subset: runs that reach the goal", True, 1.0, "runs"),
     Gate("nav_collisions", "cad-nav subset: collisions", False, 1.0, "runs"),
     Gate("nav_drops", "cad-nav subset: collisions with a drop (negative obstacle)", False, 1.0, "runs"),
@@ -153,6 +158,17 @@ def kitti_gates(method: CADMethod, scan_path: Path = KITTI) -> dict[str, float]:
     return out
 
 
+def robot_gates(model: CADModel) -> dict[str, float]:
+    """The worst of the mount rows (cad_train.evaluation.mounts), and the stairwell faced head-on by
+    a still robot (cad_train.nav.blind_zone): what tests/test_shipped_model.py asks of a shipped model."""
+    far, near = blind_zone_rows(model, distances=(5.0, 3.0))
+    return {
+        "mount_worst": _pct(min(mount_accuracy(model, row) for row in MOUNT_ROWS)),
+        "stairwell_5m": _pct(far.within),
+        "stairwell_3m": _pct(near.within),
+    }
+
+
 def speed_gates(model: CADModel, v2: Path, repeats: int = 15) -> dict[str, float]:
     """Median ms of `infer` on 5 consecutive simulated frames of each sensor (v2 test sequences)."""
     out = {}
@@ -202,6 +218,7 @@ def score(
         **benchmark_gates(method, v2, v1),
         **real_gates(method, real),
         **kitti_gates(method, kitti),
+        **robot_gates(method.model),
         **nav_gates(model_path, nav_seeds),
         **speed_gates(method.model, v2),
     }
