@@ -22,7 +22,7 @@ OPEN_STREETS = ["ouster_os1_128_street", "ouster_os1_32", "velodyne_vls128"]
 # The VLS-128's car reaches 1.05 m left and 1.9 m right of its LiDAR; in one frame its side reads as
 # an obstacle 1.97 m away (docs/real_sensors.md): the node's ego_box crops it, as a user sets it.
 EGO_BOX = {"velodyne_vls128": (3.0, 3.0, 1.2, 2.1)}
-MOUNT_ACCURACY = 0.55  # measured 0.58-0.92 over these mounts (docs/real_sensors.md)
+MOUNT_ACCURACY = 0.55  # the shipped model: 0.65-0.98 over these mounts (2.2 m lowest; docs/training.md, stop 39)
 # measured 42.7% (the model before the navigation fine-tune: 51.0%); the issue's 90% is out of reach
 # for geometric labels (docs/real_sensors.md)
 KITTI_ACCURACY = 0.40

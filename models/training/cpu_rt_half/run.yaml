@@ -83,7 +83,8 @@ sidewalk_cross_slope: 0.05
 hedges: 0.6
 head_on: 0.4
 head_on_still: 0.3
-tall_mounts: 0.3
+tall_mounts: 0.4
+tall_mounts_mast: true
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -151,3 +152,12 @@ amended:
     head_on_still:
     - 0.0
     - 0.3
+- samples: 265304
+  utc: '2026-12-18T07:32:59Z'
+  changes:
+    tall_mounts:
+    - 0.3
+    - 0.4
+    tall_mounts_mast:
+    - false
+    - true
