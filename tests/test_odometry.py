@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 import yaml
 from rosbags.rosbag1 import Reader, Writer
+from scipy.spatial.transform import Rotation
 
 from cad_layer.ground import Mount
 from cad_train.data.kitti import Sequence
-from cad_train.label.odometry import OdometryError, check_step, lidar_odometry
+from cad_train.label.odometry import OdometryError, check_step, lidar_odometry, recording_odometry
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 
 CLI = [sys.executable, "-m", "cad_train"]
@@ -64,6 +65,39 @@ def test_odometry_follows_a_known_drive_through_a_structured_scene():
     assert error.max() < 0.05, error
     yaw = np.arctan2(relative(poses)[-1, 1, 0], relative(poses)[-1, 0, 0])
     assert abs(np.rad2deg(yaw) - 0.5 * (len(scans) - 1)) < 0.3
+
+
+def roll_pitch_deg(poses: np.ndarray) -> np.ndarray:
+    return np.rad2deg(Rotation.from_matrix(poses[:, :3, :3]).as_euler("ZYX")[:, 1:])
+
+
+def test_the_recordings_odometry_takes_the_travel_without_the_ground_and_the_sway_from_it(tmp_path):
+    """A cad-sim street (VLP-16, 20 frames, the ego swaying): one KISS-ICP pass reads the travel
+    short and the sway 0.3-0.4 degrees off, more than a ground map of 8 cm steps allows at 10 m; the
+    two passes and each scan's ground get both right (docs/autolabel.md)."""
+    config = SequenceConfig(scenario="street", seed=3, frames=20, sensor="vlp16", sequence="s")
+    recording = Sequence(generate_sequence(config, tmp_path))
+    truth = relative(recording.poses)
+    one = relative(lidar_odometry((recording.scan(k) for k in range(20)), 20, recording.mount))
+    odometry = recording_odometry(recording.scan, 20, recording.mount)
+    assert odometry.how.endswith("roll and pitch from the ground plane of 20 of 20 scans")
+    two = relative(odometry.poses)
+
+    def errors(poses):  # worst position error (m), worst roll or pitch error (deg) beside a constant tilt
+        tilt = roll_pitch_deg(poses) - roll_pitch_deg(truth)
+        return np.linalg.norm(poses[:, :3, 3] - truth[:, :3, 3], axis=1).max(), np.abs(tilt - tilt.mean(0)).max()
+
+    assert errors(one)[0] > 0.2 and errors(one)[1] > 0.2
+    assert errors(two)[0] < 0.1 and errors(two)[1] < 0.1
+
+
+def test_an_open_field_has_no_travel_pass_and_the_recordings_odometry_says_so():
+    rng = np.random.default_rng(5)
+    field = np.column_stack([rng.uniform(-30, 30, (60_000, 2)), np.zeros(60_000)])
+    scans, _ = drive(field, frames=4)
+    odometry = recording_odometry(lambda k: scans[k], len(scans), Mount(HEIGHT))
+    assert odometry.how.startswith("KISS-ICP on the full scans (without the ground it failed: scan 0: 0 points")
+    assert odometry.poses.shape == (4, 4, 4)
 
 
 @pytest.mark.skipif(not REAL.exists(), reason="../shared/data/real_unlabelled is not here")

@@ -1,13 +1,14 @@
 """KISS-ICP poses against recorded ones, and the auto-labels made on each (docs/autolabel.md):
 
-    python tools/kiss_icp_check.py [--out out/kiss_icp_check] [--frames 40] [--drop-ground 0.25]
+    python tools/kiss_icp_check.py [--out out/kiss_icp_check] [--frames 40]
 
-For three cad-sim recordings (VLP-16 street, VLP-16 parking lot, OS1-64 park) it runs
-cad_train.label.odometry.lidar_odometry on the scans, prints its worst position error against the
-simulator's poses, and scores `cad-train autolabel`'s labels made on either set of poses against the
-exact truth (observable directions). With ../shared present it adds the real OS1-128 street's three
-frames against the poses that came with them. `--drop-ground M` hands KISS-ICP only the points more
-than M above the mount's ground plane (the experiment docs/autolabel.md reports).
+For three cad-sim recordings (VLP-16 street, VLP-16 parking lot, OS1-64 park) it places the scans
+by one KISS-ICP pass (cad_train.label.odometry.lidar_odometry) and by what `cad-train autolabel
+--poses kiss-icp` uses (recording_odometry: two passes and each scan's ground plane), prints each
+one's worst position and roll / pitch error against the simulator's poses, and scores the labels
+made on the recorded poses and on each estimate against the exact truth (observable directions).
+With ../shared present it adds the real OS1-128 street's three frames against the poses that came
+with them.
 """
 
 from __future__ import annotations
@@ -17,12 +18,13 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from cad_layer.ground import Mount
 from cad_train.data.kitti import Sequence, sequence_vehicle
 from cad_train.label.autolabel import AutolabelSettings, autolabel
 from cad_train.label.autolabel_score import score_against_truth
-from cad_train.label.odometry import lidar_odometry
+from cad_train.label.odometry import lidar_odometry, recording_odometry
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 
 RECORDINGS = (("street", "vlp16", 3), ("parking_lot", "vlp16", 5), ("park", "os1-64", 4))
@@ -35,43 +37,53 @@ def worst_error(estimate: np.ndarray, truth: np.ndarray) -> float:
     return float(np.linalg.norm(a[:, :3, 3] - b[:, :3, 3], axis=1).max())
 
 
+def worst_tilt(estimate: np.ndarray, truth: np.ndarray) -> float:
+    """The largest roll or pitch error (deg) beside the one both tracks share (the odom frame's)."""
+
+    def roll_pitch(poses):
+        return np.rad2deg(Rotation.from_matrix(poses[:, :3, :3]).as_euler("ZYX")[:, 1:])
+
+    error = roll_pitch(estimate) - roll_pitch(truth)
+    return float(np.abs(error - np.median(error, axis=0)).max())
+
+
+def errors(estimate: np.ndarray, truth: np.ndarray) -> str:
+    return f"{worst_error(estimate, truth):.2f} m / {worst_tilt(estimate, truth):.2f} deg"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("out/kiss_icp_check"))
     parser.add_argument("--frames", type=int, default=40)
-    parser.add_argument("--drop-ground", type=float, default=None, metavar="M")
     args = parser.parse_args()
 
-    def scans_of(scans, mount: Mount):
-        above = mount.model_frame()[2]  # height over the mount's ground plane of each sensor-frame point
-        for scan in scans:
-            yield scan if args.drop_ground is None else scan[scan[:, :3] @ above[:3] + above[3] > args.drop_ground]
-
     shutil.rmtree(args.out, ignore_errors=True)
-    print("| recording | KISS-ICP position error, worst frame | labels, observable: recorded poses "
-          "| on KISS-ICP poses |")  # fmt: skip
-    print("|---|---|---|---|")
+    print("| recording | one pass: worst position / tilt error | two passes + ground: worst position / tilt error "
+          "| labels, observable: recorded poses | one pass | two passes + ground |")  # fmt: skip
+    print("|---|---|---|---|---|---|")
     for scenario, sensor, seed in RECORDINGS:
         config = SequenceConfig(scenario=scenario, seed=seed, frames=args.frames, sensor=sensor, sequence=scenario)
         recording = Sequence(generate_sequence(config, args.out / "data"))
-        scans = scans_of((recording.scan(i) for i in range(len(recording))), recording.mount)
-        estimate = lidar_odometry(scans, len(recording), recording.mount)
+        count, truth = len(recording), recording.poses
+        one = lidar_odometry((recording.scan(i) for i in range(count)), count, recording.mount)
+        two = recording_odometry(recording.scan, count, recording.mount).poses
         vehicle, settings = sequence_vehicle(recording), AutolabelSettings()
         scores = [
             score_against_truth(
                 recording,
                 Sequence(autolabel(recording, args.out / f"{scenario}_{name}", vehicle, settings, poses=poses)),
-            )  # fmt: skip
-            for name, poses in (("recorded", None), ("kiss_icp", estimate))
+            )["observable"]  # fmt: skip
+            for name, poses in (("recorded", None), ("one_pass", one), ("two_passes", two))
         ]
-        print(f"| {sensor} {scenario} (seed {seed}) | {worst_error(estimate, recording.poses):.2f} m | "
-              f"{100 * scores[0]['observable']:.1f}% | {100 * scores[1]['observable']:.1f}% |")  # fmt: skip
+        print(f"| {sensor} {scenario} (seed {seed}) | {errors(one, truth)} | {errors(two, truth)} | "
+              + " | ".join(f"{100 * s:.1f}%" for s in scores) + " |", flush=True)  # fmt: skip
     if REAL.exists():
         scans = [np.fromfile(REAL / f"{i:06d}.bin", "<f4").reshape(-1, 4) for i in range(3)]
         given = np.tile(np.eye(4), (3, 1, 1))
         given[:, :3] = np.loadtxt(REAL / "poses.txt").reshape(-1, 3, 4)
-        estimate = lidar_odometry(scans_of(scans, Mount(2.1)), 3, Mount(2.1))
-        print(f"| the real OS1-128 street (3 frames) | {worst_error(estimate, given):.2f} m | - | - |")
+        one = lidar_odometry(scans, 3, Mount(2.1))
+        two = recording_odometry(lambda k: scans[k], 3, Mount(2.1)).poses
+        print(f"| the real OS1-128 street (3 frames) | {errors(one, given)} | {errors(two, given)} | - | - | - |")
 
 
 if __name__ == "__main__":

@@ -6,23 +6,36 @@ odom with z up (cad_train.data.kitti), so the odom frame here is the first scan'
 frame: pose_k = M T_k, with M the mount's sensor -> ground transform (cad_layer.ground.Mount).
 The scans carry no per-point times, so KISS-ICP runs without de-skewing.
 
+`recording_odometry` runs it twice and takes from each pass what it measures well
+(docs/autolabel.md, "KISS-ICP poses"). On the full scans the ground's rings, which move with the
+sensor, hold the travel back (3.8 of 4.7 m on a parking lot), but fix the height. Without the
+points near the mount's ground plane the travel and heading come right (0.05 m), the height does
+not. Neither gets the sway right to the 0.1 degree a ground map of 8 cm steps needs (KISS-ICP's
+pitch drifted 0.4 degrees on a street), so each scan's roll and pitch come from the plane of its own
+ground (cad_layer.mount_check.fit_ground), shifted by the recording's median difference to
+KISS-ICP's: a slope or a mount error that holds over the recording stays as KISS-ICP measured it.
+
 Odometry that fails says so instead of handing on a wrong map: a scan with too few points in
 range, a pose that is not finite, or a step between scans no ground robot makes.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from cad_layer.ground import Mount
+from cad_layer.mount_check import fit_ground
 from cad_layer.transforms import motion_between
 from cad_train.common.progress import progress
 
 MIN_POINTS = 200  # in range, per scan: fewer gives KISS-ICP nothing to align
 MAX_STEP = 3.0  # m between consecutive scans (30 m/s at 10 Hz)
 MAX_TURN = np.deg2rad(45.0)  # between consecutive scans
+GROUND_CUT = 0.25  # m above the mount's ground plane: the travel pass sees no ground rings
 
 
 class OdometryError(ValueError):
@@ -79,3 +92,39 @@ def lidar_odometry(
     if len(poses) != count:
         raise OdometryError(f"{len(poses)} scans for {count} expected")
     return np.stack(poses)
+
+
+@dataclass(frozen=True)
+class Odometry:
+    poses: np.ndarray  # (count, 4, 4) sensor -> odom
+    how: str  # what was measured how, for the command to say
+
+
+def recording_odometry(scan: Callable[[int], np.ndarray], count: int, mount: Mount) -> Odometry:
+    """Poses of a recording's `count` scans (`scan(k)`: (n, 4), sensor frame) from two KISS-ICP
+    passes and each scan's ground plane (module docstring)."""
+    full = lidar_odometry((scan(k) for k in range(count)), count, mount)
+    above = mount.model_frame()[2]  # a sensor-frame point's height over the mount's ground plane
+    try:
+        travel = lidar_odometry(
+            (s[s[:, :3] @ above[:3] + above[3] > GROUND_CUT] for s in (scan(k) for k in range(count))), count, mount
+        )
+    except OdometryError as error:  # an open field: nothing but ground to align on
+        return Odometry(full, f"KISS-ICP on the full scans (without the ground it failed: {error})")
+    kiss = _roll_pitch(full)
+    fits = [fit_ground(scan(k), mount) for k in range(count)]
+    ground = np.array([_roll_pitch(f.levelled(mount).model_frame()[None])[0] if f else a
+                       for f, a in zip(fits, kiss, strict=True)])  # fmt: skip
+    attitude = ground - np.median(ground - kiss, axis=0)
+    poses = full.copy()
+    yaw = Rotation.from_matrix(travel[:, :3, :3]).as_euler("ZYX")[:, 0]
+    poses[:, :3, :3] = Rotation.from_euler("ZYX", np.column_stack([yaw, attitude])).as_matrix()
+    poses[:, :2, 3] = travel[:, :2, 3]
+    fitted = sum(f is not None for f in fits)
+    return Odometry(poses, f"KISS-ICP: travel and heading without the ground, height with it; roll and pitch "
+                           f"from the ground plane of {fitted} of {count} scans")  # fmt: skip
+
+
+def _roll_pitch(poses: np.ndarray) -> np.ndarray:
+    """(n, 2) pitch and roll (rad, ZYX Euler angles) of sensor -> odom poses."""
+    return Rotation.from_matrix(poses[:, :3, :3]).as_euler("ZYX")[:, 1:]

@@ -41,7 +41,7 @@ def open_recording(
     `recording`, such a recording is refused."""
     from cad_train.data.bags import UnplacedBag, bag_to_sequence
     from cad_train.data.kitti import find_sequences
-    from cad_train.label.odometry import lidar_odometry
+    from cad_train.label.odometry import recording_odometry
 
     use_odometry = poses == PoseSource.kiss_icp
     if recording.is_file():
@@ -71,6 +71,5 @@ def open_recording(
         return OpenedRecording(sequence, None, recorded)
     import kiss_icp
 
-    scans = (sequence.scan(i) for i in range(len(sequence)))
-    placed = lidar_odometry(scans, len(sequence), sequence.mount)
-    return OpenedRecording(sequence, placed, f"KISS-ICP {kiss_icp.__version__} odometry on the scans")
+    placed = recording_odometry(sequence.scan, len(sequence), sequence.mount)
+    return OpenedRecording(sequence, placed.poses, f"KISS-ICP {kiss_icp.__version__} odometry ({placed.how})")
