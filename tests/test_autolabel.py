@@ -69,6 +69,25 @@ def synthetic_crossing(frames: int = 10):
     return poses, clouds
 
 
+def test_filled_in_ground_makes_no_step_of_its_own_and_a_drop_past_it_starts_where_the_seen_ground_ends():
+    """cad-sim's ground rule along rays of a 0.2 m map sampled every 0.05 m: ground seen at 0 m,
+    then cells no frame saw, filled in from their neighbours, then seen ground again."""
+    r = np.arange(0.0, 15.05, 0.05)
+    seen = np.ones((3, len(r)), bool)
+    seen[:, (r >= 3.0) & (r < 4.0)] = False  # filled in between 3 and 4 m
+    h = np.zeros((3, len(r)))
+    h[0, ~seen[0]] = 0.12  # filled from a column's base: 12 cm up, a step's worth
+    h[1, r >= 4.0] = -0.5  # seen again half a metre lower: a stairwell
+    h[2, r >= 4.0] = 0.3  # seen again 0.3 m higher: a platform
+    steps = autolabel_module._ground_steps
+    depth, down = steps(h, 0.0, r, 0.08, 0.2, seen)
+    assert depth[0] == np.inf  # no false step at 3 m: the filled stretch carries the seen height
+    assert depth[1] == pytest.approx(3.0) and down[1]  # the drop begins where the seen ground ended
+    assert depth[2] == pytest.approx(3.9) and not down[2]  # a rise is placed where it is seen
+    unseen_too, _ = steps(h, 0.0, r, 0.08, 0.2)  # every cell taken as seen: the filled height blocks
+    assert unseen_too[0] == pytest.approx(2.9)
+
+
 def test_a_person_crossing_leaves_the_static_map_and_stays_in_its_own_frame():
     poses, clouds = synthetic_crossing()
     static = build_static_map(poses, clouds, UGV, 15.0, MapSettings())

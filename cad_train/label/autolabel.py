@@ -202,7 +202,8 @@ def label_frame(
     base = pose[2, 3] - mount.height if np.isnan(base) else base
     r = np.arange(0.0, radius + MARCH_STEP, MARCH_STEP)
     xs, ys = ox + dx[:, None] * r[None, :], oy + dy[:, None] * r[None, :]
-    ground_depth, down = _ground_steps(static.height_at(xs, ys), base, r, vehicle.step_height, static.cell)
+    seen = static.value_at(static.ground_frames > 0, xs, ys, False)
+    ground_depth, down = _ground_steps(static.height_at(xs, ys), base, r, vehicle.step_height, static.cell, seen)
     obstacles = static.obstacle | static.moving_cells(index) if index >= 0 else static.obstacle
     blocked = static.value_at(obstacles, xs, ys, False)
     first = np.argmax(blocked, axis=1)
@@ -219,14 +220,24 @@ def label_frame(
     return FrameLabel(depth, category, confidence.astype(np.float32))
 
 
-def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float):
+def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float, seen=None):
     """cad-sim's ground rule on a map of `cell` m: the first void (NaN) or change of height beyond
     `step_height` along each ray (rows of h, sampled at ranges r). A curb inside a cell leaves that
     cell half way up (two, where the ray crosses the curb's line at a slant), so heights are compared
     across three cells, not sample to sample; the step is
-    placed half a cell before where the difference first shows. Returns (distance, is_down)."""
+    placed half a cell before where the difference first shows. With `seen` (rows like h: ground
+    that some frame saw), ground filled in from its neighbours carries the last seen height along
+    the ray, so only seen ground makes a step, and a step down seen past a filled stretch begins
+    where the seen ground ended (a robot must stop there). Returns (distance, is_down)."""
     h = h.copy()
     h[:, 0] = base
+    gap_from = None
+    if seen is not None:  # filled-in ground carries the last seen height: no step of its own
+        keep = seen | np.isnan(h)
+        keep[:, 0] = True
+        last = np.maximum.accumulate(np.where(keep, np.arange(h.shape[1]), 0), axis=1)
+        h = np.take_along_axis(h, last, axis=1)
+        gap_from = np.concatenate([np.zeros((len(h), 1), np.int64), last[:, :-1] + 1], axis=1)
     lag = max(1, int(round(2 * cell / (r[1] - r[0]))))
     behind = np.concatenate([np.repeat(h[:, :1], lag, axis=1), h[:, :-lag]], axis=1)
     with np.errstate(invalid="ignore"):
@@ -238,6 +249,10 @@ def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float,
     rows = np.arange(len(h))
     hit = blocked[rows, first]
     distance = np.where(void[rows, first], r[first], r[first] - cell / 2)
+    if gap_from is not None:  # a drop seen past filled-in ground begins where the seen ground ended
+        start = gap_from[rows, first]
+        step_down = down[rows, first] & ~void[rows, first]
+        distance = np.where(step_down & (start < first), np.minimum(distance, r[start]), distance)
     return np.where(hit, np.maximum(distance, 0.0), np.inf), down[rows, first] & hit
 
 
