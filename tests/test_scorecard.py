@@ -138,6 +138,6 @@ def test_the_robot_gates_give_nothing_to_a_model_that_calls_everything_free():
             n = self.grid.num_directions
             return np.full(n, self.grid.radius), np.full(n, 0.5)
 
-    gates = robot_gates(AllFree())
+    gates = robot_gates(AllFree(), seeds=(999, 998))
     assert gates["stairwell_3m"] == 0.0 and gates["stairwell_5m"] <= 15.0
     assert 0.0 < gates["mount_worst"] < 100.0

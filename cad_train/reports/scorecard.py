@@ -10,7 +10,8 @@ The gates read data that every machine can make or has: benchmark v2's and v1's 
 (generated once into DATA by the simulator, from the same configs as `cad-sim benchmark`), the
 committed real scans (tests/data/real: the three OS1-128 street frames are labelled), the
 SemanticKITTI sample where ../shared has it, what tests/test_shipped_model.py asks of a robot (every
-mount, a stairwell faced head-on), and a cad-nav subset (every scenario and mode, the first seeds). A report above evaluation and navigation: it imports both.
+mount, a stairwell faced head-on), and a cad-nav subset (every scenario and mode, the first seeds).
+A report above evaluation and navigation: it imports both.
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ GATES = (
     Gate("real_labelled_first", "labelled OS1-128 frames as a first frame (history = the frame repeated)", True, 1.0),
     Gate("kitti_beyond", "SemanticKITTI: border > 0.5 m beyond the first object", False, 1.0),
     Gate("kitti_road", "SemanticKITTI: accuracy where the way to the first object is road", True, 2.0),
-    Gate("mount_worst", "OS1-64 street from every mount (0.3 m to a 2.2 m mast, tilted): the worst", True, 2.0),
+    Gate("mount_worst", "OS1-64 streets from every mount (0.3 m to a 2.2 m mast, tilted): the worst", True, 2.0),
     Gate("stairwell_5m", "VLP-16 facing a stairwell, 5 m before its edge: within 0.5 m", True, 5.0),
     Gate("stairwell_3m", "the same, 3 m before it (inside the blind ring)", True, 5.0),
     Gate("nav_success", "cad-nav subset: runs that reach the goal", True, 1.0, "runs"),
@@ -158,15 +159,19 @@ def kitti_gates(method: CADMethod, scan_path: Path = KITTI) -> dict[str, float]:
     return out
 
 
-def robot_gates(model: CADModel) -> dict[str, float]:
-    """The worst of the mount rows (cad_train.evaluation.mounts), and the stairwell faced head-on by
-    a still robot (cad_train.nav.blind_zone): what tests/test_shipped_model.py asks of a shipped model."""
+# Streets for the mount rows: one model's row differs by up to 18 points from one street to another
+# (2.2 m: 39-57%), as a curb inside a tall mount's blind ring is guessed or not; the gate takes each
+# row's mean over these four (docs/training.md, stop 39).
+MOUNT_SEEDS = (999, 998, 997, 996)
+
+
+def robot_gates(model: CADModel, seeds: tuple[int, ...] = MOUNT_SEEDS) -> dict[str, float]:
+    """The worst of the mount rows, each the mean over `seeds` streets (cad_train.evaluation.mounts),
+    and the stairwell faced head-on by a still robot (cad_train.nav.blind_zone): what
+    tests/test_shipped_model.py asks of a shipped model."""
     far, near = blind_zone_rows(model, distances=(5.0, 3.0))
-    return {
-        "mount_worst": _pct(min(mount_accuracy(model, row) for row in MOUNT_ROWS)),
-        "stairwell_5m": _pct(far.within),
-        "stairwell_3m": _pct(near.within),
-    }
+    rows = [np.mean([mount_accuracy(model, row, seed=seed) for seed in seeds]) for row in MOUNT_ROWS]
+    return {"mount_worst": _pct(min(rows)), "stairwell_5m": _pct(far.within), "stairwell_3m": _pct(near.within)}
 
 
 def speed_gates(model: CADModel, v2: Path, repeats: int = 15) -> dict[str, float]:
