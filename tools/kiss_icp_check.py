@@ -18,13 +18,12 @@ import shutil
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from cad_layer.ground import Mount
 from cad_train.data.kitti import Sequence, sequence_vehicle
 from cad_train.label.autolabel import AutolabelSettings, autolabel
 from cad_train.label.autolabel_score import score_against_truth
-from cad_train.label.odometry import lidar_odometry, recording_odometry
+from cad_train.label.odometry import lidar_odometry, pitch_roll, recording_odometry
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 
 RECORDINGS = (("street", "vlp16", 3), ("parking_lot", "vlp16", 5), ("park", "os1-64", 4))
@@ -40,10 +39,7 @@ def worst_error(estimate: np.ndarray, truth: np.ndarray) -> float:
 def worst_tilt(estimate: np.ndarray, truth: np.ndarray) -> float:
     """The largest roll or pitch error (deg) beside the one both tracks share (the odom frame's)."""
 
-    def roll_pitch(poses):
-        return np.rad2deg(Rotation.from_matrix(poses[:, :3, :3]).as_euler("ZYX")[:, 1:])
-
-    error = roll_pitch(estimate) - roll_pitch(truth)
+    error = np.rad2deg(pitch_roll(estimate) - pitch_roll(truth))
     return float(np.abs(error - np.median(error, axis=0)).max())
 
 

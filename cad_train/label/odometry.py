@@ -111,9 +111,9 @@ def recording_odometry(scan: Callable[[int], np.ndarray], count: int, mount: Mou
         )
     except OdometryError as error:  # an open field: nothing but ground to align on
         return Odometry(full, f"KISS-ICP on the full scans (without the ground it failed: {error})")
-    kiss = _roll_pitch(full)
+    kiss = pitch_roll(full)
     fits = [fit_ground(scan(k), mount) for k in range(count)]
-    ground = np.array([_roll_pitch(f.levelled(mount).model_frame()[None])[0] if f else a
+    ground = np.array([pitch_roll(f.levelled(mount).model_frame()[None])[0] if f else a
                        for f, a in zip(fits, kiss, strict=True)])  # fmt: skip
     attitude = ground - np.median(ground - kiss, axis=0)
     poses = full.copy()
@@ -125,6 +125,6 @@ def recording_odometry(scan: Callable[[int], np.ndarray], count: int, mount: Mou
                            f"from the ground plane of {fitted} of {count} scans")  # fmt: skip
 
 
-def _roll_pitch(poses: np.ndarray) -> np.ndarray:
+def pitch_roll(poses: np.ndarray) -> np.ndarray:
     """(n, 2) pitch and roll (rad, ZYX Euler angles) of sensor -> odom poses."""
     return Rotation.from_matrix(poses[:, :3, :3]).as_euler("ZYX")[:, 1:]
