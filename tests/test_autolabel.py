@@ -8,14 +8,20 @@ import sys
 import numpy as np
 import pytest
 
+from cad_layer import GridSpec
+from cad_layer.ground import Mount
 from cad_train.common.profiles import UGV
 from cad_train.data.kitti import Sequence, sequence_vehicle
 from cad_train.data.labels import read_confidence
 from cad_train.label import autolabel as autolabel_module
-from cad_train.label.autolabel import FORMAT, AutolabelSettings, autolabel
+from cad_train.label.autolabel import FORMAT, AutolabelSettings, autolabel, label_frame
 from cad_train.label.autolabel_score import real_agreement, score_against_truth
+from cad_train.label.porous import PorousSettings
 from cad_train.label.static_map import MapSettings, build_static_map
-from cad_train.sim.generate import SequenceConfig, generate_sequence
+from cad_train.sim.generate import SequenceConfig, frame_stream, generate_sequence
+from cad_train.sim.ground import Ground
+from cad_train.sim.objects import OTHER_OBJECT, Path, Primitive
+from cad_train.sim.world import World
 
 CLI = [sys.executable, "-m", "cad_train"]
 
@@ -126,13 +132,18 @@ def driving_along_x(frames: int, step: float, height: float) -> list[np.ndarray]
 
 def test_noisy_dense_ground_is_not_an_obstacle_but_a_low_box_on_it_is():
     """A dome's steep beams: hundreds of ground returns per cell with 4 cm of vertical noise, whose
-    tail clears the 8 cm step above the cell's 10th percentile; and a 0.25 m box standing on it."""
+    tail clears the 8 cm step above the cell's 10th percentile; and a 0.25 m box standing on it
+    (returns on the faces the sensor sees: its top and the two facing the path)."""
     rng = np.random.default_rng(0)
     poses, clouds = driving_along_x(6, 0.3, 0.6), []
     for pose in poses:
         xy = rng.uniform(-4.0, 4.0, (40_000, 2)) + pose[:2, 3]
+        xy = xy[~((xy >= 2.0) & (xy <= 2.4)).all(axis=1)]  # no beam reaches the ground under the box
         ground = np.column_stack([xy, rng.normal(0.0, 0.04, len(xy))])
-        box = np.column_stack([rng.uniform(2.0, 2.4, (300, 2)), rng.uniform(0.0, 0.25, 300)])
+        u, v, h = rng.uniform(2.0, 2.4, (3, 100)), rng.uniform(2.0, 2.4, (3, 100)), rng.uniform(0.0, 0.25, (2, 100))
+        box = np.concatenate([np.column_stack([u[0], v[0], np.full(100, 0.25)]),  # top
+                              np.column_stack([u[1], np.full(100, 2.0), h[0]]),  # the face towards y = 0
+                              np.column_stack([np.full(100, 2.0), v[2], h[1]])])  # fmt: skip
         clouds.append(np.concatenate([ground, box]))
     static = build_static_map(poses, clouds, UGV, 6.0, MapSettings())
     xs, ys = np.meshgrid(np.arange(-2.0, 1.6, 0.2) + 0.1, np.arange(-1.5, 1.5, 0.2) + 0.1)
@@ -158,6 +169,50 @@ def test_a_tree_crown_over_a_sidewalk_is_overhead_not_an_obstacle_nor_the_ground
     assert not static.value_at(static.obstacle, xs.ravel()[away], ys.ravel()[away], False).any()
     np.testing.assert_allclose(static.height_at(xs.ravel()[away], ys.ravel()[away]), 0.15, atol=0.02)
     assert static.value_at(static.obstacle, np.array([5.0]), np.array([5.0]), False).all()
+
+
+def field_with_a_rock(material: str, frames: int = 20):
+    """A VLP-16 0.5 m up driving 2 m along a bare track 2 m wide through a flat field of
+    `material`, past a rock 0.5 m square and 0.15 m high 3 m to the side. cad-sim's grass returns
+    from blades up to 0.25 m above the ground; its truth is the ground. Returns the poses, the
+    clouds (odom frame) and each frame's exact depths."""
+    ground = Ground.flat(-20, -20, 20, 20, material=material)
+    ground.fill(-20, -1.0, 20, 1.0, 0.0, "other-ground")
+    world = World("field", ground, Path(np.array([[-2.0, 0.0], [6.0, 0.0]]), 1.0))
+    rock = Primitive("box", 0, 0, 0.0, 0.15, OTHER_OBJECT, hx=0.25, hy=0.25)
+    world.add(lambda rng: ("rock", [rock], 0.3, False, 0.0), np.random.default_rng(0), 2.0, 3.0)
+    config = SequenceConfig(scenario="trail", seed=1, frames=frames, sensor="vlp16", vehicle="ugv", sensor_height=0.5)
+    poses, clouds, depths = [], [], []
+    for _, _, pose, scan, truth, _ in frame_stream(config, world):
+        poses.append(pose)
+        clouds.append(scan.points[:, :3].astype(np.float64) @ pose[:3, :3].T + pose[:3, 3])
+        depths.append(np.minimum(truth, 10.0))
+    return poses, clouds, depths
+
+
+def test_grass_that_beams_pass_beneath_is_neither_ground_nor_obstacle():
+    poses, clouds, _ = field_with_a_rock("grass")
+    static = build_static_map(poses, clouds, UGV, 10.0, MapSettings())
+    x, y = static.centres()
+    field = (np.hypot(x - 1.0, y) < 8.0) & (np.hypot(x - 2.0, y - 3.0) > 0.6)  # clear of the rock
+    assert static.porous_points > 0.2 * sum(len(c) for c in clouds)
+    seen = field & (static.ground_frames > 0)
+    assert np.percentile(np.abs(static.ground[seen]), 90) < 0.05  # the surface, not the blades
+    without = build_static_map(poses, clouds, UGV, 10.0, MapSettings(porous=PorousSettings(top=0.0)))
+    assert static.obstacle[field].mean() < 0.01 < 0.03 < without.obstacle[field].mean()  # blades blocked there
+
+
+def test_a_low_rock_on_bare_ground_keeps_its_step_where_grass_is_opened_away():
+    """The rock's top is taken for ground (its cells are all rock), a patch 0.15 m above the field:
+    a step. The opening that takes blades out of the grass would take it out too."""
+    poses, clouds, depths = field_with_a_rock("other-ground")
+    static = build_static_map(poses, clouds, UGV, 10.0, MapSettings())
+    grid = GridSpec(radius=10.0, num_directions=384)
+    right = [np.abs(label_frame(static, poses[k], grid, UGV, Mount(height=0.5), k).depths - depths[k]) <= 0.5
+             for k in (0, 10)]  # fmt: skip
+    at_the_rock = [d < 9.5 for k, d in enumerate(depths) if k in (0, 10)]
+    assert np.concatenate(right)[np.concatenate(at_the_rock)].mean() > 0.7
+    assert np.concatenate(right).mean() > 0.95
 
 
 def test_a_roof_sensors_blind_ring_around_where_the_vehicle_stood_is_ground_not_a_void():

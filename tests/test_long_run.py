@@ -406,6 +406,28 @@ def test_head_on_worlds_drive_at_a_border_and_tall_mounts_lift_robots_only():
     assert plain._head_on_world(drawn_world(0, 1, (6, 6)), 1) is None
 
 
+def test_tall_mount_streets_put_the_tall_robots_on_a_sidewalk_and_leave_the_others():
+    spec = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), tall_mounts=1.0, tall_mounts_mast=True,
+                      tall_mount_streets=1.0)  # fmt: skip
+    before = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), tall_mounts=1.0, tall_mounts_mast=True)
+    config = drawn_world(0, 1, (6, 6))  # a stair hall, a robot
+    street = spec._tall_mount(config, 1)
+    assert config.scenario == "stair_hall" and street.scenario == "street"
+    assert street.params["ego_on"] == "sidewalk" and "ego_speed" not in street.params
+    assert len(spec.world_samples(1)) == 3  # the street builds, its kerbs drawn, and drives (frames 0, 2, 4)
+    lifted = before._tall_mount(config, 1)  # the same mount, seed and sensor as without the redraw
+    assert (street.sensor_height, street.seed, street.sensor) == (lifted.sensor_height, config.seed, config.sensor)
+    still = config.model_copy(update={"params": {"ego_speed": STILL_SPEED}})
+    assert spec._tall_mount(still, 1).params["ego_speed"] == STILL_SPEED  # a robot that waits keeps waiting
+    car = next(i for i in range(40) if drawn_world(0, i, (6, 6)).vehicle == "car")
+    assert spec._tall_mount(drawn_world(0, car, (6, 6)), car) == drawn_world(0, car, (6, 6))
+    drawn = [drawn_world(0, i, (6, 6)) for i in range(200)]
+    share = StreamSpec(run_seed=0, grid=GRID, num_history=1, tall_mounts=0.4, tall_mount_streets=0.25)
+    redrawn = sum(share._tall_mount(c, i).scenario != c.scenario for i, c in enumerate(drawn))
+    robots = sum(c.vehicle == "ugv" and c.scenario != "street" for c in drawn)
+    assert 0.5 * 0.1 * robots < redrawn < 2 * 0.1 * robots  # a quarter of the 40% tall ones
+
+
 def test_still_head_on_worlds_wait_before_their_border():
     spec = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5, head_on=1.0,
                       head_on_still=1.0)  # fmt: skip

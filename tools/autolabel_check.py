@@ -1,7 +1,8 @@
 """The offline labeller against cad-sim's exact truth, per scene family and sensor, and against the
 hand labels of the real OS1-128 frames: the tables of docs/autolabel.md.
 
-    python tools/autolabel_check.py [--frames 40] [--sensor vlp16 ...] [--real-only]
+    python tools/autolabel_check.py [--frames 40] [--sensor vlp16 ...] [--family park ...] [--real-only]
+        [--foliage-depth 1.2 --foliage-gaps 0.3] [--porous-top 0]
 """
 
 import argparse
@@ -13,7 +14,10 @@ from pathlib import Path
 from cad_train.data.kitti import Sequence, sequence_vehicle
 from cad_train.label.autolabel import AutolabelSettings, autolabel
 from cad_train.label.autolabel_score import real_agreement, score_against_truth
+from cad_train.label.porous import PorousSettings
+from cad_train.label.static_map import MapSettings
 from cad_train.sim.generate import SequenceConfig, generate_sequence
+from cad_train.sim.lidar import SensorEffects
 from cad_train.sim.scenarios import FAMILIES
 
 
@@ -22,7 +26,11 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=40)
     parser.add_argument("--seed", type=int, default=3)
     parser.add_argument("--sensor", action="append", default=None)
+    parser.add_argument("--family", action="append", default=None, help="scene families (default: all)")
     parser.add_argument("--real-only", action="store_true", help="only the hand-labelled real frames")
+    parser.add_argument("--foliage-depth", type=float, default=0.0, help="m: foliage returns from inside the plant")
+    parser.add_argument("--foliage-gaps", type=float, default=0.0, help="share of beams foliage lets through")
+    parser.add_argument("--porous-top", type=float, default=PorousSettings().top, help="0: keep grass in the map")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         s = real_agreement(Path(tmp) / "os1_128")
@@ -38,17 +46,17 @@ def main() -> None:
     print("| family | sensor | within 0.5 m: observable | trusted | abstained | per category (trusted) | s |")
     print("|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
-        for family in sorted(FAMILIES):
+        effects = SensorEffects(foliage_depth_m=args.foliage_depth, foliage_gaps=args.foliage_gaps)
+        settings = AutolabelSettings(map=MapSettings(porous=PorousSettings(top=args.porous_top)))
+        for family in args.family or sorted(FAMILIES):
             for sensor in sensors:
                 root = Path(tmp) / f"{family}_{sensor}"
                 config = SequenceConfig(
-                    scenario=family, seed=args.seed, frames=args.frames, sensor=sensor, sequence="s"
+                    scenario=family, seed=args.seed, frames=args.frames, sensor=sensor, sequence="s", effects=effects
                 )
                 recording = Sequence(generate_sequence(config, root / "data"))
                 start = time.perf_counter()
-                labelled = Sequence(
-                    autolabel(recording, root / "auto", sequence_vehicle(recording), AutolabelSettings())
-                )
+                labelled = Sequence(autolabel(recording, root / "auto", sequence_vehicle(recording), settings))
                 seconds = time.perf_counter() - start
                 s = score_against_truth(recording, labelled)
                 cats = ", ".join(f"{k} {100 * v:.0f}% ({n})" for k, (v, n) in s["categories"].items())

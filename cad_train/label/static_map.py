@@ -9,7 +9,8 @@ The map is 2.5-D on cells of `cell` m in the odom frame (z up):
   cell seen by many and returning nothing is a void, not a gap between rings).
 
 Moving things: a voxel in the band that rays of other frames passed through more often than points
-landed in it is dynamic (free-space carving), and its points leave the map.
+landed in it is dynamic (free-space carving), and its points leave the map. Grass: returns that
+rays passed beneath (label/porous.py) are neither ground nor obstacle.
 """
 
 from __future__ import annotations
@@ -20,8 +21,10 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+from scipy.ndimage import convolve, maximum_filter, minimum_filter
 
 from cad_train.common.profiles import VehicleProfile
+from cad_train.label.porous import PorousSettings, porous_points
 
 VOID_LOOKS = 3  # frames whose rings crossed a cell without a return before it is a void
 
@@ -36,6 +39,10 @@ class MapSettings:
     carve_rays: int = 20_000  # rays per frame used to carve moving things (subsampled)
     margin: float = 2.0  # m of map beyond the labelled circle
     fill_cells: int = 20  # how far unseen ground is filled in from seen ground (cells)
+    porous: PorousSettings = PorousSettings()  # returns that rays passed beneath (grass) leave the map
+    lasting_share: float = 0.5  # in cells with grass, an obstacle shows in this share of the frames seeing it
+    opening_cells: int = 3  # the ground map's opening in grass (cells): bumps narrower than this are blades
+    meadow_share: float = 0.1  # grass: this share of the points around a cell (5 x 5 cells) are porous
 
 
 @dataclass
@@ -49,6 +56,7 @@ class StaticMap:
     obstacle_frames: np.ndarray  # (ny, nx) int32
     looked: np.ndarray  # (ny, nx) int32
     dynamic_points: int = 0  # points carved out as moving
+    porous_points: int = 0  # points rays passed beneath (grass blades), out of the map
     moving: list[np.ndarray] = field(default_factory=list)  # per mapped frame: xy of its moving points
     min_points: int = 1  # points of a frame's movers in a cell before it blocks (MapSettings.min_band_points)
 
@@ -108,6 +116,16 @@ def build_static_map(
     frame_of = np.concatenate([np.full(len(c), k) for k, c in enumerate(clouds)])
     row, col, _ = m.cells(points[:, 0], points[:, 1])
     flat = row * nx + col
+    # Grass: blades that other beams passed beneath are neither ground nor obstacle. Its cells keep
+    # how many frames saw anything there, for the lasting test of obstacles below.
+    porous = porous_points(m.x0, m.y0, (nx * s.cell, ny * s.cell), origins, clouds, points, s.porous,
+                           s.carve_rays, s.reliable_range)  # fmt: skip
+    m.porous_points = int(porous.sum())
+    porous_count = np.bincount(flat[porous], minlength=ny * nx)
+    grassy = porous_count >= 2
+    meadow = _porous_around(porous_count.reshape(ny, nx), np.bincount(flat, minlength=ny * nx).reshape(ny, nx), s)
+    frames_seeing = _frames_per_cell(flat, frame_of, ny * nx)
+    points, frame_of, flat = points[~porous], frame_of[~porous], flat[~porous]
     canopy = _canopy_points(flat, points[:, 2], vehicle.vehicle_height, ny * nx)
     first_ground = _percentile_per_cell(flat[~canopy], points[~canopy, 2], s.ground_percentile, ny * nx)
     lowest_near = _neighbour_min(first_ground.reshape(ny, nx)).reshape(-1)
@@ -133,12 +151,17 @@ def build_static_map(
     not_ground = (overhang_only | raised)[flat]
     ground_point = static & (np.abs(points[:, 2] - first_ground[flat]) <= vehicle.step_height) & ~not_ground
     ground = _percentile_per_cell(flat[ground_point], points[ground_point, 2], s.ground_percentile, ny * nx)
-    m.ground = ground.reshape(ny, nx)
+    # In grass, blades no beam passed beneath still stand as narrow bumps of ground: opened away.
+    # Elsewhere a narrow bump is a rock or a box whose top was taken for ground: it stays a step.
+    m.ground = _without_blades(ground.reshape(ny, nx), meadow, s.opening_cells)
     m.ground_frames = _frames_per_cell(flat[ground_point], frame_of[ground_point], ny * nx).reshape(ny, nx)
     obstacle_point = static & in_band
     counts = np.bincount(flat[obstacle_point], minlength=ny * nx).reshape(ny, nx)
     m.obstacle_frames = _frames_per_cell(flat[obstacle_point], frame_of[obstacle_point], ny * nx).reshape(ny, nx)
-    m.obstacle = counts >= s.min_band_points
+    # A blade no beam passed beneath still lands in the band now and then; a rock in the grass
+    # shows in most frames that see its cell (the trail: 3 of 6 frames against 35 of 40).
+    lasting = m.obstacle_frames.reshape(-1) >= s.lasting_share * frames_seeing
+    m.obstacle = (counts >= s.min_band_points) & (~grassy | lasting).reshape(ny, nx)
     blind = _blind_ring(poses, clouds)
     m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height, blind)
     void = _voids(m.ground, m.looked)
@@ -177,6 +200,43 @@ def _fill_blind_ring(m: StaticMap, poses: list[np.ndarray], blind: np.ndarray, v
         flat = out.reshape(-1)
         flat[inside] = gx.ravel()[inside] * plane[0] + gy.ravel()[inside] * plane[1] + plane[2]
     return out
+
+
+AROUND = np.ones((5, 5))  # the cells around a cell that say whether it lies in grass
+TEXTURE = np.ones((9, 9))
+TEXTURE_SHARE = 0.15  # of the seen cells in TEXTURE that the opening lowers: grass, not one rock
+
+
+def _porous_around(porous: np.ndarray, points: np.ndarray, s: MapSettings) -> np.ndarray:
+    """Cells in grass by its blades: at least `meadow_share` of the points in the AROUND cells are
+    porous. A rock's edges have porous points too (rays pass beside it in the same column), but
+    few among the ground's around it."""
+    total = np.maximum(convolve(points.astype(float), AROUND, mode="constant"), 1.0)
+    return convolve(porous.astype(float), AROUND, mode="constant") >= s.meadow_share * total
+
+
+def _without_blades(ground: np.ndarray, meadow: np.ndarray, size: int) -> np.ndarray:
+    """The ground opened (`_opened`) in grass: cells near porous returns (`meadow`), and cells where
+    the opening lowers a TEXTURE_SHARE of the seen cells around by more than 3 cm. Far grass has
+    few rays passing beneath its blades, but its bumps are everywhere; a lone rock's are one patch
+    (a 0.5 m rock 0.15 m high on bare ground keeps its step: tests/test_autolabel.py)."""
+    opened = _opened(ground, size)
+    lowered = convolve((ground - opened > 0.03).astype(float), TEXTURE, mode="constant")
+    seen = np.maximum(convolve(np.isfinite(ground).astype(float), TEXTURE, mode="constant"), 1.0)
+    return np.where(meadow | (lowered >= TEXTURE_SHARE * seen), opened, ground)
+
+
+def _opened(ground: np.ndarray, size: int) -> np.ndarray:
+    """The seen ground lowered by a grey opening of `size` cells (the minimum, then the maximum of
+    that, over size x size): a bump narrower than the window is a blade or a wall's foot taken
+    for ground, not a step; a kerb and a stair's tread are wider and keep their height. Unseen
+    cells stay NaN and take no part."""
+    if size <= 1:
+        return ground
+    seen = np.isfinite(ground)
+    low = minimum_filter(np.where(seen, ground, np.inf), size=size, mode="constant", cval=np.inf)
+    opened = maximum_filter(np.where(np.isfinite(low), low, -np.inf), size=size, mode="constant", cval=-np.inf)
+    return np.where(seen & np.isfinite(opened), np.minimum(opened, ground), ground)
 
 
 def _inside(m: StaticMap, cloud: np.ndarray) -> np.ndarray:

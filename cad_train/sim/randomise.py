@@ -59,7 +59,7 @@ def _effects(platform: str, sensor: str, rng: np.random.Generator) -> SensorEffe
     )
 
 
-def _scene(scenario: str, platform: str, rng: np.random.Generator) -> dict:
+def scene_params(scenario: str, platform: str, rng: np.random.Generator) -> dict:
     """Scene parameters that follow the platform: cars drive on wide roads, robots anywhere."""
     if scenario != "street":
         return {}
@@ -95,6 +95,6 @@ def randomised(entry: dict) -> dict:
         "height_error": round(float(rng.normal(0.0, 0.05)), 3),  # a tape measure, not a survey
         "ego_tilt_deg": round(float(rng.uniform(0.2, 1.5)), 2),
         "effects": _effects(platform, sensor, rng).model_dump(),
-        "params": _scene(entry["scenario"], platform, rng) | entry.get("params", {}),
+        "params": scene_params(entry["scenario"], platform, rng) | entry.get("params", {}),
     }
     return drawn | {k: v for k, v in entry.items() if k != "params"}

@@ -88,3 +88,9 @@ head_on_still: 0.3
 # mount test's truth is. And a tenth more robot worlds are tall: at 0.3 the 1.8 m row rose from
 # 59% to 76% in 36,000 samples, the 2.2 m row (the curb seen from there) from 27% to 32%.
 tall_mounts_mast: true
+# Amended at stop 40 (335,000 samples): the tall-mount row the ship waits on is a robot on a 2.2 m
+# mast on a sidewalk, the kerb 2 m beside it inside its blind ring. At 11.3 h that row read 58.2%
+# (the shipped model 74.5%), up from 52.9% in 16,000 samples; 1.5% of the drawn worlds were such
+# robots. A quarter of the tall-mount robot worlds are now redrawn as streets with the robot on the
+# sidewalk (same seed, sensor and mast): 7.4% of the worlds (cad_train.training.long_run.stream).
+tall_mount_streets: 0.25

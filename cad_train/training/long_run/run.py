@@ -116,6 +116,10 @@ class RunSettings(Strict):
         False, description="those robots are as tall as their mast (VehicleProfile.mast_height): canopies below "
         "its top block",
     )  # fmt: skip
+    tall_mount_streets: float = Field(
+        0.0, ge=0.0, le=1.0, description="share of the tall-mount robot worlds redrawn as a street, the robot on "
+        "its sidewalk (the kerb beside it inside a mast's blind ring)",
+    )  # fmt: skip
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
         "and shape when this run starts",
@@ -137,6 +141,7 @@ class RunSettings(Strict):
             self.still_share, self.mount_error(), foliage_depth_m=self.foliage_depth_m, foliage_gaps=self.foliage_gaps,
             streets=self.streets(), head_on=self.head_on, head_on_still=self.head_on_still,
             tall_mounts=self.tall_mounts, tall_mounts_mast=self.tall_mounts_mast,
+            tall_mount_streets=self.tall_mount_streets,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

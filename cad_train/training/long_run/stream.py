@@ -26,11 +26,13 @@ from cad_train.data.samples import collate, relabel
 from cad_train.sim.approach import head_on_path
 from cad_train.sim.draw import STILL_SPEED, drawn_world
 from cad_train.sim.generate import SequenceConfig, frame_stream
+from cad_train.sim.randomise import scene_params
 from cad_train.sim.scenarios import build_world
 from cad_train.sim.world import World
 
 # Their own random streams: the worlds drawn stay the same with or without them.
 MOUNT_ERROR_STREAM, FOLIAGE_STREAM, STREET_STREAM, HEAD_ON_STREAM, TALL_MOUNT_STREAM = 11, 12, 13, 14, 15
+TALL_STREET_STREAM = 16
 # m: a robot's LiDAR on a mast, above the 0.3-1.2 m that randomise draws for robots (its 1.5-2.2 m
 # are cars, which keep off sidewalks and so never look down a curb from there)
 TALL_MOUNTS = (1.2, 2.2)
@@ -109,6 +111,7 @@ class StreamSpec:
     head_on_still: float = 0.0  # of those, the share whose ego waits before the border (a robot at an edge)
     tall_mounts: float = 0.0  # share of training robot worlds whose LiDAR sits TALL_MOUNTS high
     tall_mounts_mast: bool = False  # those robots are as tall as their mast (VehicleProfile.mast_height)
+    tall_mount_streets: float = 0.0  # share of the tall-mount worlds redrawn as a street, the robot on its sidewalk
 
     def _tall_mount(self, config: SequenceConfig, index: int) -> SequenceConfig:
         if self.tall_mounts == 0 or config.resolved_vehicle().name != "ugv":
@@ -120,6 +123,14 @@ class StreamSpec:
         update = {"sensor_height": height}
         if self.tall_mounts_mast:
             update["vehicle_height"] = config.resolved_vehicle().mast_height(height)
+        street = np.random.default_rng([self.run_seed, index, TALL_STREET_STREAM])
+        if config.scenario != "street" and self.tall_mount_streets > 0 and street.random() < self.tall_mount_streets:
+            # the same robot, seed and sensor on a street's sidewalk; a robot that waits keeps waiting
+            params = scene_params("street", "robot", street) | {"ego_on": "sidewalk"}
+            params = {k: v for k, v in params.items() if k != "ego_speed"} | {
+                k: v for k, v in config.params.items() if k == "ego_speed"
+            }
+            update |= {"scenario": "street", "params": params}
         return config.model_copy(update=update)
 
     def _head_on_world(self, config: SequenceConfig, index: int) -> World | None:
@@ -144,6 +155,8 @@ class StreamSpec:
         if stream == 0 and self.distinct_worlds is not None:
             index %= self.distinct_worlds
         config = drawn_world(self.run_seed, index, self.frames, stream, self.still_share)
+        if stream == 0:  # first: a tall mount may make the world a street, whose kerbs are drawn below
+            config = self._tall_mount(config, index)
         if stream == 0 and (self.foliage_depth_m > 0 or self.foliage_gaps > 0):
             rng = np.random.default_rng([self.run_seed, index, FOLIAGE_STREAM])
             share = rng.uniform(0.25, 1.0)  # drawn first, as before there were gaps
@@ -155,7 +168,6 @@ class StreamSpec:
             config = self.streets.apply(config, np.random.default_rng([self.run_seed, index, STREET_STREAM]))
         world = None
         if stream == 0:
-            config = self._tall_mount(config, index)
             world = self._head_on_world(config, index)
         mount = config.mount()
         drawn_frame = mount.model_frame()

@@ -85,6 +85,7 @@ head_on: 0.4
 head_on_still: 0.3
 tall_mounts: 0.4
 tall_mounts_mast: true
+tall_mount_streets: 0.25
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -161,3 +162,9 @@ amended:
     tall_mounts_mast:
     - false
     - true
+- samples: 336064
+  utc: '2026-12-18T10:24:47Z'
+  changes:
+    tall_mount_streets:
+    - 0.0
+    - 0.25
