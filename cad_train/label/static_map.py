@@ -228,9 +228,8 @@ def _without_blades(ground: np.ndarray, meadow: np.ndarray, size: int) -> np.nda
 
 def _opened(ground: np.ndarray, size: int) -> np.ndarray:
     """The seen ground lowered by a grey opening of `size` cells (the minimum, then the maximum of
-    that, over size x size): a bump narrower than the window is a blade or a wall's foot taken
-    for ground, not a step; a kerb and a stair's tread are wider and keep their height. Unseen
-    cells stay NaN and take no part."""
+    that, over size x size): a bump narrower than the window goes, a kerb and a stair's tread
+    are wider and keep their height. Unseen cells stay NaN and take no part."""
     if size <= 1:
         return ground
     seen = np.isfinite(ground)
