@@ -293,3 +293,30 @@ def test_the_hand_labelled_real_os1_128_frames_agree_with_the_hand_labels(tmp_pa
     plane of the ground around it, 0%: every direction a drop at the car's wheels."""
     scores = real_agreement(tmp_path / "os1_128")
     assert scores["observable"] >= 0.75 and scores["trusted"] >= 0.88 and scores["abstain"] <= 0.4
+
+
+def test_the_ground_the_vehicle_stood_on_is_drivable_whatever_returns_its_body_left_there():
+    """A robot driving 0.1 m a frame over flat open ground, its sensor 0.7 m up, with returns of its
+    own body 0.55-0.65 m up within 0.3 m ahead of the sensor that the self filter left (a corridor
+    recording had them, fewer than a fifth of the frames per voxel). They make the only points of
+    the cells along its path, whose 10th percentile was then ground 0.6 m up: every direction ended
+    at a step down at the robot. The vehicle stood there, so that ground is its wheels' height; the
+    label is free to R all round, and fails with the rule off (footprint 0)."""
+    rng = np.random.default_rng(4)
+    poses, clouds = driving_along_x(12, 0.1, 0.7), []
+    for pose in poses:
+        xy = rng.uniform(-8.0, 8.0, (30_000, 2)) + pose[:2, 3]
+        xy = xy[np.hypot(xy[:, 0] - pose[0, 3], xy[:, 1]) > 1.2]  # the blind ring
+        ground = np.column_stack([xy, np.zeros(len(xy))])
+        body = np.column_stack([pose[0, 3] + rng.uniform(0.0, 0.3, 60), rng.uniform(-0.15, 0.15, 60),
+                                rng.uniform(0.55, 0.65, 60)])  # fmt: skip
+        clouds.append(np.concatenate([ground, body]))
+    grid = GridSpec(radius=6.0, num_directions=64)
+    mount = Mount(height=0.7)
+    vehicle = UGV.with_sensor_height(0.7)
+    for footprint, free in ((MapSettings().footprint, True), (0.0, False)):
+        static = build_static_map(poses, clouds, vehicle, 6.0, MapSettings(footprint=footprint))
+        label = label_frame(static, poses[6], grid, vehicle, mount, 6)
+        assert (label.depths >= 6.0 - 1e-6).all() == free, footprint
+        if free:
+            assert np.abs(static.height_at(np.array([0.65]), np.array([0.0]))).max() < 0.05

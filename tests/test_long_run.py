@@ -436,3 +436,32 @@ def test_still_head_on_worlds_wait_before_their_border():
     first, last = spec.world_samples(1)
     ahead = GRID.num_directions // 2
     assert 0.3 <= last.depths[ahead] <= 7.5 and abs(first.depths[ahead] - last.depths[ahead]) < 0.05
+
+
+def test_van_bodies_hide_the_road_ahead_of_a_car_and_leave_every_other_world():
+    spec = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5, van_bodies=1.0)
+    drawn = [drawn_world(0, i, (6, 6)) for i in range(60)]
+    car = next(i for i, c in enumerate(drawn) if c.vehicle == "car" and c.effects.ego_body is not None)
+    van = spec._van_body(drawn[car], car)
+    roof, nose = van.effects.ego_body, van.effects.ego_hood
+    assert 1.2 <= roof[0] <= 2.8 and 1.0 <= roof[1] <= 2.6 and 0.3 <= roof[4] <= 0.6 and nose[0] > roof[0]
+    assert van.model_copy(update={"effects": drawn[car].effects}) == drawn[car]  # only the body changed
+    for i, config in enumerate(drawn):  # robots and bare cars stay as drawn
+        if config.vehicle != "car" or config.effects.ego_body is None:
+            assert spec._van_body(config, i) == config
+    # no ray over the roof's front edge (front, -top) meets anything lower than 0.3 m above the road
+    # before front * (h - 0.3) / top ahead; the car's short roof lets the road be seen nearer
+    from cad_train.sim.generate import frame_stream
+
+    nearest = {}
+    for body, config in (("car", drawn[car]), ("van", van)):
+        _, _, _, scan, _, _ = next(iter(frame_stream(config)))
+        p, h = scan.points, config.resolved_vehicle().sensor_height
+        ahead = (p[:, 0] > 0.5) & (np.abs(np.arctan2(p[:, 1], p[:, 0])) < np.radians(10)) & (p[:, 2] < -h + 0.3)
+        nearest[body] = float(p[ahead, 0].min())
+    h = van.resolved_vehicle().sensor_height
+    assert nearest["van"] >= roof[0] * (h - 0.3) / roof[4] > nearest["car"]
+    share = StreamSpec(run_seed=0, grid=GRID, num_history=1, van_bodies=0.3)
+    bodied = [i for i, c in enumerate(drawn) if c.vehicle == "car" and c.effects.ego_body is not None]
+    vans = sum(share._van_body(drawn[i], i) != drawn[i] for i in bodied)
+    assert 0 < vans < len(bodied)

@@ -141,3 +141,74 @@ def test_the_robot_gates_give_nothing_to_a_model_that_calls_everything_free():
     gates = robot_gates(AllFree(), seeds=(999, 998))
     assert gates["stairwell_3m"] == 0.0 and gates["stairwell_5m"] <= 15.0
     assert 0.0 < gates["mount_worst"] < 100.0
+
+
+def test_the_score_cache_finds_a_model_only_with_the_same_bytes_and_inputs(tmp_path):
+    from cad_train.reports.score_cache import ScoreCache, fingerprint
+
+    model, data = tmp_path / "m.pt", tmp_path / "real.bin"
+    model.write_bytes(b"weights")
+    data.write_bytes(b"scan")
+    before = fingerprint([data, tmp_path / "absent.bin"], {"nav_seeds": 2})
+    assert before == fingerprint([data, tmp_path / "absent.bin"], {"nav_seeds": 2})
+    assert before != fingerprint([data, tmp_path / "absent.bin"], {"nav_seeds": 1})
+    cache = ScoreCache(tmp_path / "scores", before)
+    assert cache.get(model) is None
+    cache.put(model, {"v2_total": 87.5})
+    assert cache.get(model) == {"v2_total": 87.5}
+    data.write_bytes(b"another scan")  # an input changed: another fingerprint, no entry
+    assert ScoreCache(tmp_path / "scores", fingerprint([data], {"nav_seeds": 2})).get(model) is None
+    model.write_bytes(b"other weights")
+    assert cache.get(model) is None
+    cache.put(model, {"v2_total": 80.0})
+    (entry,) = [p for p in (tmp_path / "scores").iterdir() if "80.0" in p.read_text()]
+    entry.write_text("{not json")  # a damaged entry is scored again, not read
+    assert cache.get(model) is None
+
+
+def test_score_pair_scores_a_model_once_and_times_both_every_time(tmp_path, monkeypatch):
+    from cad_train.reports import scorecard
+
+    scored, timed = [], []
+    monkeypatch.setattr(scorecard, "quality_scores", lambda path, *a: scored.append(path.name) or {"v2_total": 1.0})
+    monkeypatch.setattr(scorecard.CADModel, "load", staticmethod(lambda path: path.name))
+    monkeypatch.setattr(
+        scorecard,
+        "speed_gates",
+        lambda models, v2: timed.append(sorted(models.values())) or {p: {"ms_vlp16": 9.0} for p in models},
+    )
+    candidate, reference = tmp_path / "cand.pt", tmp_path / "ref.pt"
+    candidate.write_bytes(b"a")
+    reference.write_bytes(b"b")
+    args = dict(
+        v2=tmp_path, v1=tmp_path, cache_folder=tmp_path / "scores", real=tmp_path / "real", kitti=tmp_path / "k.bin"
+    )
+    scores, cached = scorecard.score_pair(candidate, reference, **args)
+    assert scored == ["cand.pt", "ref.pt"] and cached == []
+    assert scores[candidate] == {"v2_total": 1.0, "ms_vlp16": 9.0}
+    candidate.write_bytes(b"a newer checkpoint")
+    scores, cached = scorecard.score_pair(candidate, reference, **args)
+    assert scored == ["cand.pt", "ref.pt", "cand.pt"] and cached == [reference]  # the reference is not scored again
+    assert timed == [["cand.pt", "ref.pt"]] * 2 and scores[reference]["ms_vlp16"] == 9.0
+
+
+def test_the_speed_gates_time_the_models_in_turns(monkeypatch):
+    from types import SimpleNamespace
+
+    from cad_train.reports import scorecard
+
+    calls = []
+
+    class Model:
+        def __init__(self, name):
+            self.name = name
+
+        def infer(self, frames, poses, mount):
+            calls.append(self.name)
+
+    sequence = SimpleNamespace(scan=lambda i: i, poses=list(range(5)), mount=None)
+    monkeypatch.setattr(scorecard, "find_sequences", lambda folder: [sequence])
+    out = scorecard.speed_gates({"a": Model("a"), "b": Model("b")}, Path("v2"), repeats=3)
+    assert set(out) == {"a", "b"} and set(out["a"]) == {"ms_hdl64", "ms_vlp16"}
+    per_sensor = ["a", "b"] + ["a", "b"] * 3  # the warm-ups, then rounds that each time both
+    assert calls == per_sensor * 2

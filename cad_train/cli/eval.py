@@ -199,6 +199,9 @@ def scorecard(
     nav_seeds: Annotated[
         int, typer.Option(min=0, help="cad-nav seeds per scenario and mode (0: no navigation gates).")
     ] = 2,
+    no_cache: Annotated[
+        bool, typer.Option("--no-cache", help="Score both models again even where DATA/scores holds their scores.")
+    ] = False,
     json_out: JsonOption = None,
 ) -> None:
     """Both models gate by gate (benchmarks v2 and v1, real streets, labelled real frames, SemanticKITTI,
@@ -213,7 +216,13 @@ def scorecard(
                 raise FileNotFoundError(f"no model at {path}")
         v2 = card.test_split(card.CONFIGS / "benchmark_v2.yaml", data / "v2_test")
         v1 = card.test_split(card.CONFIGS / "benchmark.yaml", data / "v1_test")
-        scores = {path: card.score(path, v2, v1, nav_seeds=nav_seeds) for path in (model, reference)}
+        scores, cached = card.score_pair(
+            model, reference, v2, v1, nav_seeds=nav_seeds, cache_folder=None if no_cache else data / "scores"
+        )
+        for path in cached:
+            typer.echo(
+                f"{path.name}: quality scores from {data / 'scores'} (same file, code and inputs); speed timed now"
+            )
         grid = card.CADModel.load(model).grid
         verdict = card.ship_verdict(
             scores[model], scores[reference], (grid.num_radial, grid.num_directions, grid.radius)

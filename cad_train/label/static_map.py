@@ -43,6 +43,7 @@ class MapSettings:
     lasting_share: float = 0.5  # in cells with grass, an obstacle shows in this share of the frames seeing it
     opening_cells: int = 3  # the ground map's opening in grass (cells): bumps narrower than this are blades
     meadow_share: float = 0.1  # grass: this share of the points around a cell (5 x 5 cells) are porous
+    footprint: float = 0.25  # m around each pose's sensor: ground the vehicle stood on (_path_ground); 0: off
 
 
 @dataclass
@@ -162,12 +163,40 @@ def build_static_map(
     # shows in most frames that see its cell (the trail: 3 of 6 frames against 35 of 40).
     lasting = m.obstacle_frames.reshape(-1) >= s.lasting_share * frames_seeing
     m.obstacle = (counts >= s.min_band_points) & (~grassy | lasting).reshape(ny, nx)
+    _path_ground(m, poses, vehicle, s.footprint)
     blind = _blind_ring(poses, clouds)
     m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height, blind)
     void = _voids(m.ground, m.looked)
     m.ground = _fill_blind_ring(m, poses, blind, void)
     m.ground = _fill_unseen(m.ground, void, s.fill_cells)
     return m
+
+
+PATH_RING = (0.5, 4.0)  # m around a pose: the seen ground whose median is the ground it stood on
+PATH_RING_CELLS = 30  # seen cells in that ring, at least (a car's roof LiDAR sees none: left alone)
+
+
+def _path_ground(m: StaticMap, poses: list[np.ndarray], vehicle: VehicleProfile, footprint: float) -> None:
+    """The ground the vehicle stood on, in place: cells within the footprint of a pose's sensor whose
+    ground stands more than a step above the seen ground around the pose (its median in PATH_RING)
+    take that median. Returns standing there are the vehicle's own (its body, which the self filter
+    left) or a mover's: a cell made of them had the map's ground 0.6 m up under a robot in a
+    corridor, and every direction of its frames ended at a step down 0.15 m out. The ring's median,
+    not the mount's height: a recorded mount is often off by more than a step (real scans: up to
+    0.2 m). Obstacles stay: a pole inside the footprint says the path or the truth is wrong."""
+    if footprint <= 0:
+        return
+    gx, gy = m.centres()
+    for pose in poses:
+        distance = np.hypot(gx - pose[0, 3], gy - pose[1, 3])
+        ring = (distance > PATH_RING[0]) & (distance < PATH_RING[1]) & (m.ground_frames > 0) & np.isfinite(m.ground)
+        if ring.sum() < PATH_RING_CELLS:
+            continue
+        floor = float(np.median(m.ground[ring]))
+        near = distance < max(footprint, m.cell / 2)
+        above = near & ~(m.ground <= floor + vehicle.step_height)  # NaN too: the wheels stood there
+        m.ground[above] = floor
+        m.ground_frames[above] = np.maximum(m.ground_frames[above], 1)
 
 
 PLANE_REACH = 8.0  # m around a sensor whose seen ground spans the plane under its blind ring

@@ -38,6 +38,7 @@ from cad_train.nav.loop import run
 from cad_train.nav.perception import make_perception
 from cad_train.nav.scenarios import LAYOUTS, MODES, build_scenario
 from cad_train.reports.real_section import KITTI, REAL
+from cad_train.reports.score_cache import ScoreCache, fingerprint
 from cad_train.sim.benchmark_set import generate_benchmark_set, load_benchmark_set
 
 CONFIGS = config_file(".")
@@ -174,19 +175,25 @@ def robot_gates(model: CADModel, seeds: tuple[int, ...] = MOUNT_SEEDS) -> dict[s
     return {"mount_worst": _pct(min(rows)), "stairwell_5m": _pct(far.within), "stairwell_3m": _pct(near.within)}
 
 
-def speed_gates(model: CADModel, v2: Path, repeats: int = 15) -> dict[str, float]:
-    """Median ms of `infer` on 5 consecutive simulated frames of each sensor (v2 test sequences)."""
-    out = {}
-    for key, name in (("ms_hdl64", "test_street_hdl64"), ("ms_vlp16", "test_street_vlp16")):
-        (sequence,) = find_sequences(v2 / "sequences" / name)
+def speed_gates(models: dict[str, CADModel], v2: Path, repeats: int = 15) -> dict[str, dict[str, float]]:
+    """Median ms of `infer` on 5 consecutive simulated frames of each sensor (v2 test sequences), for
+    each model of `models`, timed in turns in this process: a round times every model once, so a
+    machine that slows down for a minute slows them all (the same network took 12.2 ms, then 15.1 ms,
+    when the two were timed minutes apart)."""
+    out: dict[str, dict[str, float]] = {name: {} for name in models}
+    for key, sequence_name in (("ms_hdl64", "test_street_hdl64"), ("ms_vlp16", "test_street_vlp16")):
+        (sequence,) = find_sequences(v2 / "sequences" / sequence_name)
         frames, poses = [sequence.scan(i) for i in range(4, -1, -1)], [sequence.poses[i] for i in range(4, -1, -1)]
-        model.infer(frames, poses, sequence.mount)  # warm-up
-        times = []
+        times: dict[str, list[float]] = {name: [] for name in models}
+        for model in models.values():
+            model.infer(frames, poses, sequence.mount)  # warm-up
         for _ in range(repeats):
-            start = time.perf_counter()
-            model.infer(frames, poses, sequence.mount)
-            times.append(1e3 * (time.perf_counter() - start))
-        out[key] = float(np.median(times))
+            for name, model in models.items():
+                start = time.perf_counter()
+                model.infer(frames, poses, sequence.mount)
+                times[name].append(1e3 * (time.perf_counter() - start))
+        for name in models:
+            out[name][key] = float(np.median(times[name]))
     return out
 
 
@@ -215,9 +222,10 @@ def nav_gates(model_path: Path, seeds: int) -> dict[str, float]:
     }
 
 
-def score(
+def quality_scores(
     model_path: Path, v2: Path, v1: Path, real: Path = REAL, kitti: Path = KITTI, nav_seeds: int = 2
 ) -> dict[str, float]:
+    """Every gate but speed: what a model file scores whatever the machine's load."""
     method = CADMethod(model_path)
     return {
         **benchmark_gates(method, v2, v1),
@@ -225,8 +233,34 @@ def score(
         **kitti_gates(method, kitti),
         **robot_gates(method.model),
         **nav_gates(model_path, nav_seeds),
-        **speed_gates(method.model, v2),
     }
+
+
+def score_pair(
+    candidate: Path, reference: Path, v2: Path, v1: Path, nav_seeds: int = 2, cache_folder: Path | None = None,
+    real: Path = REAL, kitti: Path = KITTI,
+) -> tuple[dict[Path, dict[str, float]], list[Path]]:  # fmt: skip
+    """Both models' gates: the quality scores from `cache_folder` where a model file was scored with
+    the same code and inputs, else scored and kept there; speed always timed anew, in turns. Returns
+    the scores per model and the models whose quality scores came from the cache."""
+    options = {"nav_seeds": nav_seeds, "real": str(real), "kitti": str(kitti)}
+    cache = None
+    if cache_folder is not None:
+        cache = ScoreCache(cache_folder, fingerprint([real, kitti, kitti.with_suffix(".label")], options))
+    scores, cached = {}, []
+    for path in dict.fromkeys((candidate, reference)):
+        kept = cache.get(path) if cache else None
+        if kept is not None:
+            cached.append(path)
+        else:
+            kept = quality_scores(path, v2, v1, real, kitti, nav_seeds)
+            if cache:
+                cache.put(path, kept)
+        scores[path] = dict(kept)
+    models = {path: CADModel.load(path) for path in scores}
+    for path, timed in speed_gates(models, v2).items():
+        scores[path].update(timed)
+    return scores, cached
 
 
 def ship_verdict(candidate: dict, reference: dict, grid: tuple[int, int, float]) -> dict:

@@ -36,6 +36,19 @@ def car_body(sensor_height: float, rng: np.random.Generator) -> tuple[tuple, tup
     return tuple(round(float(v), 3) for v in roof), tuple(round(float(v), 3) for v in hood)
 
 
+def van_body(sensor_height: float, rng: np.random.Generator) -> tuple[tuple, tuple]:
+    """(roof, nose) boxes around a LiDAR on a van's or truck's flat roof, in car_body's form. The roof
+    runs 1.5-3.0 m ahead of the sensor and 1.0-2.6 m behind it, 0.25-0.5 m below it: the road is
+    hidden out to front x height / top, 4.5 m to beyond R ahead. What is to learn there is the kerb
+    beside the van, judged by its height above the road the van stands on while that road is unseen
+    (benchmark v2's VLS-128 street: a roof 2.73 m ahead, 0.35 m below a sensor 2.05 m up)."""
+    half_width = float(rng.uniform(0.8, 1.0))
+    roof = (rng.uniform(1.5, 3.0), rng.uniform(1.0, 2.6), half_width, half_width, rng.uniform(0.25, 0.5))
+    nose_top = max(sensor_height - float(rng.uniform(0.9, 1.3)), roof[4] + 0.2)  # the bonnet, 0.9-1.3 m up
+    nose = (roof[0] + rng.uniform(0.3, 0.9), roof[1], half_width, half_width, nose_top)
+    return tuple(round(float(v), 3) for v in roof), tuple(round(float(v), 3) for v in nose)
+
+
 STILL_SPEED = 0.02  # m/s: a robot that waits (4 cm over 2 s); a path needs a speed above 0
 
 

@@ -94,3 +94,11 @@ tall_mounts_mast: true
 # robots. A quarter of the tall-mount robot worlds are now redrawn as streets with the robot on the
 # sidewalk (same seed, sensor and mast): 7.4% of the worlds (cad_train.training.long_run.stream).
 tall_mount_streets: 0.25
+# Amended at stop 41 (374,040 samples): benchmark v2's worst sensor is the VLS-128 street, whose car
+# is a van: a flat roof 2.7 m ahead of and 0.35 m below the sensor hides the road out to 15 m. The
+# 12.8 h candidate crossed its kerbs there (35.0% of the observable directions; the shipped model
+# 45.8%, a height band 51.7%): with no road in view it took the sidewalk for the ground. Every
+# training car had a short roof and a hood below it, seeing the road from 3-10 m. Three in ten of
+# the car worlds with a body now have a van's flat roof (cad_train.sim.draw.van_body, its own random
+# stream): 8.9% of the next 3,000 worlds.
+van_bodies: 0.3

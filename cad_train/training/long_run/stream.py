@@ -24,7 +24,7 @@ from cad_train.data.kitti import resample_directions
 from cad_train.data.observability import observable_directions
 from cad_train.data.samples import collate, relabel
 from cad_train.sim.approach import head_on_path
-from cad_train.sim.draw import STILL_SPEED, drawn_world
+from cad_train.sim.draw import STILL_SPEED, drawn_world, van_body
 from cad_train.sim.generate import SequenceConfig, frame_stream
 from cad_train.sim.randomise import scene_params
 from cad_train.sim.scenarios import build_world
@@ -32,7 +32,7 @@ from cad_train.sim.world import World
 
 # Their own random streams: the worlds drawn stay the same with or without them.
 MOUNT_ERROR_STREAM, FOLIAGE_STREAM, STREET_STREAM, HEAD_ON_STREAM, TALL_MOUNT_STREAM = 11, 12, 13, 14, 15
-TALL_STREET_STREAM = 16
+TALL_STREET_STREAM, VAN_BODY_STREAM = 16, 17
 # m: a robot's LiDAR on a mast, above the 0.3-1.2 m that randomise draws for robots (its 1.5-2.2 m
 # are cars, which keep off sidewalks and so never look down a curb from there)
 TALL_MOUNTS = (1.2, 2.2)
@@ -112,6 +112,18 @@ class StreamSpec:
     tall_mounts: float = 0.0  # share of training robot worlds whose LiDAR sits TALL_MOUNTS high
     tall_mounts_mast: bool = False  # those robots are as tall as their mast (VehicleProfile.mast_height)
     tall_mount_streets: float = 0.0  # share of the tall-mount worlds redrawn as a street, the robot on its sidewalk
+    van_bodies: float = 0.0  # share of the car worlds with a body whose body is a van's flat roof (draw.van_body)
+
+    def _van_body(self, config: SequenceConfig, index: int) -> SequenceConfig:
+        if self.van_bodies == 0 or config.resolved_vehicle().name != "car" or config.effects.ego_body is None:
+            return config
+        rng = np.random.default_rng([self.run_seed, index, VAN_BODY_STREAM])
+        if rng.random() >= self.van_bodies:
+            return config
+        roof, nose = van_body(config.resolved_vehicle().sensor_height, rng)
+        return config.model_copy(
+            update={"effects": config.effects.model_copy(update={"ego_body": roof, "ego_hood": nose})}
+        )
 
     def _tall_mount(self, config: SequenceConfig, index: int) -> SequenceConfig:
         if self.tall_mounts == 0 or config.resolved_vehicle().name != "ugv":
@@ -157,6 +169,7 @@ class StreamSpec:
         config = drawn_world(self.run_seed, index, self.frames, stream, self.still_share)
         if stream == 0:  # first: a tall mount may make the world a street, whose kerbs are drawn below
             config = self._tall_mount(config, index)
+            config = self._van_body(config, index)
         if stream == 0 and (self.foliage_depth_m > 0 or self.foliage_gaps > 0):
             rng = np.random.default_rng([self.run_seed, index, FOLIAGE_STREAM])
             share = rng.uniform(0.25, 1.0)  # drawn first, as before there were gaps

@@ -86,6 +86,7 @@ head_on_still: 0.3
 tall_mounts: 0.4
 tall_mounts_mast: true
 tall_mount_streets: 0.25
+van_bodies: 0.3
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -168,3 +169,9 @@ amended:
     tall_mount_streets:
     - 0.0
     - 0.25
+- samples: 374040
+  utc: '2026-12-18T13:32:37Z'
+  changes:
+    van_bodies:
+    - 0.0
+    - 0.3
