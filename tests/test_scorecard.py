@@ -212,3 +212,20 @@ def test_the_speed_gates_time_the_models_in_turns(monkeypatch):
     assert set(out) == {"a", "b"} and set(out["a"]) == {"ms_hdl64", "ms_vlp16"}
     per_sensor = ["a", "b"] + ["a", "b"] * 3  # the warm-ups, then rounds that each time both
     assert calls == per_sensor * 2
+
+
+def test_the_parts_left_out_of_the_score_fingerprint_are_not_imported_by_the_scorecard():
+    import subprocess
+    import sys
+
+    from cad_train.reports.score_cache import NOT_SCORING
+
+    code = (
+        "import sys, cad_train.reports.scorecard, cad_train.reports.score_cache; "
+        "print('\\n'.join(m for m in sys.modules if m.startswith('cad_train.')))"
+    )
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert "cad_train.sim.generate" in loaded  # the check sees what the scorecard imports
+    for part in NOT_SCORING:
+        prefix = "cad_train." + part.replace("/", ".")
+        assert not [m for m in loaded if m == prefix or m.startswith(prefix + ".")], part

@@ -2,7 +2,7 @@
 candidate (about 8 of the scorecard's 18 minutes on 2 cores).
 
 An entry is keyed by the model file's sha256 and by a fingerprint of everything else that decides
-the scores: the code of cad_train and cad_layer, the native module, the configs the test splits are
+the scores: the code of cad_train (but NOT_SCORING) and cad_layer, the native module, the configs the test splits are
 generated from, the real scans read, and the options. Change any of them and the entry is not found,
 so a stale score cannot be read. Speed is never kept: it is timed anew, both models in turns
 (scorecard.speed_gates), because this machine's speed moves from day to day.
@@ -33,9 +33,16 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
+# cad_train's parts that no gate runs (the labeller, the command lines, the long-lived run's loop):
+# editing them keeps the kept scores (tests/test_scorecard.py checks the scorecard imports none)
+NOT_SCORING = ("label", "cli", "training/long_run")
+
+
 def _package_files() -> Iterable[Path]:
     for package in (cad_train, cad_layer):
-        yield from sorted(Path(package.__file__).parent.rglob("*.py"))
+        root = Path(package.__file__).parent
+        skip = [root / part for part in NOT_SCORING] if package is cad_train else []
+        yield from sorted(p for p in root.rglob("*.py") if not any(p.is_relative_to(s) for s in skip))
     yield Path(_native.__file__)
     yield from sorted(config_file(".").rglob("*.yaml"))
 
