@@ -2,6 +2,7 @@
 --poses`): a scene with known motion, the real OS1-128 frames, failures that say where, and the
 command choosing its pose source."""
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -186,3 +187,50 @@ def test_a_recording_kiss_icp_cannot_place_is_refused_in_one_line_and_nothing_is
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert out.stderr.strip().splitlines()[-1].startswith("error: scan 0:") and "KISS-ICP needs at least" in out.stderr
     assert not (tmp_path / "auto").exists()
+
+
+def drifted(poses: np.ndarray, deg_per_frame: float, scale: float) -> np.ndarray:
+    """`poses` with a heading that drifts by `deg_per_frame` about the first pose and the travel
+    `scale` times too long: wheel odometry that slips."""
+    out = poses.copy()
+    for k in range(len(poses)):
+        rel = np.linalg.inv(poses[0]) @ poses[k]
+        rel[:3, 3] *= scale
+        turn = np.eye(4)
+        turn[:3, :3] = Rotation.from_euler("z", deg_per_frame * k, degrees=True).as_matrix()
+        out[k] = poses[0] @ turn @ rel
+    return out
+
+
+def test_drifting_poses_hold_the_scans_together_worse_than_true_ones():
+    """The structured drive: true poses put each scan's structure on the one nine frames before
+    (noise-free points, thinned to 0.1 m: within a few cm); a heading drifting 0.5 degrees a frame
+    moves the walls and poles by decimetres."""
+    from cad_train.label.pose_check import alignment_error, holds_better
+
+    scans, truth = drive(structured_world(np.random.default_rng(4)), frames=12)
+    true = alignment_error(lambda k: scans[k], truth, Mount(HEIGHT))
+    drift = alignment_error(lambda k: scans[k], drifted(truth, 0.5, 1.05), Mount(HEIGHT))
+    assert true < 0.06 and drift > 3 * true
+    assert holds_better(drift, true) and not holds_better(true, drift) and not holds_better(true, true * 0.9)
+    assert alignment_error(lambda k: scans[k], truth[:1], Mount(HEIGHT)) is None  # one scan: nothing to compare
+
+
+def test_auto_keeps_a_folders_poses_unless_they_drift_and_says_which_it_took(unposed, tmp_path):
+    folder, truth = unposed
+    for name, poses in (("true", truth), ("drifting", drifted(truth, 1.0, 1.1))):
+        posed = tmp_path / name
+        shutil.copytree(folder, posed)
+        (posed / "poses.txt").write_text("\n".join(" ".join(f"{v:.9e}" for v in p[:3].ravel()) for p in poses) + "\n")
+        out = subprocess.run([*CLI, "autolabel", str(posed), "--out", str(tmp_path / f"auto_{name}")],
+                             capture_output=True, text=True)  # fmt: skip
+        assert out.returncode == 0, out.stderr
+        labelled = Sequence(tmp_path / f"auto_{name}")
+        error = np.linalg.norm(relative(labelled.poses)[:, :3, 3] - relative(truth)[:, :3, 3], axis=1)
+        if name == "true":
+            assert "poses from poses.txt (checked against KISS-ICP" in out.stdout
+            assert error.max() < 1e-6
+        else:
+            assert "poses.txt drifts" in out.stdout and "KISS-ICP" in out.stdout
+            off = np.linalg.norm(relative(poses)[:, :3, 3] - relative(truth)[:, :3, 3], axis=1)
+            assert error.max() < 0.05 < 0.2 < off.max()  # KISS-ICP's, not the drifting ones

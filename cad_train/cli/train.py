@@ -186,8 +186,9 @@ def autolabel(
     poses: Annotated[
         PoseSource,
         typer.Option(
-            help="Where the frames' poses come from: the recording (tf, poses.txt), KISS-ICP odometry "
-            "on the scans, or auto: the recording's where it has them, KISS-ICP where not."
+            help="Where the frames' poses come from: the recording (tf, poses.txt), unchecked; KISS-ICP "
+            "odometry on the scans; or auto: the recording's unless KISS-ICP's hold the scans clearly better "
+            "together (drifting tf), KISS-ICP where the recording has none."
         ),
     ] = PoseSource.auto,
     window: Annotated[int, typer.Option(min=1, help="Frames labelled from one map.")] = 100,

@@ -16,7 +16,7 @@ if TYPE_CHECKING:  # the CLI imports this module for PoseSource; the rest loads 
 
 
 class PoseSource(StrEnum):
-    auto = "auto"  # the recording's own (tf, poses.txt) where it has them, KISS-ICP where not
+    auto = "auto"  # the recording's own (tf, poses.txt) unless they drift, KISS-ICP where there are none
     recording = "recording"
     kiss_icp = "kiss-icp"
 
@@ -37,8 +37,10 @@ def open_recording(
     odom_frame: str = "odom",
 ) -> OpenedRecording:
     """The recording as one sequence (a bag is converted into `work`), and its poses. With `auto`, a
-    bag without tf (UnplacedBag) or a folder without poses.txt gets KISS-ICP odometry; with
-    `recording`, such a recording is refused."""
+    bag without tf (UnplacedBag) or a folder without poses.txt gets KISS-ICP odometry, and a
+    recording with poses keeps them unless KISS-ICP's hold its scans clearly better together
+    (cad_train.label.pose_check: drifting tf); with `recording`, its own poses unchecked, and a
+    recording without them is refused."""
     from cad_train.data.bags import UnplacedBag, bag_to_sequence
     from cad_train.data.kitti import find_sequences
     from cad_train.label.odometry import recording_odometry
@@ -67,9 +69,32 @@ def open_recording(
     sequence = found[0]
     if poses == PoseSource.auto and not use_odometry and not (sequence.path / "poses.txt").exists():
         use_odometry = len(sequence) > 1  # a folder without poses.txt
-    if not use_odometry:
+    if not use_odometry and poses == PoseSource.recording:
         return OpenedRecording(sequence, None, recorded)
     import kiss_icp
 
+    if not use_odometry:  # auto with the recording's poses: kept unless they drift (label.pose_check)
+        return _unless_drifting(sequence, recorded, f"KISS-ICP {kiss_icp.__version__}")
     placed = recording_odometry(sequence.scan, len(sequence), sequence.mount)
     return OpenedRecording(sequence, placed.poses, f"KISS-ICP {kiss_icp.__version__} odometry ({placed.how})")
+
+
+def _unless_drifting(sequence: Sequence, recorded: str, kiss: str) -> OpenedRecording:
+    """The recording's poses, or KISS-ICP's where those hold the scans clearly better together."""
+    from cad_train.label.odometry import OdometryError, recording_odometry
+    from cad_train.label.pose_check import alignment_error, holds_better
+
+    own = alignment_error(sequence.scan, sequence.poses, sequence.mount)
+    try:
+        placed = recording_odometry(sequence.scan, len(sequence), sequence.mount)
+    except OdometryError as error:
+        return OpenedRecording(sequence, None, f"{recorded} (KISS-ICP could not check them: {error})")
+    other = alignment_error(sequence.scan, placed.poses, sequence.mount)
+    if own is None or other is None:
+        return OpenedRecording(sequence, None, f"{recorded} (too little structure to check them against KISS-ICP)")
+    measured = f"scans 1 s apart {own:.3f} m apart on them, {other:.3f} m on {kiss}'s"
+    if holds_better(own, other):
+        return OpenedRecording(
+            sequence, placed.poses, f"{kiss} odometry ({placed.how}): {recorded} drifts ({measured})"
+        )
+    return OpenedRecording(sequence, None, f"{recorded} (checked against {kiss}: {measured})")

@@ -1,0 +1,81 @@
+"""Do a recording's poses hold its scans together? Drifting tf (wheel odometry that slips, an IMU
+heading that wanders) smears the static map the labeller builds: a wall seen from two places lands
+twice, and every label near it moves. `cad-train autolabel --poses auto` compares the recording's
+poses with KISS-ICP's on the same scans by this measure and takes the ones that hold together.
+
+The measure: each scan's structure (points more than GROUND_CUT above the mount's ground plane,
+within ALIGN_RANGE, thinned to one per ALIGN_VOXEL) placed by its pose, against the scan BASELINE
+frames before it placed by its own; the median distance to the nearest point there, each distance
+capped at ALIGN_CAP (what only one of the two scans saw). Frame to frame, drift hardly shows (a
+heading that drifts 0.1 degrees a frame moves a wall 10 m away by 2 cm); over a second of frames it
+does. The figure depends on the sensor and the scene (a VLP-16's rings land on a wall at other
+heights from every place), so it is only ever compared between two sets of poses of one recording.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from cad_layer.ground import Mount
+from cad_train.label.odometry import GROUND_CUT
+
+ALIGN_RANGE = 30.0  # m from the sensor
+ALIGN_VOXEL = 0.1  # m
+ALIGN_CAP = 1.0  # m: a nearest point farther than this is something the other scan did not see
+BASELINE = 10  # frames between the two scans compared (1 s at 10 Hz)
+MAX_PAIRS = 60  # scan pairs measured, spread over the recording
+MIN_POINTS = 50  # structure points in a scan before it counts
+
+
+def _structure(scan: np.ndarray, mount: Mount) -> np.ndarray:
+    """A scan's points above its ground and in range (sensor frame), one per ALIGN_VOXEL."""
+    points = np.asarray(scan, dtype=np.float64)[:, :3]
+    points = points[np.isfinite(points).all(axis=1)]
+    above = mount.model_frame()[2]
+    keep = (points @ above[:3] + above[3] > GROUND_CUT) & (np.linalg.norm(points[:, :2], axis=1) < ALIGN_RANGE)
+    points = points[keep]
+    _, first = np.unique(np.floor(points / ALIGN_VOXEL).astype(np.int64), axis=0, return_index=True)
+    return points[np.sort(first)]
+
+
+def _placed(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    return points @ pose[:3, :3].T + pose[:3, 3]
+
+
+def alignment_error(scan: Callable[[int], np.ndarray], poses: np.ndarray, mount: Mount) -> float | None:
+    """The median distance (m) from a scan's structure to the structure of the scan BASELINE frames
+    earlier, both placed by `poses` (sensor -> odom); None where the recording is too short or has
+    no structure to compare."""
+    count = len(poses)
+    gap = min(BASELINE, count - 1)
+    if gap < 1:
+        return None
+    later = np.unique(np.linspace(gap, count - 1, min(MAX_PAIRS, count - gap)).round().astype(int))
+    cache: dict[int, np.ndarray] = {}
+
+    def structure(k: int) -> np.ndarray:
+        if k not in cache:
+            cache[k] = _structure(scan(k), mount)
+        return cache[k]
+
+    distances = []
+    for k in later:
+        a, b = structure(k), structure(k - gap)
+        if len(a) < MIN_POINTS or len(b) < MIN_POINTS:
+            continue
+        d, _ = cKDTree(_placed(b, poses[k - gap])).query(_placed(a, poses[k]), distance_upper_bound=ALIGN_CAP)
+        distances.append(np.minimum(d, ALIGN_CAP))
+    if not distances:
+        return None
+    return float(np.median(np.concatenate(distances)))
+
+
+def holds_better(recorded: float | None, other: float | None) -> bool:
+    """Whether the other poses hold the scans clearly better than the recorded ones (by a fifth and
+    by 2 cm): a small difference between two good tracks is noise, and the recording's own win."""
+    if recorded is None or other is None:
+        return False
+    return other < 0.8 * recorded and recorded - other > 0.02

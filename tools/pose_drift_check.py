@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""How well `cad-train autolabel --poses auto` tells drifting poses (docs/autolabel.md, "Drifting tf"):
+for cad-sim recordings, the alignment error (cad_train.label.pose_check) on the true poses, on
+KISS-ICP's, and on the true poses with a heading that drifts about the first pose and a travel
+that is too long; and which the labeller would take.
+
+    python tools/pose_drift_check.py [--frames 40]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from cad_train.data.kitti import Sequence  # noqa: E402
+from cad_train.label.odometry import recording_odometry  # noqa: E402
+from cad_train.label.pose_check import alignment_error, holds_better  # noqa: E402
+from cad_train.sim.generate import SequenceConfig, generate_sequence  # noqa: E402
+
+RECORDINGS = (
+    ("street", "vlp16", 3),
+    ("park", "os1-64", 4),
+    ("parking_lot", "vlp16", 5),
+    ("indoor_corridor", "os1-64", 3),
+)
+DRIFTS = ((0.05, 1.02), (0.3, 1.05))  # degrees of heading a frame, travel scale
+
+
+def drifted(poses: np.ndarray, deg_per_frame: float, scale: float) -> np.ndarray:
+    out = poses.copy()
+    for k in range(len(poses)):
+        rel = np.linalg.inv(poses[0]) @ poses[k]
+        rel[:3, 3] *= scale
+        turn = np.eye(4)
+        turn[:3, :3] = Rotation.from_euler("z", deg_per_frame * k, degrees=True).as_matrix()
+        out[k] = poses[0] @ turn @ rel
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--frames", type=int, default=40)
+    args = parser.parse_args()
+    header = " | ".join(f"drifting {d:g} deg a frame, {100 * (s - 1):.0f}%" for d, s in DRIFTS)
+    print(f"| recording | true poses | KISS-ICP's | {header} |")
+    print("|---|---|---|" + "---|" * len(DRIFTS))
+    with tempfile.TemporaryDirectory() as tmp:
+        for family, sensor, seed in RECORDINGS:
+            config = SequenceConfig(scenario=family, seed=seed, frames=args.frames, sensor=sensor, sequence="s")
+            recording = Sequence(generate_sequence(config, Path(tmp) / f"{family}_{sensor}"))
+            kiss = recording_odometry(recording.scan, len(recording), recording.mount).poses
+            other = alignment_error(recording.scan, kiss, recording.mount)
+            cells = []
+            for d, s in DRIFTS:
+                own = alignment_error(recording.scan, drifted(recording.poses, d, s), recording.mount)
+                cells.append(f"{own:.3f} m ({'KISS-ICP taken' if holds_better(own, other) else 'kept'})")
+            true = alignment_error(recording.scan, recording.poses, recording.mount)
+            taken = "KISS-ICP taken" if holds_better(true, other) else "kept"
+            print(f"| {sensor} {family} (seed {seed}) | {true:.3f} m ({taken}) | {other:.3f} m | {' | '.join(cells)} |",
+                  flush=True)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
