@@ -189,24 +189,11 @@ def test_a_recording_kiss_icp_cannot_place_is_refused_in_one_line_and_nothing_is
     assert not (tmp_path / "auto").exists()
 
 
-def drifted(poses: np.ndarray, deg_per_frame: float, scale: float) -> np.ndarray:
-    """`poses` with a heading that drifts by `deg_per_frame` about the first pose and the travel
-    `scale` times too long: wheel odometry that slips."""
-    out = poses.copy()
-    for k in range(len(poses)):
-        rel = np.linalg.inv(poses[0]) @ poses[k]
-        rel[:3, 3] *= scale
-        turn = np.eye(4)
-        turn[:3, :3] = Rotation.from_euler("z", deg_per_frame * k, degrees=True).as_matrix()
-        out[k] = poses[0] @ turn @ rel
-    return out
-
-
 def test_drifting_poses_hold_the_scans_together_worse_than_true_ones():
     """The structured drive: true poses put each scan's structure on the one nine frames before
     (noise-free points, thinned to 0.1 m: within a few cm); a heading drifting 0.5 degrees a frame
     moves the walls and poles by decimetres."""
-    from cad_train.label.pose_check import alignment_error, holds_better
+    from cad_train.label.pose_check import alignment_error, drifted, holds_better
 
     scans, truth = drive(structured_world(np.random.default_rng(4)), frames=12)
     true = alignment_error(lambda k: scans[k], truth, Mount(HEIGHT))
@@ -217,6 +204,8 @@ def test_drifting_poses_hold_the_scans_together_worse_than_true_ones():
 
 
 def test_auto_keeps_a_folders_poses_unless_they_drift_and_says_which_it_took(unposed, tmp_path):
+    from cad_train.label.pose_check import drifted
+
     folder, truth = unposed
     for name, poses in (("true", truth), ("drifting", drifted(truth, 1.0, 1.1))):
         posed = tmp_path / name

@@ -10,7 +10,6 @@ import pytest
 
 from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
-from cad_train.data.kitti import resample_directions
 from cad_train.evaluation.mounts import MOUNT_ROWS, mount_accuracy
 from cad_train.evaluation.real import read_scan
 from cad_train.sim.generate import SequenceConfig, frame_stream
@@ -22,11 +21,13 @@ OPEN_STREETS = ["ouster_os1_128_street", "ouster_os1_32", "velodyne_vls128"]
 # The VLS-128's car reaches 1.05 m left and 1.9 m right of its LiDAR; in one frame its side reads as
 # an obstacle 1.97 m away (docs/real_sensors.md): the node's ego_box crops it, as a user sets it.
 EGO_BOX = {"velodyne_vls128": (3.0, 3.0, 1.2, 2.1)}
-MOUNT_ACCURACY = 0.55  # the shipped model: 0.65-0.98 over these mounts (2.2 m lowest; docs/training.md, stop 39)
-# measured 42.7% (the model before the navigation fine-tune: 51.0%); the issue's 90% is out of reach
-# for geometric labels (docs/real_sensors.md)
-KITTI_ACCURACY = 0.40
-# on the three OS1-128 street frames labelled with cad-label (docs/labelling.md): measured 77.4%
+MOUNT_ACCURACY = 0.75  # the shipped model: 0.82-0.98 over these mounts (2.2 m lowest; docs/training.md, stop 41)
+# SemanticKITTI read geometrically (scorecard.kitti_gates): the share of directions whose border lies
+# more than 0.5 m beyond the first physical object; the issue's target is 2%. The semantic road-border
+# labels are reported only: a UGV drives over flush curbs (docs/training.md, "The ship rule"). Measured
+# 8.1% (the model shipped before: 12.5%).
+KITTI_BEYOND = 10.0
+# on the three OS1-128 street frames labelled with cad-label (docs/labelling.md): measured 84.9% (before: 78.0%)
 LABELLED_REAL = REAL / "ouster_os1_128_street"
 REAL_ACCURACY = 0.72
 
@@ -38,8 +39,11 @@ def model():
 
 def test_shipped_model_works_in_the_ground_frame(model):
     assert model.meta.input_frame == "ground" and model.meta.use_intensity is False
-    assert model.num_frames == 5 and model.meta.preset == "cpu-v2-nav-random"
-    assert model.meta.training_data["blend"]["keep"] == 0.7
+    assert model.num_frames == 5 and model.meta.preset == "cpu-rt-half"
+    assert model.meta.training_data["run"] == "cpu_rt_half" and model.meta.decode_quantile == pytest.approx(
+        1 / 3, abs=1e-3
+    )
+    assert (model.grid.num_radial, model.grid.num_directions, model.grid.radius) == (128, 384, 15.0)  # the paper's grid
 
 
 @pytest.mark.parametrize("street", OPEN_STREETS)
@@ -74,11 +78,11 @@ def test_shipped_model_finds_the_borders_from_every_mount(model, row):
 
 
 @pytest.mark.skipif(not KITTI.exists(), reason="../shared/data/semantickitti_sample is not here")
-def test_shipped_model_on_the_labelled_real_kitti_scan(model):
-    scan = read_scan(KITTI, 0, sensor_height=1.73)
-    depths, _ = model.infer(scan.frames, scan.poses, scan.mount)
-    truth, _ = resample_directions(scan.labels, model.grid.num_directions)
-    assert (np.abs(depths - np.minimum(truth, 15.0)) <= 0.5).mean() >= KITTI_ACCURACY
+def test_shipped_model_on_the_labelled_real_kitti_scan():
+    from cad_train.methods.registry import CADMethod
+    from cad_train.reports.scorecard import kitti_gates
+
+    assert kitti_gates(CADMethod(SHIPPED), KITTI)["kitti_beyond"] <= KITTI_BEYOND
 
 
 def test_shipped_model_on_the_real_frames_labelled_with_cad_label():

@@ -188,6 +188,25 @@ def test_the_adaptation_preset_fine_tunes_the_shipped_network():
     assert adapt.loss.unlabeled_mode == "teacher" and adapt.train.labeled_share == 0.5
 
 
+def test_a_fine_tune_starts_from_the_shipped_files_own_weights():
+    """`cad-train fit --init models/cad_cpu_sim.pt`: a network on per-pillar statistics is exported
+    inside the wrapper that reads them (its names under `net.`); the weights come out whole."""
+    from cad_layer.model import SHIPPED_MODEL, jit_load
+    from cad_train.training.checkpoint import initial_weights
+    from cad_train.training.config import CADConfig
+    from cad_train.training.model import build_model
+
+    adapt = CADConfig.load("config/adapt.yaml")
+    model = build_model(adapt.grid, adapt.model)
+    weights = initial_weights(SHIPPED_MODEL, model)
+    model.load_state_dict(weights)  # strict: every name, every shape
+    exported = jit_load(SHIPPED_MODEL, {}, torch.device("cpu")).state_dict()
+    assert all(torch.equal(weights[name], exported[f"net.{name}"]) for name in weights)
+    other = build_model(adapt.grid, adapt.model.model_copy(update={"deep_blocks": [1, 1, 1]}))
+    with pytest.raises(KeyError):
+        initial_weights(SHIPPED_MODEL, other)  # another network: refused, not half loaded
+
+
 def test_a_labelled_share_per_batch_and_a_fixed_epoch_length(data):
     from cad_train.training.loaders import epoch_sampler
 

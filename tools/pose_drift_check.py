@@ -14,14 +14,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
-from scipy.spatial.transform import Rotation
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cad_train.data.kitti import Sequence  # noqa: E402
 from cad_train.label.odometry import recording_odometry  # noqa: E402
-from cad_train.label.pose_check import alignment_error, holds_better  # noqa: E402
+from cad_train.label.pose_check import alignment_error, drifted, holds_better  # noqa: E402
 from cad_train.sim.generate import SequenceConfig, generate_sequence  # noqa: E402
 
 RECORDINGS = (
@@ -31,17 +28,6 @@ RECORDINGS = (
     ("indoor_corridor", "os1-64", 3),
 )
 DRIFTS = ((0.05, 1.02), (0.3, 1.05))  # degrees of heading a frame, travel scale
-
-
-def drifted(poses: np.ndarray, deg_per_frame: float, scale: float) -> np.ndarray:
-    out = poses.copy()
-    for k in range(len(poses)):
-        rel = np.linalg.inv(poses[0]) @ poses[k]
-        rel[:3, 3] *= scale
-        turn = np.eye(4)
-        turn[:3, :3] = Rotation.from_euler("z", deg_per_frame * k, degrees=True).as_matrix()
-        out[k] = poses[0] @ turn @ rel
-    return out
 
 
 def main() -> None:

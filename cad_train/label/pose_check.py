@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
 
 from cad_layer.ground import Mount
 from cad_train.label.odometry import GROUND_CUT
@@ -79,3 +80,16 @@ def holds_better(recorded: float | None, other: float | None) -> bool:
     if recorded is None or other is None:
         return False
     return other < 0.8 * recorded and recorded - other > 0.02
+
+
+def drifted(poses: np.ndarray, deg_per_frame: float, scale: float) -> np.ndarray:
+    """`poses` as slipping wheel odometry reports them, for checking the check: a heading that drifts
+    by `deg_per_frame` about the first pose and a travel `scale` times too long."""
+    out = poses.copy()
+    for k in range(len(poses)):
+        rel = np.linalg.inv(poses[0]) @ poses[k]
+        rel[:3, 3] *= scale
+        turn = np.eye(4)
+        turn[:3, :3] = Rotation.from_euler("z", deg_per_frame * k, degrees=True).as_matrix()
+        out[k] = poses[0] @ turn @ rel
+    return out

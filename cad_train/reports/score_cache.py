@@ -18,7 +18,6 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import cad_layer
-import cad_train
 from cad_layer import _native
 from cad_train.common.resources import config_file
 
@@ -39,9 +38,9 @@ NOT_SCORING = ("label", "cli", "training/long_run")
 
 
 def _package_files() -> Iterable[Path]:
-    for package in (cad_train, cad_layer):
-        root = Path(package.__file__).parent
-        skip = [root / part for part in NOT_SCORING] if package is cad_train else []
+    training = Path(__file__).resolve().parents[1]  # cad_train, found from here: a report imports no package above it
+    for root in (training, Path(cad_layer.__file__).parent):
+        skip = [root / part for part in NOT_SCORING] if root == training else []
         yield from sorted(p for p in root.rglob("*.py") if not any(p.is_relative_to(s) for s in skip))
     yield Path(_native.__file__)
     yield from sorted(config_file(".").rglob("*.yaml"))

@@ -68,7 +68,21 @@ def initial_weights(path: Path, model: torch.nn.Module) -> dict:
             raise ValueError(f"{path} is a torch file but not a cad-train checkpoint (no model weights in it)")
         return state["model"]
     exported = jit_load(path, {}, torch.device("cpu")).state_dict()
-    return {name: exported[name] for name in model.state_dict()}
+    names = list(model.state_dict())
+    modules = {name for name, _ in model.named_modules()}
+    # A network on per-pillar statistics is exported inside a wrapper that reads them (`net.`). The
+    # export adds buffers to modules the network has (input scales, the SAM's frame order); a name
+    # in a module it lacks is a layer of another network: a smaller network's names are a subset
+    # of a larger one's, and loading them would start from half a model.
+    for prefix in ("", "net."):
+        held = {name[len(prefix) :] for name in exported if name.startswith(prefix)}
+        if not set(names) <= held:
+            continue
+        foreign = sorted(n for n in held - set(names) if n.rpartition(".")[0] not in modules)
+        if foreign:
+            raise KeyError(f"the exported network has layers this configuration lacks: {foreign[0]}")
+        return {name: exported[prefix + name] for name in names}
+    raise KeyError(next(name for name in names if name not in exported and "net." + name not in exported))
 
 
 def forget_epochs_after(path: Path, epoch: int) -> None:
