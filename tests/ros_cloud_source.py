@@ -191,7 +191,8 @@ def run_faults(source: Source, out: str) -> None:
 
     phase("clock_back", clock_back)
     phase("steady_after_clock", lambda: source.stream(10, 10.0))
-    phase("burst", lambda: source.stream(100, 50.0), settle=1.0)
+    # faster than the node can infer (the 128 x 384 model takes 11-25 ms a cloud: it kept up with 50 Hz)
+    phase("burst", lambda: source.stream(100, 200.0), settle=1.0)
     phase("after_burst", lambda: source.stream(10, 10.0))
 
     def sizes():

@@ -1,7 +1,7 @@
 """Faults at cad_costmap_node, each against a real roscore (issue 14, part 2).
 
 One node run takes a live stream of cad-sim clouds with tf (tests/ros_cloud_source.py) through a
-list of faults: tf late, missing, jumping; the clock going back; a 50 Hz burst; clouds of 0, 1 and
+list of faults: tf late, missing, jumping; the clock going back; a 200 Hz burst; clouds of 0, 1 and
 2 million points; NaN and Inf fields; the wrong frame; the input stopping. The tests read what the
 node published in each phase, what it logged and what /diagnostics said. Further runs: a roscore
 restarted under the node, SIGINT and SIGTERM, damaged model files.
@@ -104,7 +104,7 @@ def test_the_clock_going_back_clears_history_and_tf_and_goes_on(faults):
     assert levels(phases, "steady_after_clock")[-1] == (OK, "running")
 
 
-def test_a_burst_at_50_hz_drops_old_clouds_and_builds_no_queue(faults):
+def test_a_burst_at_200_hz_drops_old_clouds_and_builds_no_queue(faults):
     phases, _, _ = faults
     arrived = counted(phases, "burst", "arrived")
     assert arrived >= 2 and counted(phases, "burst", "dropped_while_busy") > 0
