@@ -193,14 +193,13 @@ def test_drifting_poses_hold_the_scans_together_worse_than_true_ones():
     """The structured drive: true poses put each scan's structure on the one nine frames before
     (noise-free points, thinned to 0.1 m: within a few cm); a heading drifting 0.5 degrees a frame
     moves the walls and poles by decimetres."""
-    from cad_train.label.pose_check import alignment_error, drifted, holds_better
+    from cad_train.label.pose_check import alignment_errors, drifted, holds_better
 
     scans, truth = drive(structured_world(np.random.default_rng(4)), frames=12)
-    true = alignment_error(lambda k: scans[k], truth, Mount(HEIGHT))
-    drift = alignment_error(lambda k: scans[k], drifted(truth, 0.5, 1.05), Mount(HEIGHT))
+    true, drift = alignment_errors(lambda k: scans[k], [truth, drifted(truth, 0.5, 1.05)], Mount(HEIGHT))
     assert true < 0.06 and drift > 3 * true
     assert holds_better(drift, true) and not holds_better(true, drift) and not holds_better(true, true * 0.9)
-    assert alignment_error(lambda k: scans[k], truth[:1], Mount(HEIGHT)) is None  # one scan: nothing to compare
+    assert alignment_errors(lambda k: scans[k], [truth[:1]], Mount(HEIGHT)) == [None]  # one scan: nothing to compare
 
 
 def test_auto_keeps_a_folders_poses_unless_they_drift_and_says_which_it_took(unposed, tmp_path):

@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cad_train.data.kitti import Sequence  # noqa: E402
 from cad_train.label.odometry import recording_odometry  # noqa: E402
-from cad_train.label.pose_check import alignment_error, drifted, holds_better  # noqa: E402
+from cad_train.label.pose_check import alignment_errors, drifted, holds_better  # noqa: E402
 from cad_train.sim.generate import SequenceConfig, generate_sequence  # noqa: E402
 
 RECORDINGS = (
@@ -42,12 +42,9 @@ def main() -> None:
             config = SequenceConfig(scenario=family, seed=seed, frames=args.frames, sensor=sensor, sequence="s")
             recording = Sequence(generate_sequence(config, Path(tmp) / f"{family}_{sensor}"))
             kiss = recording_odometry(recording.scan, len(recording), recording.mount).poses
-            other = alignment_error(recording.scan, kiss, recording.mount)
-            cells = []
-            for d, s in DRIFTS:
-                own = alignment_error(recording.scan, drifted(recording.poses, d, s), recording.mount)
-                cells.append(f"{own:.3f} m ({'KISS-ICP taken' if holds_better(own, other) else 'kept'})")
-            true = alignment_error(recording.scan, recording.poses, recording.mount)
+            drifting = [drifted(recording.poses, d, s) for d, s in DRIFTS]
+            true, other, *own = alignment_errors(recording.scan, [recording.poses, kiss, *drifting], recording.mount)
+            cells = [f"{e:.3f} m ({'KISS-ICP taken' if holds_better(e, other) else 'kept'})" for e in own]
             taken = "KISS-ICP taken" if holds_better(true, other) else "kept"
             print(f"| {sensor} {family} (seed {seed}) | {true:.3f} m ({taken}) | {other:.3f} m | {' | '.join(cells)} |",
                   flush=True)  # fmt: skip

@@ -14,7 +14,7 @@ heights from every place), so it is only ever compared between two sets of poses
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -46,32 +46,33 @@ def _placed(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return points @ pose[:3, :3].T + pose[:3, 3]
 
 
-def alignment_error(scan: Callable[[int], np.ndarray], poses: np.ndarray, mount: Mount) -> float | None:
-    """The median distance (m) from a scan's structure to the structure of the scan BASELINE frames
-    earlier, both placed by `poses` (sensor -> odom); None where the recording is too short or has
-    no structure to compare."""
-    count = len(poses)
+def alignment_errors(
+    scan: Callable[[int], np.ndarray], pose_sets: Sequence[np.ndarray], mount: Mount
+) -> list[float | None]:
+    """For each set of poses (sensor -> odom, one per scan), the median distance (m) from a scan's
+    structure to the structure of the scan BASELINE frames earlier, both placed by those poses; None
+    where the recording is too short or has no structure to compare. Each scan's structure is read
+    and thinned once, whatever the number of sets."""
+    count = len(pose_sets[0]) if pose_sets else 0
+    if any(len(poses) != count for poses in pose_sets):
+        raise ValueError(f"every set of poses needs one pose per scan ({[len(p) for p in pose_sets]})")
     gap = min(BASELINE, count - 1)
     if gap < 1:
-        return None
+        return [None] * len(pose_sets)
     later = np.unique(np.linspace(gap, count - 1, min(MAX_PAIRS, count - gap)).round().astype(int))
-    cache: dict[int, np.ndarray] = {}
-
-    def structure(k: int) -> np.ndarray:
-        if k not in cache:
-            cache[k] = _structure(scan(k), mount)
-        return cache[k]
-
-    distances = []
-    for k in later:
-        a, b = structure(k), structure(k - gap)
-        if len(a) < MIN_POINTS or len(b) < MIN_POINTS:
-            continue
-        d, _ = cKDTree(_placed(b, poses[k - gap])).query(_placed(a, poses[k]), distance_upper_bound=ALIGN_CAP)
-        distances.append(np.minimum(d, ALIGN_CAP))
-    if not distances:
-        return None
-    return float(np.median(np.concatenate(distances)))
+    structure = {k: _structure(scan(k), mount) for k in sorted({*later, *(later - gap)})}
+    pairs = [k for k in later if len(structure[k]) >= MIN_POINTS and len(structure[k - gap]) >= MIN_POINTS]
+    if not pairs:
+        return [None] * len(pose_sets)
+    out = []
+    for poses in pose_sets:
+        distances = []
+        for k in pairs:
+            tree = cKDTree(_placed(structure[k - gap], poses[k - gap]))
+            d, _ = tree.query(_placed(structure[k], poses[k]), distance_upper_bound=ALIGN_CAP)
+            distances.append(np.minimum(d, ALIGN_CAP))
+        out.append(float(np.median(np.concatenate(distances))))
+    return out
 
 
 def holds_better(recorded: float | None, other: float | None) -> bool:

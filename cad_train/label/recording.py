@@ -82,14 +82,13 @@ def open_recording(
 def _unless_drifting(sequence: Sequence, recorded: str, kiss: str) -> OpenedRecording:
     """The recording's poses, or KISS-ICP's where those hold the scans clearly better together."""
     from cad_train.label.odometry import OdometryError, recording_odometry
-    from cad_train.label.pose_check import alignment_error, holds_better
+    from cad_train.label.pose_check import alignment_errors, holds_better
 
-    own = alignment_error(sequence.scan, sequence.poses, sequence.mount)
     try:
         placed = recording_odometry(sequence.scan, len(sequence), sequence.mount)
     except OdometryError as error:
         return OpenedRecording(sequence, None, f"{recorded} (KISS-ICP could not check them: {error})")
-    other = alignment_error(sequence.scan, placed.poses, sequence.mount)
+    own, other = alignment_errors(sequence.scan, [sequence.poses, placed.poses], sequence.mount)
     if own is None or other is None:
         return OpenedRecording(sequence, None, f"{recorded} (too little structure to check them against KISS-ICP)")
     measured = f"scans 1 s apart {own:.3f} m apart on them, {other:.3f} m on {kiss}'s"

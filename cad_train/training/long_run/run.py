@@ -122,7 +122,7 @@ class RunSettings(Strict):
     )  # fmt: skip
     van_bodies: float = Field(
         0.0, ge=0.0, le=1.0, description="share of the training car worlds with a body whose body is a van's "
-        "flat roof, which hides the road out to 7-17 m ahead (cad_train.sim.draw.van_body)",
+        "flat roof, which hides the road from 4.5 m to beyond R ahead (cad_train.sim.draw.van_body)",
     )  # fmt: skip
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
