@@ -233,6 +233,42 @@ def test_a_roof_sensors_blind_ring_around_where_the_vehicle_stood_is_ground_not_
     assert np.isnan(static.height_at(np.array([13.0]), np.array([0.0]))).all()  # beyond the last return
 
 
+def ringed_ground(poses: list[np.ndarray], hole) -> list[np.ndarray]:
+    """Flat ground returns (z = 0) of a spinning LiDAR at each pose: beams every degree from -30 to
+    -12 degrees and every 0.1 degree up to -1 (rings 0.3 m apart at 10 m), every 0.5 degrees of
+    azimuth, out to 30 m; none from inside `hole(x, y)`."""
+    elevations = np.radians(np.concatenate([np.arange(-30.0, -12.0, 1.0), np.arange(-12.0, -0.95, 0.1)]))
+    azimuths = np.radians(np.arange(-180.0, 180.0, 0.5))
+    clouds = []
+    for pose in poses:
+        r = pose[2, 3] / np.tan(-elevations)
+        r, a = np.meshgrid(r[r < 30.0], azimuths)
+        x, y = pose[0, 3] + r.ravel() * np.cos(a.ravel()), pose[1, 3] + r.ravel() * np.sin(a.ravel())
+        keep = ~hole(x, y)
+        clouds.append(np.column_stack([x[keep], y[keep], np.zeros(keep.sum())]))
+    return clouds
+
+
+@pytest.mark.parametrize("near", [True, False])
+def test_a_patch_with_no_returns_is_a_void_only_where_beams_meet_the_ground_steeply(near):
+    """A LiDAR 0.5 m up drives towards a patch that returns nothing (water, or dark asphalt). From
+    3-4 m its beams meet the ground 7-9 degrees down, and a patch they found empty is a void. From
+    9.5-11.5 m they graze it at 2.5-3 degrees, where dark ground returns too little light (the QT64
+    street study's sidewalks at 10-12 m read as voids): that patch says nothing, unless the rule is
+    turned off (void_depression 0)."""
+    start, end = (3.0, 4.0) if near else (9.5, 11.5)
+    poses = driving_along_x(5, 0.05, 0.5)
+    clouds = ringed_ground(poses, lambda x, y: (x >= start) & (x <= end) & (np.abs(y) <= 1.0))
+    inside = (np.array([end - 0.6]), np.array([0.0]))
+    robot = UGV.with_sensor_height(0.5)
+    for depression, void in ((MapSettings().void_depression, near), (0.0, True)):
+        static = build_static_map(poses, clouds, robot, 15.0, MapSettings(void_depression=depression))
+        assert np.isnan(static.height_at(*inside)).all() == void
+        label = label_frame(static, poses[0], GridSpec(radius=15.0, num_directions=384), robot, Mount(height=0.5))
+        ahead = label.depths[192]  # the direction straight ahead: a drop within the patch, or free
+        assert (start - 0.3 <= ahead < end) if void else ahead == 15.0
+
+
 def test_returns_that_move_with_the_sensor_are_its_own():
     """Points fixed in the sensor's frame (a bracket, mixed returns at the body's edge) while the
     world and the flat ground below go by: the first are the robot's, the others are not."""

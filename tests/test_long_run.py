@@ -465,3 +465,63 @@ def test_van_bodies_hide_the_road_ahead_of_a_car_and_leave_every_other_world():
     bodied = [i for i, c in enumerate(drawn) if c.vehicle == "car" and c.effects.ego_body is not None]
     vans = sum(share._van_body(drawn[i], i) != drawn[i] for i in bodied)
     assert 0 < vans < len(bodied)
+
+
+def test_tilted_mounts_pitch_robot_lidars_down_and_keep_their_labels():
+    plain = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5)
+    spec = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5, tilted_mounts=1.0)
+    drawn = [drawn_world(0, i, (6, 6)) for i in range(60)]
+    robot = 5  # a parking lot, a robot
+    tilted = spec._tilted_mount(drawn[robot], robot)
+    assert drawn[robot].vehicle == "ugv" and 6.0 <= tilted.mount_tilt_deg[1] <= 20.0
+    assert tilted.mount_tilt_deg[0] == drawn[robot].mount_tilt_deg[0]  # its roll as drawn
+    assert tilted.effects.body_level  # the LiDAR tilts on the robot's body, not the body with it
+    back = {"mount_tilt_deg": drawn[robot].mount_tilt_deg, "effects": drawn[robot].effects}
+    assert tilted.model_copy(update=back) == drawn[robot]
+    assert tilted.mount().pitch_deg == tilted.mount_tilt_deg[1]  # recorded, so the model frame is level
+    for i, config in enumerate(drawn):
+        if config.vehicle == "car":
+            assert spec._tilted_mount(config, i) == config
+    # the border is where it was, whatever the LiDAR's pitch; what the beams see is not
+    for a, b in zip(plain.world_samples(robot), spec.world_samples(robot), strict=True):
+        np.testing.assert_array_equal(a.depths, b.depths)
+        assert not np.array_equal(a.stats, b.stats)
+    share = StreamSpec(run_seed=0, grid=GRID, num_history=1, tilted_mounts=0.15)
+    robots = [i for i, c in enumerate(drawn) if c.vehicle == "ugv"]
+    pitched = sum(share._tilted_mount(drawn[i], i) != drawn[i] for i in robots)
+    assert 0 < pitched < 0.4 * len(robots)
+
+
+def test_a_tall_mount_keeps_its_robots_body_low_when_the_bodies_stay():
+    """A robot's LiDAR lifted onto a mast: its body's top stays where randomise drew it above the
+    ground, so the ground beside the robot is seen from where the lowest beam meets it; lifted with
+    the LiDAR, the body is a column whose top hides the ground out to side x height / top."""
+    column = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), tall_mounts=1.0)
+    mast = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), tall_mounts=1.0, tall_mount_bodies_stay=True)
+    drawn = [drawn_world(0, i, (6, 6)).model_copy(update={"sensor": "os0-128"}) for i in range(200)]  # 45 deg down
+
+    def shadow(c):  # m to the side hidden by the body's top edge
+        return c.effects.ego_body[2] * c.sensor_height / c.effects.ego_body[4]
+
+    def lowest_beam(c):  # m to the side where the sensor's lowest beam meets level ground
+        return c.sensor_height / math.tan(math.radians(-min(c.resolved_sensor().elevations_deg)))
+
+    bodied = [i for i, c in enumerate(drawn) if c.vehicle == "ugv" and c.effects.ego_body is not None]
+    bodied = [i for i in bodied if drawn[i].scenario == "parking_lot"]  # level ground on every side
+    index = next(i for i in bodied if shadow(column._tall_mount(drawn[i], i)) > 2 * lowest_beam(drawn[i]))
+    config = drawn[index]
+    tall, low = column._tall_mount(config, index), mast._tall_mount(config, index)
+    assert tall.sensor_height == low.sensor_height > config.sensor_height
+    body, lifted, kept = config.effects.ego_body, tall.effects.ego_body, low.effects.ego_body
+    assert lifted == body and kept[:4] == body[:4]
+    assert low.sensor_height - kept[4] == pytest.approx(config.sensor_height - body[4], abs=1e-3)
+    nearest = {}
+    for name, c in (("column", tall), ("mast", low)):
+        _, _, _, scan, _, _ = next(iter(frame_stream(c)))
+        p = scan.points
+        side = (np.abs(p[:, 0]) < 0.3) & (p[:, 1] > 0) & (p[:, 2] < -c.sensor_height + 0.1)  # ground to the left
+        nearest[name] = float(p[side, 1].min(initial=np.inf))
+    assert nearest["column"] > 0.8 * shadow(tall)
+    assert nearest["mast"] < 1.3 * max(lowest_beam(low), shadow(low)) < 0.8 * shadow(tall)
+    robots = [i for i, c in enumerate(drawn) if c.vehicle == "ugv" and c.effects.ego_body is None]
+    assert all(mast._tall_mount(drawn[i], i) == column._tall_mount(drawn[i], i) for i in robots)  # no body: as before

@@ -165,3 +165,24 @@ def test_a_share_of_the_beams_meeting_foliage_find_a_gap_and_return_from_behind_
     assert behind.sum() - was_behind.sum() > 0.2 * hedge_before.sum()
     truth, _ = accessible_depth(world.ground, primitives, pose, np.array([0.0]), UGV, 15.0)
     assert abs(truth[0] - 4.5) < 0.05
+
+
+@pytest.mark.parametrize("level", [True, False])
+def test_a_body_stays_level_when_its_lidar_is_pitched_on_it(level):
+    """A VLP-16 pitched 15 degrees down on a robot whose body's top is 0.1 m below it. Level, the
+    body's returns lie at or below that top in the vehicle's axes. Tilting with the LiDAR, as the
+    benchmark sets were drawn, the box's back rises: 1.2 m behind, its top stands 0.21 m above the
+    sensor, and returns there lie higher than the body's top."""
+    from cad_layer.ground import Mount
+    from cad_train.sim.generate import SequenceConfig, frame_stream
+
+    body = (1.0, 1.2, 0.7, 0.7, 0.1)  # a large body: its returns lie beyond the 0.5 m minimum range
+    effects = SensorEffects(ego_body=body, body_level=level)
+    config = SequenceConfig(scenario="parking_lot", seed=1, frames=1, sensor="vlp16", vehicle="ugv",
+                            mount_tilt_deg=(0.0, 15.0), ego_tilt_deg=0.0, effects=effects)  # fmt: skip
+    _, _, _, scan, _, _ = next(iter(frame_stream(config)))
+    near = scan.points[np.linalg.norm(scan.points[:, :3], axis=1) < 1.6, :3]
+    vehicle_axes = near @ Mount(0.8, 0.0, 15.0).model_frame()[:3, :3].T
+    assert len(near) > 50
+    highest = vehicle_axes[:, 2].max()
+    assert (highest <= -body[4] + 0.03) if level else highest > -body[4] + 0.05

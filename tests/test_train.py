@@ -182,10 +182,15 @@ def test_the_adaptation_preset_fine_tunes_the_shipped_network():
     from cad_train.training.config import CADConfig, ModelConfig
 
     shipped = CADModel.load(SHIPPED_MODEL, backend="torchscript").meta.config
-    adapt = CADConfig.load("config/adapt.yaml")
-    # parsed, so that settings added since (with their defaults) compare alike
-    assert adapt.model == ModelConfig(**shipped["model"]) and adapt.grid.as_dict() == shipped["grid"]
+    presets = {name: CADConfig.load(f"config/{name}.yaml") for name in ("adapt", "adapt_auto", "adapt_auto_teacher")}
+    for adapt in presets.values():  # parsed, so that settings added since (with their defaults) compare alike
+        assert adapt.model == ModelConfig(**shipped["model"]) and adapt.grid.as_dict() == shipped["grid"]
+    adapt, auto, both = presets.values()
     assert adapt.loss.unlabeled_mode == "teacher" and adapt.train.labeled_share == 0.5
+    assert auto.train.labeled_share is None and auto.train.min_label_confidence == 0.5  # every frame auto-labelled
+    # auto-labels and the same frames unlabelled: the teacher's half, the labeller's unsure directions left out
+    assert both.train.labeled_share == 0.5 and both.train.min_label_confidence == 0.5
+    assert both.loss == adapt.loss and both.train.samples_per_epoch == adapt.train.samples_per_epoch
 
 
 def test_a_fine_tune_starts_from_the_shipped_files_own_weights():

@@ -4,6 +4,7 @@ never saw with no hand labels, against the alternatives. Rows:
 
 - the shipped model;
 - fine-tuned on the pool's auto-labels (cad-train autolabel; config/adapt_auto.yaml);
+- the auto-labels and the same frames unlabelled for a mean teacher (config/adapt_auto_teacher.yaml);
 - the mean teacher on the same frames, unlabelled (config/adapt.yaml, no labels at all);
 - 5% of the pool labelled exactly, the rest unlabelled (config/adapt.yaml: the hand-label recipe);
 - every pool frame labelled exactly (the ceiling).
@@ -22,6 +23,7 @@ import json
 import shutil
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -83,7 +85,20 @@ def auto_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path)
         return json.loads(done.read_text())
     train, val = select([auto_root], [], 1.0, None, cfg.train.frame_stride, cfg.train.seed, True)
     fit(cfg, train, val, folder, init=init)
-    return scored_run(folder, train, data, 1.0, "auto-labels")
+    return scored_run(folder, train, data, 1.0, "auto-labels", init)
+
+
+def auto_teacher_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path) -> dict:
+    """The pool's auto-labels and the same frames unlabelled, for a mean teacher
+    (config/adapt_auto_teacher.yaml; a user passes the folder as --data and --unlabeled)."""
+    folder = out / "auto_teacher"
+    done = folder / "test.json"
+    if done.exists():
+        return json.loads(done.read_text())
+    train, val = select([auto_root], [], 1.0, None, cfg.train.frame_stride, cfg.train.seed, True)
+    train += [replace(ref, labeled=False) for ref in train]
+    fit(cfg, train, val, folder, init=init)
+    return scored_run(folder, train, data, 1.0, "auto-labels + mean teacher", init)
 
 
 def main() -> None:
@@ -91,10 +106,11 @@ def main() -> None:
     parser.add_argument("--data", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--init", type=Path, default=SHIPPED_MODEL)
-    parser.add_argument("--rows", default="auto,teacher,hand5,all")
+    parser.add_argument("--rows", default="auto,auto_teacher,teacher,hand5,all")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     hand, auto = CADConfig.load(Path("config/adapt.yaml")), CADConfig.load(Path("config/adapt_auto.yaml"))
+    both = CADConfig.load(Path("config/adapt_auto_teacher.yaml"))
     shipped = args.out / "shipped.json"
     if not shipped.exists():
         shipped.write_text(json.dumps(scores(args.init, args.data), indent=1))
@@ -104,6 +120,9 @@ def main() -> None:
         if name == "auto":
             auto_root, labels = auto_dataset(args.data, args.out)
             rows[name] = auto_run(auto_root, args.out, auto, args.init, args.data)
+        elif name == "auto_teacher":
+            auto_root, labels = auto_dataset(args.data, args.out)
+            rows[name] = auto_teacher_run(auto_root, args.out, both, args.init, args.data)
         elif name == "teacher":  # no labels: every pool frame unlabelled
             rows[name] = exact_run(args.data, args.out, 0.0, "teacher", hand, args.init)
         elif name == "hand5":
@@ -111,7 +130,7 @@ def main() -> None:
         elif name == "all":
             rows[name] = exact_run(args.data, args.out, 1.0, "labels", hand, args.init)
         else:
-            raise SystemExit(f"unknown row {name!r}: auto, teacher, hand5, all")
+            raise SystemExit(f"unknown row {name!r}: auto, auto_teacher, teacher, hand5, all")
         print(name, json.dumps(rows[name]), flush=True)
     print(table(rows, labels))
     (args.out / "table.md").write_text(table(rows, labels) + "\n")
@@ -119,6 +138,7 @@ def main() -> None:
 
 def table(rows: dict, labels: dict | None) -> str:
     titles = {"shipped": "the shipped model", "auto": "auto-labels only (adapt_auto.yaml)",
+              "auto_teacher": "auto-labels + mean teacher on the same frames (adapt_auto_teacher.yaml)",
               "teacher": "mean teacher, the same frames unlabelled", "hand5": "5% exact labels + the rest unlabelled",
               "all": "every frame labelled exactly (the ceiling)"}  # fmt: skip
     head = "| training | labelled / unlabelled samples | test accuracy | test MAE (m) | gap closed |"

@@ -18,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from cad_layer.model import SHIPPED_MODEL  # noqa: E402
+from cad_layer.model import SHIPPED_MODEL, CADModel  # noqa: E402
 from cad_train.common.doc_sections import markers, replace_section  # noqa: E402
 from cad_train.data.selection import select  # noqa: E402
 from cad_train.evaluation.runner import evaluate  # noqa: E402
@@ -57,14 +57,20 @@ def run(data: Path, out: Path, fraction: float, mode: str, cfg: CADConfig, init:
     cfg = CADConfig(**{**cfg.model_dump(), "loss": loss.model_dump(), "train": train_cfg.model_dump()})
     train, val = select([data], [], fraction, None, cfg.train.frame_stride, cfg.train.seed, True, kind != "labels")
     fit(cfg, train, val, folder, init=init)
-    return scored_run(folder, train, data, fraction, mode)
+    return scored_run(folder, train, data, fraction, mode, init)
 
 
-def scored_run(folder: Path, train: list, data: Path, fraction: float, mode: str) -> dict:
-    """A finished fine-tune's row: its last epoch exported and scored on the test split (kept in
-    folder/test.json). The last epoch, not the best on val: one val sequence chose epoch 0 for
-    every mode (noise)."""
-    model = export(folder / "checkpoints" / "last.pt", folder / "model.pt")
+def decode_quantile_of(model: Path) -> float | None:
+    """How an exported model decodes its rays (None: argmax): a fine-tune of it is exported the
+    same way, so a row differs from the model it started from by its weights alone."""
+    return CADModel.load(model, backend="torchscript").meta.decode_quantile
+
+
+def scored_run(folder: Path, train: list, data: Path, fraction: float, mode: str, init: Path) -> dict:
+    """A finished fine-tune's row: its last epoch exported (decoded as `init` is) and scored on the
+    test split (kept in folder/test.json). The last epoch, not the best on val: one val sequence
+    chose epoch 0 for every mode (noise)."""
+    model = export(folder / "checkpoints" / "last.pt", folder / "model.pt", decode_quantile_of(init))
     row = {
         "fraction": fraction,
         "mode": mode,

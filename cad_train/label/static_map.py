@@ -36,6 +36,7 @@ class MapSettings:
     min_band_points: int = 2  # points in a cell's band before it blocks (single returns are noise)
     noise_sigmas: float = 2.5  # the band starts this many of a cell's ground noise above the step height
     reliable_range: float = 12.0  # m; beyond, a missing ground return says little
+    void_depression: float = 4.0  # degrees below the sensor, at least, for a missing return to mean a void
     carve_rays: int = 20_000  # rays per frame used to carve moving things (subsampled)
     margin: float = 2.0  # m of map beyond the labelled circle
     fill_cells: int = 20  # how far unseen ground is filled in from seen ground (cells)
@@ -490,6 +491,8 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
             stopped |= nearest[cell_sector, np.clip(cell_bin + shift, 0, bins + 1)] < distance - 2 * m.cell
         seen_from_here = aimed & ~stopped & (distance >= blind[_azimuth_bin(cells, SECTORS)])
         seen_from_here &= distance <= s.reliable_range
+        # a beam that grazes the ground (dark asphalt, a low sensor's far rings) often returns nothing
+        seen_from_here &= np.degrees(np.arctan2(-cells[:, 2], distance)) >= s.void_depression
         looked += seen_from_here.reshape(ny, nx)
     return looked
 

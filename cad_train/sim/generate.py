@@ -97,6 +97,8 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
     sway = np.deg2rad(config.ego_tilt_deg) * rng.uniform(0.5, 1.0, 2)
     phase = rng.uniform(0, 2 * np.pi, 2)
     mount_roll, mount_pitch = np.deg2rad(config.mount_tilt_deg)
+    # sensor -> vehicle axes, the mount's true tilt (ego_pose tilts the sensor by it)
+    mount_rotation = Mount(vehicle.sensor_height, *config.mount_tilt_deg).model_frame()[:3, :3]
 
     def sensor_pose(t: float) -> np.ndarray:
         pitch, roll = sway * np.sin(2 * np.pi * t / np.array([3.7, 2.9]) + phase)
@@ -112,7 +114,9 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
             sweep = np.stack(
                 [sensor_pose(t - (SWEEP_STEPS - 1 - s) / (SWEEP_STEPS * sensor.rate_hz)) for s in range(SWEEP_STEPS)]
             )
-        scan = simulate_scan(world, primitives, native_ground, sensor, pose, rng, beam_offsets, config.effects, sweep)
+        scan = simulate_scan(
+            world, primitives, native_ground, sensor, pose, rng, beam_offsets, config.effects, sweep, mount_rotation
+        )
         depths, categories = accessible_depth(world.ground, primitives, pose, angles, vehicle, config.radius)
         yield k, t, pose, scan, depths, categories
 

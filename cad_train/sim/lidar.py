@@ -55,6 +55,11 @@ class SensorEffects(Strict):
         description="a second, lower box of the body in the same form: a car's hood and trunk below a roof-rack "
         "LiDAR's roof (ego_body), which the road beyond the roof's edge is seen over",
     )
+    body_level: bool = Field(
+        False, description="the body boxes are level with the vehicle when the LiDAR is tilted on it (off: they "
+        "tilt with the LiDAR, as the benchmark sets were drawn; a LiDAR pitched 15 degrees raises the back of such "
+        "a box above itself)",
+    )  # fmt: skip
 
 
 _MATERIAL_CLASS = np.array([cls for cls, _ in MATERIALS.values()], np.uint32)
@@ -96,6 +101,7 @@ def simulate_scan(
     beam_offsets_deg: np.ndarray | None = None,
     effects: SensorEffects | None = None,
     sweep_poses: np.ndarray | None = None,
+    mount_rotation: np.ndarray | None = None,
 ) -> Scan:
     """Returns of one sweep from `pose` (sensor -> world); the world is frozen during the sweep.
 
@@ -103,12 +109,13 @@ def simulate_scan(
     `sweep_poses` (S, 4, 4), oldest first, are the sensor poses over the sweep when the effects ask
     for sweep motion: azimuth column c is fired from pose floor(c S / steps), and its returns are
     reported in that pose's frame, as a driver without deskewing does.
+    `mount_rotation` (3x3, sensor -> vehicle axes) levels the body boxes when `effects.body_level`.
 
     The steps draw from `rng` in a fixed order (a config gives the same bytes): fire and cast,
     drop, soft ground, remission, dark dropout, range noise.
     """
     effects = effects or SensorEffects()
-    returns = _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, sweep_poses)
+    returns = _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, sweep_poses, mount_rotation)
     if effects.foliage_gaps > 0 and len(primitives.semantic):
         _through_foliage(returns, primitives, ground, sensor.max_range, effects.foliage_gaps, rng)
     is_object = returns.kind == OBJECT_HIT
@@ -142,7 +149,7 @@ def simulate_scan(
     return Scan(points, object_id, semantic | (object_id << np.uint32(16)), world_xyz)
 
 
-def _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, sweep_poses) -> _Returns:
+def _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, sweep_poses, mount_rotation) -> _Returns:
     """Fires the sweep and keeps the rays that return: hits within range that dropout spares."""
     directions = sensor.directions(rng.uniform(0, 2 * np.pi / sensor.azimuth_steps), beam_offsets_deg, rng)
     if sensor.angle_noise_deg > 0:
@@ -154,9 +161,11 @@ def _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, swee
     ranges, cos_incidence, primitive_id, kind = cast_rays(
         ground, primitives.boxes, primitives.cylinders, origins, world_dirs, sensor.max_range
     )
+    level = effects.body_level and mount_rotation is not None
+    body_directions = directions @ np.asarray(mount_rotation).T if level else directions  # the vehicle's axes
     for body in (effects.ego_body, effects.ego_hood):
         if body is not None:
-            _ego_body_returns(directions, ranges, kind, body)
+            _ego_body_returns(body_directions, ranges, kind, body)
     if effects.mixed_pixels > 0:
         _mixed_pixels(ranges, kind, sensor.azimuth_steps, effects.mixed_pixels, rng)
     hit = ((kind == GROUND_HIT) | (kind == OBJECT_HIT) | (kind == EGO_HIT)) & (ranges >= sensor.min_range)

@@ -102,3 +102,17 @@ tall_mount_streets: 0.25
 # the car worlds with a body now have a van's flat roof (cad_train.sim.draw.van_body, its own random
 # stream): 8.9% of the next 3,000 worlds.
 van_bodies: 0.3
+# Amended at stop 42 (430,536 samples): every training LiDAR sat within 5 degrees of level
+# (cad_train.sim.randomise), and robots often pitch theirs down to see the ground near them. A
+# VLP-16 0.8 m up pitched 15 degrees down (config/adapt_auto_tilt_vlp16.yaml, streets and parking
+# lots, the recorded mount giving the tilt): the shipped model of stop 41 read 63.3% of its test
+# directions. 15% of the robot worlds now pitch their LiDAR 6-20 degrees down, the recorded mount
+# saying so (cad_train.training.long_run.stream, its own random stream): 9.4% of the next 3,000 worlds.
+# From 432,520 samples (a restart) their bodies stay level with the robot (SensorEffects.body_level).
+tilted_mounts: 0.15
+# Amended at stop 42 too (431,472 samples): a tall mount lifted the robot's drawn body with its LiDAR,
+# the body's top staying 0.06-0.3 m below the sensor: a column 1.2-2.2 m tall whose top hid the
+# ground beside the robot out to a median 3.1 m (1.5-6.6 m, 10th-90th percentile), in 18% of the
+# worlds. A mast robot carries its LiDAR on a thin mast above a low body: the body now keeps its
+# top's drawn height above the ground (cad_train.training.long_run.stream).
+tall_mount_bodies_stay: true

@@ -120,9 +120,17 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=1.0, description="share of the tall-mount robot worlds redrawn as a street, the robot on "
         "its sidewalk (the kerb beside it inside a mast's blind ring)",
     )  # fmt: skip
+    tall_mount_bodies_stay: bool = Field(
+        False, description="a tall-mount robot's drawn body keeps its top's height above the ground, the LiDAR "
+        "on a thin mast above it (off: the body's top stays just below the LiDAR, a column hiding the ground)",
+    )  # fmt: skip
     van_bodies: float = Field(
         0.0, ge=0.0, le=1.0, description="share of the training car worlds with a body whose body is a van's "
         "flat roof, which hides the road from 4.5 m to beyond R ahead (cad_train.sim.draw.van_body)",
+    )  # fmt: skip
+    tilted_mounts: float = Field(
+        0.0, ge=0.0, le=1.0, description="share of training robot worlds whose LiDAR is pitched 6-20 degrees "
+        "down, the recorded mount saying so",
     )  # fmt: skip
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
@@ -145,7 +153,8 @@ class RunSettings(Strict):
             self.still_share, self.mount_error(), foliage_depth_m=self.foliage_depth_m, foliage_gaps=self.foliage_gaps,
             streets=self.streets(), head_on=self.head_on, head_on_still=self.head_on_still,
             tall_mounts=self.tall_mounts, tall_mounts_mast=self.tall_mounts_mast,
-            tall_mount_streets=self.tall_mount_streets, van_bodies=self.van_bodies,
+            tall_mount_streets=self.tall_mount_streets, tall_mount_bodies_stay=self.tall_mount_bodies_stay,
+            van_bodies=self.van_bodies, tilted_mounts=self.tilted_mounts,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

@@ -32,10 +32,13 @@ from cad_train.sim.world import World
 
 # Their own random streams: the worlds drawn stay the same with or without them.
 MOUNT_ERROR_STREAM, FOLIAGE_STREAM, STREET_STREAM, HEAD_ON_STREAM, TALL_MOUNT_STREAM = 11, 12, 13, 14, 15
-TALL_STREET_STREAM, VAN_BODY_STREAM = 16, 17
+TALL_STREET_STREAM, VAN_BODY_STREAM, TILTED_MOUNT_STREAM = 16, 17, 18
 # m: a robot's LiDAR on a mast, above the 0.3-1.2 m that randomise draws for robots (its 1.5-2.2 m
 # are cars, which keep off sidewalks and so never look down a curb from there)
 TALL_MOUNTS = (1.2, 2.2)
+# degrees down: a robot's LiDAR pitched to see the ground near it, beyond the +-5 degrees that
+# randomise draws (the shipped model of stop 41 read 63% of a 15-degree VLP-16's test directions)
+TILTED_PITCH = (6.0, 20.0)
 LOW_CURBS = (0.04, 0.11)  # m: either side of a robot's 8 cm step, where real kerbs often are
 CURBED = ("street", "parking_lot")
 
@@ -112,13 +115,23 @@ class StreamSpec:
     tall_mounts: float = 0.0  # share of training robot worlds whose LiDAR sits TALL_MOUNTS high
     tall_mounts_mast: bool = False  # those robots are as tall as their mast (VehicleProfile.mast_height)
     tall_mount_streets: float = 0.0  # share of the tall-mount worlds redrawn as a street, the robot on its sidewalk
+    tall_mount_bodies_stay: bool = False  # a tall mount's body keeps its drawn height (else it rises with the LiDAR)
     van_bodies: float = 0.0  # share of the car worlds with a body whose body is a van's flat roof (draw.van_body)
+    tilted_mounts: float = 0.0  # share of the training robot worlds whose LiDAR is pitched TILTED_PITCH down
+
+    def _picked(self, share: float, index: int, stream: int) -> np.random.Generator | None:
+        """World `index`'s generator on its own `stream` when the world is among the `share` picked
+        (its first draw decides), else None; a share of 0 draws nothing."""
+        if share == 0:
+            return None
+        rng = np.random.default_rng([self.run_seed, index, stream])
+        return rng if rng.random() < share else None
 
     def _van_body(self, config: SequenceConfig, index: int) -> SequenceConfig:
-        if self.van_bodies == 0 or config.resolved_vehicle().name != "car" or config.effects.ego_body is None:
+        if config.resolved_vehicle().name != "car" or config.effects.ego_body is None:
             return config
-        rng = np.random.default_rng([self.run_seed, index, VAN_BODY_STREAM])
-        if rng.random() >= self.van_bodies:
+        rng = self._picked(self.van_bodies, index, VAN_BODY_STREAM)
+        if rng is None:
             return config
         roof, nose = van_body(config.resolved_vehicle().sensor_height, rng)
         return config.model_copy(
@@ -126,10 +139,8 @@ class StreamSpec:
         )
 
     def _tall_mount(self, config: SequenceConfig, index: int) -> SequenceConfig:
-        if self.tall_mounts == 0 or config.resolved_vehicle().name != "ugv":
-            return config
-        rng = np.random.default_rng([self.run_seed, index, TALL_MOUNT_STREAM])
-        if rng.random() >= self.tall_mounts:
+        rng = self._picked(self.tall_mounts, index, TALL_MOUNT_STREAM)
+        if rng is None or config.resolved_vehicle().name != "ugv":
             return config
         height = round(float(rng.uniform(*TALL_MOUNTS)), 3)
         update = {"sensor_height": height}
@@ -143,7 +154,20 @@ class StreamSpec:
                 k: v for k, v in config.params.items() if k == "ego_speed"
             }
             update |= {"scenario": "street", "params": params}
+        body = config.effects.ego_body
+        if self.tall_mount_bodies_stay and body is not None:
+            # the LiDAR goes up a thin mast; the body's top stays as high above the ground as drawn
+            top = round(body[4] + height - config.resolved_vehicle().sensor_height, 3)
+            update["effects"] = config.effects.model_copy(update={"ego_body": (*body[:4], top)})
         return config.model_copy(update=update)
+
+    def _tilted_mount(self, config: SequenceConfig, index: int) -> SequenceConfig:
+        rng = self._picked(self.tilted_mounts, index, TILTED_MOUNT_STREAM)
+        if rng is None or config.resolved_vehicle().name != "ugv":
+            return config
+        pitch = round(float(rng.uniform(*TILTED_PITCH)), 2)  # the recorded mount says so: the model frame is level
+        effects = config.effects.model_copy(update={"body_level": True})  # the LiDAR tilts on it, not the body
+        return config.model_copy(update={"mount_tilt_deg": (config.mount_tilt_deg[0], pitch), "effects": effects})
 
     def _head_on_world(self, config: SequenceConfig, index: int) -> World | None:
         """The world with its ego's path replaced by a head-on route (None: the family's own path)."""
@@ -170,6 +194,7 @@ class StreamSpec:
         if stream == 0:  # first: a tall mount may make the world a street, whose kerbs are drawn below
             config = self._tall_mount(config, index)
             config = self._van_body(config, index)
+            config = self._tilted_mount(config, index)
         if stream == 0 and (self.foliage_depth_m > 0 or self.foliage_gaps > 0):
             rng = np.random.default_rng([self.run_seed, index, FOLIAGE_STREAM])
             share = rng.uniform(0.25, 1.0)  # drawn first, as before there were gaps

@@ -86,7 +86,9 @@ head_on_still: 0.3
 tall_mounts: 0.4
 tall_mounts_mast: true
 tall_mount_streets: 0.25
+tall_mount_bodies_stay: true
 van_bodies: 0.3
+tilted_mounts: 0.15
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -175,3 +177,15 @@ amended:
     van_bodies:
     - 0.0
     - 0.3
+- samples: 430536
+  utc: '2026-12-18T16:37:23Z'
+  changes:
+    tilted_mounts:
+    - 0.0
+    - 0.15
+- samples: 431472
+  utc: '2026-12-18T16:47:30Z'
+  changes:
+    tall_mount_bodies_stay:
+    - false
+    - true
