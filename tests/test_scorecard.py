@@ -214,6 +214,19 @@ def test_the_speed_gates_time_the_models_in_turns(monkeypatch):
     assert calls == per_sensor * 2
 
 
+def test_the_score_fingerprint_reads_the_test_splits_configs_and_not_the_training_presets():
+    """Amending the long-lived run's config or adding an adaptation preset keeps the reference's
+    kept scores; the benchmark sets whose test splits are scored do not."""
+    from cad_train.common.resources import config_file
+    from cad_train.reports.score_cache import TEST_SPLITS, _package_files
+
+    files = set(_package_files())
+    assert {config_file(name) for name in TEST_SPLITS.values()} <= files
+    configs = config_file(".")
+    assert not [p for p in files if p.is_relative_to(configs) and p.name not in TEST_SPLITS.values()]
+    assert config_file("runs/cpu_rt_half.yaml").is_file() and config_file("adapt.yaml").is_file()
+
+
 def test_the_parts_left_out_of_the_score_fingerprint_are_not_imported_by_the_scorecard():
     import subprocess
     import sys

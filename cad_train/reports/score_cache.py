@@ -3,7 +3,8 @@ candidate (about 8 of the scorecard's 18 minutes on 2 cores).
 
 An entry is keyed by the model file's sha256 and by a fingerprint of everything else that decides
 the scores: the code of cad_train (but NOT_SCORING) and cad_layer, the native module, the configs the test splits are
-generated from, the real scans read, and the options. Change any of them and the entry is not found,
+generated from (TEST_SPLITS: not the training presets, whose run is amended while its reference stays), the real
+scans read, and the options. Change any of them and the entry is not found,
 so a stale score cannot be read. Speed is never kept: it is timed anew, both models in turns
 (scorecard.speed_gates), because this machine's speed moves from day to day.
 """
@@ -35,6 +36,8 @@ def _sha256(path: Path) -> str:
 # cad_train's parts that no gate runs (the labeller, the command lines, the long-lived run's loop):
 # editing them keeps the kept scores (tests/test_scorecard.py checks the scorecard imports none)
 NOT_SCORING = ("label", "cli", "training/long_run")
+# the benchmark sets whose test splits the scorecard scores (v2, v1), under config/
+TEST_SPLITS = {"v2": "benchmark_v2.yaml", "v1": "benchmark.yaml"}
 
 
 def _package_files() -> Iterable[Path]:
@@ -43,7 +46,7 @@ def _package_files() -> Iterable[Path]:
         skip = [root / part for part in NOT_SCORING] if root == training else []
         yield from sorted(p for p in root.rglob("*.py") if not any(p.is_relative_to(s) for s in skip))
     yield Path(_native.__file__)
-    yield from sorted(config_file(".").rglob("*.yaml"))
+    yield from (config_file(name) for name in TEST_SPLITS.values())
 
 
 def fingerprint(inputs: Iterable[Path], options: dict) -> str:
