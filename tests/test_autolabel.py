@@ -234,37 +234,44 @@ def test_a_roof_sensors_blind_ring_around_where_the_vehicle_stood_is_ground_not_
 
 
 def ringed_ground(poses: list[np.ndarray], hole) -> list[np.ndarray]:
-    """Flat ground returns (z = 0) of a spinning LiDAR at each pose: beams every degree from -30 to
-    -12 degrees and every 0.1 degree up to -1 (rings 0.3 m apart at 10 m), every 0.5 degrees of
-    azimuth, out to 30 m; none from inside `hole(x, y)`."""
-    elevations = np.radians(np.concatenate([np.arange(-30.0, -12.0, 1.0), np.arange(-12.0, -0.95, 0.1)]))
+    """Flat ground returns (z = 0) of a spinning LiDAR at each pose: beams in its own axes every
+    degree from -30 to -12 degrees and every 0.1 degree up to +15 (rings 0.3 m apart at 10 m from a
+    level one), every 0.5 degrees of azimuth, out to 30 m; none from inside `hole(x, y)`."""
+    elevations = np.radians(np.concatenate([np.arange(-30.0, -12.0, 1.0), np.arange(-12.0, 15.0, 0.1)]))
     azimuths = np.radians(np.arange(-180.0, 180.0, 0.5))
+    e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
+    beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
     clouds = []
     for pose in poses:
-        r = pose[2, 3] / np.tan(-elevations)
-        r, a = np.meshgrid(r[r < 30.0], azimuths)
-        x, y = pose[0, 3] + r.ravel() * np.cos(a.ravel()), pose[1, 3] + r.ravel() * np.sin(a.ravel())
-        keep = ~hole(x, y)
-        clouds.append(np.column_stack([x[keep], y[keep], np.zeros(keep.sum())]))
+        world = beams @ pose[:3, :3].T
+        down = world[:, 2] < 0
+        hits = pose[:3, 3] + world[down] * (pose[2, 3] / -world[down, 2])[:, None]
+        hits = hits[np.hypot(*(hits[:, :2] - pose[:2, 3]).T) < 30.0]
+        clouds.append(hits[~hole(hits[:, 0], hits[:, 1])])
     return clouds
 
 
-@pytest.mark.parametrize("near", [True, False])
-def test_a_patch_with_no_returns_is_a_void_only_where_beams_meet_the_ground_steeply(near):
+@pytest.mark.parametrize("near, pitch", [(True, 0.0), (False, 0.0), (True, 6.0), (True, 15.0)])
+def test_a_patch_with_no_returns_is_a_void_only_where_beams_meet_the_ground_steeply(near, pitch):
     """A LiDAR 0.5 m up drives towards a patch that returns nothing (water, or dark asphalt). From
     3-4 m its beams meet the ground 7-9 degrees down, and a patch they found empty is a void. From
     9.5-11.5 m they graze it at 2.5-3 degrees, where dark ground returns too little light (the QT64
     street study's sidewalks at 10-12 m read as voids): that patch says nothing, unless the rule is
-    turned off (void_depression 0)."""
+    turned off (void_depression 0). The angle is the ground's, not the LiDAR's: pitched 6 degrees
+    down, it finds the near patch as a level one does (in its own axes the patch lies 1-3.5
+    degrees down, under the rule's 4)."""
     start, end = (3.0, 4.0) if near else (9.5, 11.5)
     poses = driving_along_x(5, 0.05, 0.5)
+    p = np.radians(pitch)
+    for pose in poses:  # Ry(pitch): its x axis points down ahead
+        pose[:3, :3] = [[np.cos(p), 0.0, np.sin(p)], [0.0, 1.0, 0.0], [-np.sin(p), 0.0, np.cos(p)]]
     clouds = ringed_ground(poses, lambda x, y: (x >= start) & (x <= end) & (np.abs(y) <= 1.0))
     inside = (np.array([end - 0.6]), np.array([0.0]))
     robot = UGV.with_sensor_height(0.5)
     for depression, void in ((MapSettings().void_depression, near), (0.0, True)):
         static = build_static_map(poses, clouds, robot, 15.0, MapSettings(void_depression=depression))
         assert np.isnan(static.height_at(*inside)).all() == void
-        label = label_frame(static, poses[0], GridSpec(radius=15.0, num_directions=384), robot, Mount(height=0.5))
+        label = label_frame(static, poses[0], GridSpec(radius=15.0, num_directions=384), robot, Mount(0.5, 0.0, pitch))
         ahead = label.depths[192]  # the direction straight ahead: a drop within the patch, or free
         assert (start - 0.3 <= ahead < end) if void else ahead == 15.0
 

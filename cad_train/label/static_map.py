@@ -453,13 +453,14 @@ def _blind_ring(poses, clouds) -> np.ndarray:
     nearest = np.full((len(clouds), SECTORS), np.inf)
     for k, (pose, cloud) in enumerate(zip(poses, clouds, strict=True)):
         local = (cloud - pose[:3, 3]) @ pose[:3, :3]
-        low = local[:, 2] < -0.2
+        low = cloud[:, 2] - pose[2, 3] < -0.2  # below the sensor in the map's axes, however it is tilted
         np.minimum.at(nearest[k], _azimuth_bin(local[low], SECTORS), np.hypot(local[low, 0], local[low, 1]))
     return np.median(nearest, axis=0)
 
 
 ELEVATION_BIN = 0.25  # degrees
-ELEVATION_MIN = -45.0
+ELEVATION_MIN = -90.0
+ELEVATION_MAX = 90.0  # every beam of a tilted LiDAR too, in its own axes
 
 
 def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, blind: np.ndarray) -> np.ndarray:
@@ -471,7 +472,7 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
     ny, nx = m.ground.shape
     gx, gy = m.centres()
     looked = np.zeros((ny, nx), np.int32)
-    bins = int((5.0 - ELEVATION_MIN) / ELEVATION_BIN)
+    bins = int((ELEVATION_MAX - ELEVATION_MIN) / ELEVATION_BIN)
     for pose, cloud in zip(poses, clouds, strict=True):
         origin, rotation = pose[:3, 3], pose[:3, :3]
         local = (cloud - origin) @ rotation  # the sensor's own frame: beams at fixed elevations there
@@ -481,7 +482,8 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
         nearest = np.full((360, bins + 2), np.inf)
         np.minimum.at(nearest, (sector, e_bin), r)
         ground = np.where(np.isnan(m.ground), origin[2] - sensor_height, m.ground).ravel()
-        cells = (np.stack([gx.ravel(), gy.ravel(), ground], 1) - origin) @ rotation
+        offsets = np.stack([gx.ravel(), gy.ravel(), ground], 1) - origin  # the map's axes, z up
+        cells = offsets @ rotation
         distance = np.hypot(cells[:, 0], cells[:, 1])
         aimed = _aimed_at(local, r, cells, distance, m.cell)
         cell_bin = _elevation_bin(cells[:, 2], distance, bins)
@@ -491,8 +493,10 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
             stopped |= nearest[cell_sector, np.clip(cell_bin + shift, 0, bins + 1)] < distance - 2 * m.cell
         seen_from_here = aimed & ~stopped & (distance >= blind[_azimuth_bin(cells, SECTORS)])
         seen_from_here &= distance <= s.reliable_range
-        # a beam that grazes the ground (dark asphalt, a low sensor's far rings) often returns nothing
-        seen_from_here &= np.degrees(np.arctan2(-cells[:, 2], distance)) >= s.void_depression
+        # a beam that grazes the ground (dark asphalt, a low sensor's far rings) often returns nothing;
+        # the angle it meets the ground at is the map's, whatever the sensor's own pitch
+        grazing = np.degrees(np.arctan2(-offsets[:, 2], np.hypot(offsets[:, 0], offsets[:, 1])))
+        seen_from_here &= grazing >= s.void_depression
         looked += seen_from_here.reshape(ny, nx)
     return looked
 
