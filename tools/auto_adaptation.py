@@ -78,27 +78,19 @@ def robot_body(recording: Sequence) -> tuple[float, float, float, float] | None:
     return None if not body else tuple(round(v + 0.05, 3) for v in body[:4])
 
 
-def auto_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path) -> dict:
-    folder = out / "auto"
+def auto_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path, teacher: bool = False) -> dict:
+    """A fine-tune on the pool's auto-labels (OUT/auto); with `teacher`, the same frames also train
+    unlabelled, for a mean teacher (OUT/auto_teacher, config/adapt_auto_teacher.yaml: a user passes
+    the folder as --data and --unlabeled)."""
+    folder = out / ("auto_teacher" if teacher else "auto")
     done = folder / "test.json"
     if done.exists():
         return json.loads(done.read_text())
     train, val = select([auto_root], [], 1.0, None, cfg.train.frame_stride, cfg.train.seed, True)
+    if teacher:
+        train += [replace(ref, labeled=False) for ref in train]
     fit(cfg, train, val, folder, init=init)
-    return scored_run(folder, train, data, 1.0, "auto-labels", init)
-
-
-def auto_teacher_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path) -> dict:
-    """The pool's auto-labels and the same frames unlabelled, for a mean teacher
-    (config/adapt_auto_teacher.yaml; a user passes the folder as --data and --unlabeled)."""
-    folder = out / "auto_teacher"
-    done = folder / "test.json"
-    if done.exists():
-        return json.loads(done.read_text())
-    train, val = select([auto_root], [], 1.0, None, cfg.train.frame_stride, cfg.train.seed, True)
-    train += [replace(ref, labeled=False) for ref in train]
-    fit(cfg, train, val, folder, init=init)
-    return scored_run(folder, train, data, 1.0, "auto-labels + mean teacher", init)
+    return scored_run(folder, train, data, 1.0, "auto-labels + mean teacher" if teacher else "auto-labels", init)
 
 
 def main() -> None:
@@ -122,7 +114,7 @@ def main() -> None:
             rows[name] = auto_run(auto_root, args.out, auto, args.init, args.data)
         elif name == "auto_teacher":
             auto_root, labels = auto_dataset(args.data, args.out)
-            rows[name] = auto_teacher_run(auto_root, args.out, both, args.init, args.data)
+            rows[name] = auto_run(auto_root, args.out, both, args.init, args.data, teacher=True)
         elif name == "teacher":  # no labels: every pool frame unlabelled
             rows[name] = exact_run(args.data, args.out, 0.0, "teacher", hand, args.init)
         elif name == "hand5":

@@ -467,7 +467,8 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
     """Frames per cell that should have seen its ground: a beam of the sensor points at it (an
     elevation, in the sensor's own tilted frame, at which the frame has many returns), nothing
     nearer stopped that beam in its 1-degree sector, the cell lies beyond the blind ring of its
-    sector and within `reliable_range`. A cell beams reached and that returned nothing is a void
+    sector, within `reliable_range` and at least `void_depression` below the sensor (a grazing beam
+    on dark ground returns nothing). A cell beams reached and that returned nothing is a void
     (water, a drop), not a gap between rings or a patch behind a bush."""
     ny, nx = m.ground.shape
     gx, gy = m.centres()
