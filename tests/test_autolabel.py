@@ -363,3 +363,73 @@ def test_the_ground_the_vehicle_stood_on_is_drivable_whatever_returns_its_body_l
         assert (label.depths >= 6.0 - 1e-6).all() == free, footprint
         if free:
             assert np.abs(static.height_at(np.array([0.65]), np.array([0.0]))).max() < 0.05
+
+
+def ringed_scene(poses: list[np.ndarray], boxes_of) -> list[np.ndarray]:
+    """Returns of a 16-ring LiDAR (-15 to +15 degrees, 0.2 degrees of azimuth) at each pose, cast on
+    flat ground (z = 0) and on the axis-aligned boxes `boxes_of(k)` gives for frame k ((lo, hi)
+    corners); beams that meet nothing within 30 m, the sky, return nothing."""
+    e, a = (g.ravel() for g in np.meshgrid(np.radians(np.linspace(-15, 15, 16)), np.radians(np.arange(-180, 180, 0.2))))
+    beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    clouds = []
+    for k, pose in enumerate(poses):
+        d, o = beams @ pose[:3, :3].T, pose[:3, 3]
+        t = np.where(d[:, 2] < 0, -o[2] / np.minimum(d[:, 2], -1e-9), np.inf)
+        for lo, hi in boxes_of(k):  # the slab test
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1, t2 = (np.asarray(lo) - o) / d, (np.asarray(hi) - o) / d
+            near, far = np.nanmax(np.minimum(t1, t2), axis=1), np.nanmin(np.maximum(t1, t2), axis=1)
+            t = np.where((near <= far) & (near > 0) & (near < t), near, t)
+        hit = t < 30.0
+        clouds.append(o + d[hit] * t[hit, None])
+    return clouds
+
+
+@pytest.mark.parametrize("carve_missing", [True, False])
+def test_a_walker_keeping_pace_beside_the_robot_leaves_no_trail_where_its_beams_met_only_the_sky(carve_missing):
+    """A robot drives 0.5 m a frame on open ground; a walker keeps pace 2 m to its left, and a bin
+    stands still 2 m to its right. No return lies beyond the walker's old cells at its height, only
+    beams into the sky that returned nothing: counted as rays that passed (`beams.missing_rays`),
+    they carve the trail; counted as nothing, the walker stays in the static map as a wall along
+    the robot's path (the QT64 pool's largest error class). The bin stays either way. The grass
+    test is off: rays to the ground beyond pass beneath the walker's knees, and a cell it filled in
+    one frame of twelve would leave as blades do."""
+    poses = driving_along_x(12, 0.5, 0.5)
+    bin_box = ((6.0, -2.3, 0.0), (6.4, -1.7, 1.0))
+
+    def boxes(k):
+        x = 0.5 * k
+        return [((x - 0.25, 1.75, 0.0), (x + 0.25, 2.25, 1.8)), bin_box]
+
+    settings = MapSettings(carve_missing=carve_missing, porous=PorousSettings(top=0.0))
+    static = build_static_map(poses, ringed_scene(poses, boxes), UGV, 15.0, settings)
+    trail = static.value_at(static.obstacle, np.arange(1.0, 4.5, 0.5), np.full(7, 1.7), False)  # its near face
+    assert (not trail.any()) if carve_missing else trail.all()
+    assert static.value_at(static.obstacle, np.array([6.2]), np.array([-2.0]), False).all()
+    if carve_missing:
+        assert static.value_at(static.moving_cells(8), np.array([4.0]), np.array([1.7]), False).all()  # its near face
+
+
+def test_the_beams_that_returned_nothing_are_the_upward_ones_in_sectors_the_frame_scanned():
+    """A level 16-ring LiDAR 0.5 m up, a 5 m wide wall 5 m ahead: its rings at +3 to +15 degrees
+    returned nothing in every 1-degree sector but the wall's 53 degrees; the ring at +1 degree rises
+    less than the 2 degrees asked. Pitched 10 degrees down, the rings behind it rise and those
+    ahead sink."""
+    from cad_train.label.beams import missing_rays
+
+    wall = [((5.0, -2.5, 0.0), (5.2, 2.5, 6.0))]
+    level = np.eye(4)
+    level[2, 3] = 0.5
+    rays = missing_rays(level, ringed_scene([level], lambda k: wall)[0])
+    yaw = np.degrees(np.arctan2(rays[:, 1], rays[:, 0]))
+    assert len(rays) == 7 * (360 - 54) and not (np.abs(yaw) < 26).any()
+    assert np.degrees(np.arcsin(rays[:, 2])).min() > 2.0
+    pitched = level.copy()
+    p = np.radians(10.0)
+    pitched[:3, :3] = [[np.cos(p), 0.0, np.sin(p)], [0.0, 1.0, 0.0], [-np.sin(p), 0.0, np.cos(p)]]
+    tilted = missing_rays(pitched, ringed_scene([pitched], lambda k: wall)[0])
+    yaw = np.degrees(np.arctan2(tilted[:, 1], tilted[:, 0]))
+    # a ring at e degrees rises about e - 10 cos(yaw) degrees: 12 rings behind, 7 abeam, 4 at 45 degrees
+    for heading, rings in ((-179.5, 12), (-90.5, 7), (90.5, 7), (45.5, 4)):
+        assert np.sum(np.abs(yaw - heading) < 0.5) == rings
+    assert np.degrees(np.arcsin(tilted[:, 2])).min() >= 2.0

@@ -24,6 +24,7 @@ import numpy as np
 from scipy.ndimage import convolve, maximum_filter, minimum_filter
 
 from cad_train.common.profiles import VehicleProfile
+from cad_train.label.beams import ELEVATION_MAX, ELEVATION_MIN, FINE_BIN, beam_bins, elevation_deg, missing_rays
 from cad_train.label.porous import PorousSettings, porous_points
 
 VOID_LOOKS = 3  # frames whose rings crossed a cell without a return before it is a void
@@ -38,6 +39,7 @@ class MapSettings:
     reliable_range: float = 12.0  # m; beyond, a missing ground return says little
     void_depression: float = 4.0  # degrees below the sensor, at least, for a missing return to mean a void
     carve_rays: int = 20_000  # rays per frame used to carve moving things (subsampled)
+    carve_missing: bool = True  # upward beams that returned nothing carve too (beams.missing_rays)
     margin: float = 2.0  # m of map beyond the labelled circle
     fill_cells: int = 20  # how far unseen ground is filled in from seen ground (cells)
     porous: PorousSettings = PorousSettings()  # returns that rays passed beneath (grass) leave the map
@@ -146,7 +148,7 @@ def build_static_map(
     in_band = (above > vehicle.step_height + s.noise_sigmas * noise[flat]) & (above < vehicle.vehicle_height)
     # ray samples carve only clearly above the band's floor: rays skim the ground they end on
     carve_floor = band_floor + 2 * vehicle.step_height
-    dynamic = _carved(m, _Frames(origins, clouds, frame_of), points, in_band, carve_floor, s)
+    dynamic = _carved(m, _Frames(poses, clouds, frame_of), points, in_band, carve_floor, s)
     m.dynamic_points = int(dynamic.sum())
     m.moving = [points[dynamic & (frame_of == k), :2] for k in range(len(clouds))]
     static = ~dynamic
@@ -399,23 +401,31 @@ def _quiet_nan():
 
 
 class _Frames(NamedTuple):
-    origins: list[np.ndarray]  # each frame's sensor position
+    poses: list[np.ndarray]  # each frame's sensor pose (4x4 sensor -> odom)
     clouds: list[np.ndarray]  # each frame's points (odom frame)
     frame_of: np.ndarray  # the frame of each point of their concatenation
 
 
 def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) -> np.ndarray:
     """Band points in voxels that other frames' rays passed through more often than they hit them
-    (free-space carving); ray samples below `carve_floor` (per cell) do not count."""
-    origins, clouds, frame_of = frames
+    (free-space carving); ray samples below `carve_floor` (per cell) do not count. A ray is a
+    return, or an upward beam that returned nothing (`beams.missing_rays`), carving to
+    `reliable_range`: a walker keeping pace beside the robot has only the sky behind its old cells."""
+    poses, clouds, frame_of = frames
     v = s.cell
     keys = _voxel_keys(points[in_band], m, v)
     hit_voxels, hit_inverse = np.unique(keys, return_inverse=True)
     hit_frames = _frames_per_cell(hit_inverse, frame_of[in_band], len(hit_voxels))
     passed = np.zeros(len(hit_voxels), np.int64)
     rng = np.random.default_rng(0)
-    for origin, cloud in zip(origins, clouds, strict=True):
+    for pose, cloud in zip(poses, clouds, strict=True):
+        origin = pose[:3, 3]
         rays = cloud if len(cloud) <= s.carve_rays else cloud[rng.choice(len(cloud), s.carve_rays, replace=False)]
+        if s.carve_missing and len(hit_voxels):
+            sky = missing_rays(pose, cloud)
+            if len(sky) > s.carve_rays // 2:
+                sky = sky[rng.choice(len(sky), s.carve_rays // 2, replace=False)]
+            rays = np.concatenate([rays, origin + sky * (s.reliable_range + 2 * v)])
         offsets = rays - origin
         length = np.linalg.norm(offsets, axis=1)
         steps = np.arange(v, max(float(length.max(initial=0.0)) - 2 * v, v), v)
@@ -458,9 +468,7 @@ def _blind_ring(poses, clouds) -> np.ndarray:
     return np.median(nearest, axis=0)
 
 
-ELEVATION_BIN = 0.25  # degrees
-ELEVATION_MIN = -90.0
-ELEVATION_MAX = 90.0  # every beam of a tilted LiDAR too, in its own axes
+ELEVATION_BIN = 0.25  # degrees, from ELEVATION_MIN to ELEVATION_MAX: every beam of a tilted LiDAR too
 
 
 def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, blind: np.ndarray) -> np.ndarray:
@@ -486,7 +494,7 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
         offsets = np.stack([gx.ravel(), gy.ravel(), ground], 1) - origin  # the map's axes, z up
         cells = offsets @ rotation
         distance = np.hypot(cells[:, 0], cells[:, 1])
-        aimed = _aimed_at(local, r, cells, distance, m.cell)
+        aimed = _aimed_at(local, cells, distance, m.cell)
         cell_bin = _elevation_bin(cells[:, 2], distance, bins)
         cell_sector = _azimuth_bin(cells, 360)
         stopped = np.zeros(len(distance), bool)
@@ -502,23 +510,17 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
     return looked
 
 
-FINE_BIN = 0.05  # degrees: beam elevations are found to this
-
-
-def _aimed_at(local: np.ndarray, r: np.ndarray, cells: np.ndarray, distance: np.ndarray, cell: float) -> np.ndarray:
+def _aimed_at(local: np.ndarray, cells: np.ndarray, distance: np.ndarray, cell: float) -> np.ndarray:
     """Whether one of the frame's beams (an elevation at which many of its returns lie, in its own
     frame) points at each cell's ground: within the elevations the cell spans, plus the beams'
     jitter. Between two beams' rings lies ground no beam of this frame aims at."""
-    low = -45.0
-    e = np.degrees(np.arctan2(local[:, 2], np.maximum(r, 1e-6)))
-    counts = np.bincount(np.clip(((e - low) / FINE_BIN).astype(np.int64), 0, None), minlength=1)
-    beam = counts >= max(30, 0.001 * len(r))
+    beam = beam_bins(elevation_deg(local))
     cumulative = np.concatenate([[0], np.cumsum(beam)])
     e_cell = np.degrees(np.arctan2(cells[:, 2], np.maximum(distance, 1e-6)))
     height = np.maximum(-cells[:, 2], 0.05)
     half = np.degrees(cell * height / (distance**2 + height**2)) / 2 + FINE_BIN
-    lo = np.clip(((e_cell - half - low) / FINE_BIN).astype(np.int64), 0, len(beam))
-    hi = np.clip(((e_cell + half - low) / FINE_BIN).astype(np.int64) + 1, 0, len(beam))
+    lo = np.clip(((e_cell - half - ELEVATION_MIN) / FINE_BIN).astype(np.int64), 0, len(beam))
+    hi = np.clip(((e_cell + half - ELEVATION_MIN) / FINE_BIN).astype(np.int64) + 1, 0, len(beam))
     return cumulative[hi] - cumulative[lo] > 0
 
 
