@@ -44,6 +44,20 @@ def test_worlds_are_seeded_distinct_and_never_benchmark_worlds():
         drawn_world(0, -1)
 
 
+def test_a_family_added_to_cad_sim_joins_no_run_until_amended():
+    """The loading dock is a cad-sim family (the unseen family of the auto-label study) and no
+    training world's: run seed 0's first worlds keep the families they had with seven (known
+    answers from before the dock was added)."""
+    from cad_train.sim.draw import FAMILY_NAMES
+    from cad_train.sim.scenarios import FAMILIES
+
+    assert "loading_dock" in FAMILIES and "loading_dock" not in FAMILY_NAMES and len(FAMILY_NAMES) == 7
+    assert [drawn_world(0, i).scenario for i in range(12)] == [
+        "indoor_corridor", "stair_hall", "indoor_corridor", "trail", "park", "parking_lot",
+        "canal", "trail", "stair_hall", "trail", "canal", "canal",
+    ]  # fmt: skip
+
+
 def _nearest_road_return_ahead(height: float, boxes) -> float:
     """Distance ahead at which the first beam of a VLS-128 fan (-25..+15 deg) reaches the road past the
     car's body, on flat ground `height` below the sensor."""

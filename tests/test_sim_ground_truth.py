@@ -174,3 +174,37 @@ def test_hedges_line_a_streets_sidewalks_and_leave_every_other_draw_as_it_was():
         for o in (o for o in hedges if np.sign(o.y) == sign):
             covered |= np.abs(xs - o.x) <= sum(2 * p.hx for p in o.primitives) / 2
         assert 0.55 <= covered.mean() <= 0.98, (sign, covered.mean())
+
+
+def test_a_loading_docks_edge_is_a_drop_its_racks_let_a_low_robot_pass_and_its_pallets_and_forks_block():
+    """The loading dock (an unseen family for the auto-label study): from the robot's lane, 2-4 m
+    from the edge, the direction to the edge ends there as a drop, with or without a trailer backed
+    up past it; the racks' lowest beams hang 1.5-1.8 m up, over a 1 m robot, so a ray between
+    their uprights runs on to the back wall; an empty pallet's 0.15 m deck and a forklift's forks,
+    5-12 cm above the floor 1.1 m ahead of its mast, block."""
+    from cad_train.sim import objects as ob
+    from cad_train.sim.scenarios import build_world
+
+    left, right = (int(np.argmin(np.abs(ANGLES - a))) for a in (math.pi / 2, -math.pi / 2))
+    for trucks in (0.0, 1.0):
+        world = build_world("loading_dock", 4, truck_share=trucks, pallets=0, forklifts=0, pedestrians=0)
+        world.ego_path.phase = 1.35  # half way between two of the racks' uprights (2.7 m apart)
+        x0, y0, _ = world.ego_path.pose_at(0.0)
+        lane = -y0
+        depth, category = truth(world)
+        assert 2.0 <= lane <= 4.0 and depth[left] == pytest.approx(lane, abs=0.06) and category[left] == NEGATIVE
+        racks = [o for o in world.objects if o.name == "rack"]
+        posts = np.array([p.x for p in racks[0].primitives if p.hx < 0.1])
+        assert len(racks) >= 2 and np.min(np.abs(posts - x0)) > 1.0
+        assert depth[right] == pytest.approx(min(14.0 - lane, GRID.radius), abs=0.06)  # the back wall
+    rng = np.random.default_rng(0)
+    for factory, name in ((ob.pallet, "pallet"), (ob.forklift, "forklift")):
+        world = empty_world()
+        while True:  # an empty pallet: its deck alone
+            obj = world.add(factory, rng, 5.0, 0.0, math.pi)  # a forklift facing the robot, forks first
+            if name != "pallet" or len(obj.primitives) == 1:
+                break
+            world.objects.pop()
+        depth, _ = truth(world)
+        reach = 5.0 - 0.6 if name == "pallet" else 5.0 - 2.25  # the deck's face; the forks' tips
+        assert depth[np.abs(ANGLES) < 0.15].min() == pytest.approx(reach, abs=0.06)

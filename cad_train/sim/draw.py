@@ -19,7 +19,11 @@ from cad_train.sim.randomise import randomised
 from cad_train.sim.scenarios import FAMILIES
 
 WORLD_SEED_BASE = 10_000_000
-FAMILY_NAMES = tuple(sorted(FAMILIES))
+# The families training worlds are drawn from, fixed: a world's draw is (run seed, index) alone, so a
+# family added to cad-sim (the loading dock, an unseen family for the auto-label study) joins a
+# run only by an amendment, not by moving every later world's family.
+FAMILY_NAMES = ("canal", "indoor_corridor", "park", "parking_lot", "stair_hall", "street", "trail")
+assert set(FAMILY_NAMES) <= set(FAMILIES)
 VALIDATION_STREAM = 1  # world streams of a run: 0 trains, 1 validates
 
 

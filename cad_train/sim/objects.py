@@ -329,6 +329,35 @@ def traffic_cone(rng):
     )
 
 
+def pallet(rng):
+    """A 1.2 x 0.8 m pallet, 0.15 m high, loaded to 0.8-1.6 m or empty: an empty one is a low deck a
+    0.3 m height band's floor lets by but a robot's wheels do not climb."""
+    deck = _box(0, 0, 0.6, 0.4, 0, 0.15, OTHER_OBJECT)
+    if rng.random() < 0.4:
+        return "pallet", [deck], rng.uniform(0.3, 0.5), False, 0.0
+    load = _box(0, 0, rng.uniform(0.5, 0.6), rng.uniform(0.35, 0.4), 0.15, rng.uniform(0.8, 1.6), OTHER_OBJECT)
+    return "pallet", [deck, load], rng.uniform(0.2, 0.6), False, 0.0
+
+
+def forklift(rng):
+    """A counterbalance forklift driving forks first: its body, the mast, and forks 5-12 cm above
+    the floor reaching 1.1 m ahead of the mast (low, thin, and the first thing to meet a robot)."""
+    height = rng.uniform(2.0, 2.3)
+    return (
+        "forklift",
+        [
+            _box(0, 0, 1.0, 0.55, 0.1, 1.3, CAR),
+            _box(-0.4, 0, 0.5, 0.5, 1.3, height, CAR),  # the overhead guard over the seat
+            _box(1.08, 0, 0.08, 0.4, 0.05, height, CAR),  # the mast
+            _box(1.7, -0.25, 0.55, 0.06, 0.05, 0.12, CAR),  # the forks
+            _box(1.7, 0.25, 0.55, 0.06, 0.05, 0.12, CAR),
+        ],
+        rng.uniform(0.3, 0.6),
+        False,
+        0.0,
+    )
+
+
 def wall_box(hx: float, hy: float, height: float, semantic: int = BUILDING):
     """Not random: walls and buildings come from the scenario's layout."""
 

@@ -20,7 +20,7 @@ HEIGHTS = {"robot": (0.3, 1.2), "car": (1.5, 2.2)}
 MAX_TILT_DEG = 5.0
 
 
-INDOOR = ("indoor_corridor", "stair_hall")  # robots only
+INDOOR = ("indoor_corridor", "stair_hall", "loading_dock")  # robots only
 
 
 def _platform(scenario: str, sensor: str | None, rng: np.random.Generator) -> tuple[str, str]:

@@ -105,6 +105,16 @@ class StairHallParams(FamilyParams):
     columns: int = Field(8, ge=0, le=40)
 
 
+class LoadingDockParams(FamilyParams):
+    ego_speed: float = Field(0.8, gt=0.0, le=3.0)
+    length: float = Field(40.0, ge=24.0, le=100.0, description="m of dock face")
+    dock_height: tuple[float, float] = (0.9, 1.4)  # m from the dock floor down to the truck yard
+    truck_share: float = Field(0.4, ge=0.0, le=1.0, description="of the dock doors with a trailer backed up")
+    racks: int = Field(3, ge=0, le=8, description="rows of pallet racking behind the staging lane")
+    pallets: int = Field(14, ge=0, le=80, description="pallets on the floor, loaded or empty")
+    forklifts: int = Field(2, ge=0, le=10)
+
+
 def _walker(world, rng, a, b, factory=ob.pedestrian, speed=(0.9, 1.6)):
     """An object walking back and forth between a and b, starting somewhere along the way."""
     path = Path(np.array([a, b], np.float64), float(rng.uniform(*speed)))
@@ -491,6 +501,70 @@ def stair_hall(p: StairHallParams, rng: np.random.Generator) -> World:
     return world
 
 
+def loading_dock(p: LoadingDockParams, rng: np.random.Generator) -> World:
+    """A warehouse's loading dock: the dock floor ends at an edge 0.9-1.4 m above the truck yard, with
+    trailers backed up to some of its doors (a wall 0.15 m past the edge) and open doors elsewhere
+    (no railing); a staging lane along the edge with pallets, loaded or empty (a 0.15 m
+    deck); pallet racks behind it whose first beam hangs 1.5-1.8 m up on thin uprights; forklifts
+    and people crossing. The robot drives along the staging lane, 2-4 m from the edge: the family
+    the training worlds have none of (the auto-label study of an unseen scene family)."""
+    half, depth = p.length / 2, 14.0  # the dock floor runs from y = -depth to the edge at y = 0
+    drop = float(rng.uniform(*p.dock_height))
+    g = Ground.flat(-half - MARGIN, -depth - MARGIN, half + MARGIN, 12 + MARGIN, material="floor")
+    g.fill(-half - MARGIN, 0.0, half + MARGIN, 12 + MARGIN, -drop, "road")  # the truck yard
+    g.roughen(rng, 0.004)
+    lane = -float(rng.uniform(2.0, 4.0))
+    world = World("loading_dock", g, Path(np.array([[-half + 3, lane], [half - 3, lane + 0.3]]), p.ego_speed))
+    world.add(ob.wall_box(half + 2, 0.15, 6.0), rng, 0, -depth - 0.15)  # the back wall
+    for sign in (1, -1):
+        world.add(ob.wall_box(0.15, depth / 2, 6.0), rng, sign * (half + 1.5), -depth / 2)
+    for x in np.arange(-half + 2.5, half - 1.5, 4.0):  # dock doors 4 m apart
+        if rng.random() < p.truck_share:  # a trailer backed up to the bumpers, 4 m tall from the yard
+            world.add(ob.wall_box(1.25, 6.5, 4.0, ob.CAR), rng, float(x), 6.65)
+        else:
+            world.add(ob.bollard, rng, float(x) + 1.6, -0.3)  # a bumper post between doors
+    for k in range(p.racks):  # uprights every 2.7 m, beams from 1.5-1.8 m up
+        y = -depth + 1.5 + 2.6 * k
+        if y > lane - 3.0:
+            break
+        world.add(_rack(p.length - 6, float(rng.uniform(1.5, 1.8))), rng, 0.0, y)
+    for _ in range(p.pallets):
+        x, y = float(rng.uniform(-half + 2, half - 2)), float(rng.uniform(lane - 2.5, -0.6))
+        if abs(y - lane) > 0.9:  # beside the robot's lane, not on it
+            world.add(ob.pallet, rng, x, y, float(rng.choice([0.0, math.pi / 2])))
+    for _ in range(p.forklifts):
+        y = lane + float(rng.choice([-1, 1])) * rng.uniform(1.4, 2.0)
+        _walker(world, rng, (-half + 3, y), (half - 3, y), ob.forklift, speed=(0.8, 2.0))
+    for k in range(p.pedestrians):
+        x = float(rng.uniform(-half + 3, half - 3))
+        if k % 2:
+            _walker(world, rng, (x, -depth + 1), (x + rng.uniform(-2, 2), -0.8))
+        else:
+            y = lane + float(rng.choice([-1, 1])) * rng.uniform(1.0, 2.5)
+            _walker(world, rng, (-half + 3, y), (half - 3, y), speed=(0.7, 1.4))
+    return world
+
+
+def _rack(length: float, beam: float):
+    """A row of pallet racking along x: thin uprights 2.7 m apart at its two faces (1.1 m deep) and
+    beams at `beam` m and 1.5 m above it, with loads on the upper levels only."""
+
+    def make(rng):
+        prims = []
+        for x in np.arange(-length / 2, length / 2 + 0.01, 2.7):
+            for face in (-0.55, 0.55):
+                prims.append(ob.Primitive("box", float(x), face, 0.0, 4.5, ob.POLE, hx=0.04, hy=0.04))
+        for level in (beam, beam + 1.5):
+            for face in (-0.55, 0.55):
+                prims.append(ob.Primitive("box", 0.0, face, level, level + 0.12, ob.OTHER_STRUCTURE, hx=length / 2,
+                                          hy=0.04))  # fmt: skip
+            load = ob.Primitive("box", 0.0, 0.0, level + 0.12, level + 1.2, ob.OTHER_OBJECT, hx=length / 2, hy=0.5)
+            prims.append(load)
+        return "rack", prims, float(rng.uniform(0.3, 0.6)), True, 0.0
+
+    return make
+
+
 FAMILIES: dict[str, tuple[type[FamilyParams], Callable[..., World]]] = {
     "street": (StreetParams, street),
     "canal": (CanalParams, canal),
@@ -499,6 +573,7 @@ FAMILIES: dict[str, tuple[type[FamilyParams], Callable[..., World]]] = {
     "stair_hall": (StairHallParams, stair_hall),
     "trail": (TrailParams, trail),
     "parking_lot": (ParkingLotParams, parking_lot),
+    "loading_dock": (LoadingDockParams, loading_dock),
 }
 
 
