@@ -188,6 +188,35 @@ def test_the_candidate_is_the_average_or_the_raw_weights(tmp_path):
         held.candidate(tmp_path / "x.pt", "best")
 
 
+def test_a_cooldown_trains_a_branch_at_a_rate_falling_to_zero_and_leaves_the_run_as_it_was(tmp_path, monkeypatch):
+    from cad_train.training.long_run.cooldown import cooldown, cooldown_rate
+
+    root = tmp_path / "training"
+    train("tiny", _settings(tmp_path, _grid_dict(GRID)), SessionLimits(hours=4 / 3600, threads=1), root)
+    state = (root / "tiny" / "state.pt").read_bytes()
+    folder, settings, _ = open_run("tiny", None, root)
+    held = LongRun(folder, settings, torch.device("cpu"))
+    held.load()
+    rates = []
+    step = LongRun.step
+    monkeypatch.setattr(LongRun, "step", lambda self, batch, lr=None: rates.append(lr) or step(self, batch, lr))
+    scores = cooldown("tiny", 10, tmp_path / "cool.pt", SessionLimits(threads=1), root)
+    base = settings.preset.train.lr
+    assert rates == pytest.approx([base * (1 - k / 5) for k in range(5)])  # 10 samples, batches of 2
+    assert cooldown_rate(base, 0, 4) == base and cooldown_rate(base, 2, 4) == base / 2
+    assert (root / "tiny" / "state.pt").read_bytes() == state  # the run goes on from where it was
+    written = torch.load(tmp_path / "cool.pt", weights_only=False)
+    assert written["data"]["cooldown_samples"] == 10 and written["data"]["weights"] == "raw"
+    assert written["data"]["cooldown_from_samples"] == held.counters["samples"]
+    assert written["data"]["samples"] == held.counters["samples"] + 10
+    assert any(not torch.equal(written["model"][k], v) for k, v in held.model.state_dict().items())
+    assert 0.0 <= scores["total_accuracy"] <= 1.0
+    with pytest.raises(FileNotFoundError, match="no state.pt"):
+        (root / "empty").mkdir()
+        (root / "empty" / "run.yaml").write_text((root / "tiny" / "run.yaml").read_text())
+        cooldown("empty", 10, tmp_path / "x.pt", SessionLimits(threads=1), root)
+
+
 def _settings(tmp_path, grid: dict, **overrides):
     """A run config like the shipped run's, shrunk to seconds: a small grid and network, tiny worlds."""
     preset = yaml.safe_load((ROOT / "config/runs/cpu_rt_worlds.yaml").read_text())["preset"]

@@ -141,6 +141,14 @@ def run(
     weights: Annotated[
         CandidateWeights, typer.Option(help="With --candidate: the running average, or the weights as they are.")
     ] = CandidateWeights.average,
+    cooldown: Annotated[
+        int | None,
+        typer.Option(
+            min=8,
+            help="With --candidate: first train a branch of this many samples, the rate decaying to zero, "
+            "and write its weights (the run's state stays as it is).",
+        ),
+    ] = None,
 ) -> None:
     """Start or resume the long-lived training run on freshly drawn worlds (docs/training.md)."""
     from cad_train.training.long_run.run import LongRun, SessionLimits, curve_section, curve_table, open_run, train
@@ -154,6 +162,14 @@ def run(
             )
             curve_into.write_text(text)
             typer.echo(f"wrote the curve of {root / name} into {curve_into}")
+            return
+        if cooldown is not None:
+            if candidate is None:
+                raise ValueError("--cooldown needs --candidate: where to write the cooled-down weights")
+            from cad_train.training.long_run.cooldown import cooldown as cool
+
+            scores = cool(name, cooldown, candidate, SessionLimits(hours, device, threads, world_workers, nice), root)
+            typer.echo(f"wrote {candidate} after a cooldown of {cooldown} samples: {scores} (then cad-train export it)")
             return
         if candidate is not None:
             folder, settings, resuming = open_run(name, config, root)

@@ -240,9 +240,9 @@ class LongRun:
             self.folder / "state.pt",
         )
 
-    def candidate(self, path: Path, weights: str = "average") -> Path:
+    def candidate(self, path: Path, weights: str = "average", extra: dict | None = None) -> Path:
         """The running average (or, `weights` "raw", the weights as they are) as a cad-train
-        checkpoint, for `cad-train export` and the scorecard."""
+        checkpoint, for `cad-train export` and the scorecard; `extra` joins its data record."""
         if weights not in ("average", "raw"):
             raise ValueError(f"weights: average or raw, got {weights!r}")
         c = self.counters
@@ -258,6 +258,7 @@ class LongRun:
                     "worlds": c["cursor"],
                     "hours": round(c["seconds"] / 3600, 2),
                     "weights": weights,
+                    **(extra or {}),
                 },  # fmt: skip
                 "version": __version__,
             },
@@ -266,9 +267,11 @@ class LongRun:
         return path
 
     # -- training ----------------------------------------------------------------------------
-    def step(self, batch: dict) -> float:
+    def step(self, batch: dict, lr: float | None = None) -> float:
+        """One optimiser step at the run's schedule's rate, or at `lr` (a cooldown's)."""
         s, cfg = self.settings, self.settings.preset
-        lr = cfg.train.lr * min(1.0, (self.counters["steps"] + 1) / max(s.warmup_steps, 1))
+        if lr is None:
+            lr = cfg.train.lr * min(1.0, (self.counters["steps"] + 1) / max(s.warmup_steps, 1))
         for group in self.optimizer.param_groups:
             group["lr"] = lr
         self.model.train()
@@ -430,11 +433,9 @@ def train(
     for stale in folder.glob(".*.tmp"):  # a write cut by kill -9
         stale.unlink()
     cfg = settings.preset
-    pool = SamplePool(settings.pool, cfg.grid, cfg.model.num_history, settings.run_seed + run.counters["steps"],
-                      settings.history_repeat)  # fmt: skip
-    producers = WorldProducers(settings.spec(), run.counters["cursor"], limits.world_workers, limits.nice)
+    pool, producers = open_stream(run, limits)
     row: dict = {}
-    with _stop_on_signals() as stop:
+    with stop_on_signals() as stop:
         try:
             val = validation_samples(settings)
             log.info("%d validation samples from %d held-out worlds", len(val), settings.val_worlds)
@@ -464,8 +465,16 @@ def train(
     return row
 
 
+def open_stream(run: LongRun, limits: SessionLimits) -> tuple[SamplePool, WorldProducers]:
+    """The sample pool and the world workers of a run going on from its cursor."""
+    settings, cfg = run.settings, run.settings.preset
+    pool = SamplePool(settings.pool, cfg.grid, cfg.model.num_history, settings.run_seed + run.counters["steps"],
+                      settings.history_repeat)  # fmt: skip
+    return pool, WorldProducers(settings.spec(), run.counters["cursor"], limits.world_workers, limits.nice)
+
+
 @contextlib.contextmanager
-def _stop_on_signals():
+def stop_on_signals():
     """A flag that SIGINT and SIGTERM raise (the loop then checkpoints and stops); the previous
     handlers come back after."""
     stop = {"now": False}

@@ -1,0 +1,76 @@
+"""A candidate from a cooldown: a short branch of the run whose learning rate decays to zero.
+
+The run trains at a constant rate without an end (its running average is the everyday candidate).
+A constant rate keeps the weights moving around the loss's floor; decaying it settles them there,
+as the last part of a warmup-stable-decay schedule does. `cad-train run NAME --cooldown SAMPLES
+--candidate OUT` loads the run's state, trains SAMPLES more on the worlds after its cursor with
+the rate falling linearly from the run's to zero, and writes the weights it ends with. The run's
+own state is not touched: its next session goes on at the constant rate from where it was, and a
+later cooldown branches from there.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from pathlib import Path
+
+import torch
+
+from cad_train.training.devices import resolve_device
+from cad_train.training.long_run.run import (
+    RUNS,
+    LongRun,
+    SessionLimits,
+    open_run,
+    open_stream,
+    stop_on_signals,
+    validation_samples,
+)
+
+log = logging.getLogger(__name__)
+
+
+def cooldown_rate(base: float, step: int, steps: int) -> float:
+    """The rate of a cooldown's step `step` of `steps`: from `base` down to zero, linearly."""
+    return base * (1.0 - step / steps)
+
+
+def cooldown(name: str, samples: int, out: Path, limits: SessionLimits = SessionLimits(), root: Path = RUNS) -> dict:
+    """Trains a branch of run `name` for `samples` samples at a rate decaying to zero and writes
+    its final weights to `out` (a cad-train checkpoint); returns their validation scores."""
+    folder, settings, resuming = open_run(name, None, root)
+    if not resuming:
+        raise FileNotFoundError(f"{folder} has no state.pt yet: train the run before cooling it down")
+    if limits.threads:
+        torch.set_num_threads(limits.threads)
+    run = LongRun(folder, settings, resolve_device(limits.device))
+    run.load()
+    start = dict(run.counters)
+    batch_size = settings.preset.train.batch_size
+    steps = max(1, math.ceil(samples / batch_size))
+    pool, producers = open_stream(run, limits)
+    started, done = time.monotonic(), 0
+    with stop_on_signals() as stop:
+        try:
+            val = validation_samples(settings)
+            while done < steps and not stop["now"]:
+                pool.add(producers.take(timeout=0.0 if len(pool) >= settings.start_pool else 5.0))
+                if len(pool) < settings.start_pool:
+                    continue
+                run.step(pool.batch(batch_size), lr=cooldown_rate(settings.preset.train.lr, done, steps))
+                done += 1
+                if done % 200 == 0:
+                    log.info("cooldown: %d of %d steps, %.1f samples/s", done, steps,
+                             done * batch_size / (time.monotonic() - started))  # fmt: skip
+        finally:
+            producers.close()
+    if done < steps:
+        raise RuntimeError(f"cooldown stopped after {done} of {steps} steps: no candidate written")
+    run.ema.load_state_dict(run.model.state_dict())  # the settled weights are the candidate
+    scores = run.validate(val)
+    extra = {"cooldown_from_samples": start["samples"], "cooldown_samples": done * batch_size}
+    run.candidate(out, "raw", extra)
+    log.info("cooldown of %s from %d samples: %s", name, start["samples"], scores)
+    return scores
