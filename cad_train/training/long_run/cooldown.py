@@ -37,9 +37,10 @@ def cooldown_rate(base: float, step: int, steps: int) -> float:
     return base * (1.0 - step / steps)
 
 
-def cooldown(name: str, samples: int, out: Path, limits: SessionLimits = SessionLimits(), root: Path = RUNS) -> dict:
+def cooldown(name: str, samples: int, out: Path, limits: SessionLimits | None = None, root: Path = RUNS) -> dict:
     """Trains a branch of run `name` for `samples` samples at a rate decaying to zero and writes
     its final weights to `out` (a cad-train checkpoint); returns their validation scores."""
+    limits = limits or SessionLimits()
     folder, settings, resuming = open_run(name, None, root)
     if not resuming:
         raise FileNotFoundError(f"{folder} has no state.pt yet: train the run before cooling it down")
