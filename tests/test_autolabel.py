@@ -14,6 +14,7 @@ from cad_train.common.profiles import UGV
 from cad_train.data.kitti import Sequence, sequence_vehicle
 from cad_train.data.labels import read_confidence
 from cad_train.label import autolabel as autolabel_module
+from cad_train.label import static_map as static_map_module
 from cad_train.label.autolabel import FORMAT, AutolabelSettings, autolabel, label_frame
 from cad_train.label.autolabel_score import real_agreement, score_against_truth
 from cad_train.label.porous import PorousSettings
@@ -341,10 +342,12 @@ def test_the_hand_labelled_real_os1_128_frames_agree_with_the_hand_labels(tmp_pa
 def test_the_ground_the_vehicle_stood_on_is_drivable_whatever_returns_its_body_left_there():
     """A robot driving 0.1 m a frame over flat open ground, its sensor 0.7 m up, with returns of its
     own body 0.55-0.65 m up within 0.3 m ahead of the sensor that the self filter left (a corridor
-    recording had them, fewer than a fifth of the frames per voxel). They make the only points of
+    recording had them, fewer than a fifth of the frames per voxel). They made the only points of
     the cells along its path, whose 10th percentile was then ground 0.6 m up: every direction ended
-    at a step down at the robot. The vehicle stood there, so that ground is its wheels' height; the
-    label is free to R all round, and fails with the rule off (footprint 0)."""
+    at a step down at the robot. Two rules keep that ground at the wheels' height: the vehicle
+    stood there (`_path_ground`, footprint 0.25 m), and returns nearer than the blind ring are no
+    ground (since stop 43). Each holds alone: the ground under the path is 0 with the footprint
+    rule and without it, and with the footprint rule and the ring rule both off it stands 0.6 m up."""
     rng = np.random.default_rng(4)
     poses, clouds = driving_along_x(12, 0.1, 0.7), []
     for pose in poses:
@@ -354,15 +357,15 @@ def test_the_ground_the_vehicle_stood_on_is_drivable_whatever_returns_its_body_l
         body = np.column_stack([pose[0, 3] + rng.uniform(0.0, 0.3, 60), rng.uniform(-0.15, 0.15, 60),
                                 rng.uniform(0.55, 0.65, 60)])  # fmt: skip
         clouds.append(np.concatenate([ground, body]))
-    grid = GridSpec(radius=6.0, num_directions=64)
-    mount = Mount(height=0.7)
     vehicle = UGV.with_sensor_height(0.7)
-    for footprint, free in ((MapSettings().footprint, True), (0.0, False)):
+    under = (np.array([0.65]), np.array([0.0]))
+    for footprint in (MapSettings().footprint, 0.0):
         static = build_static_map(poses, clouds, vehicle, 6.0, MapSettings(footprint=footprint))
-        label = label_frame(static, poses[6], grid, vehicle, mount, 6)
-        assert (label.depths >= 6.0 - 1e-6).all() == free, footprint
-        if free:
-            assert np.abs(static.height_at(np.array([0.65]), np.array([0.0]))).max() < 0.05
+        assert np.abs(static.height_at(*under)).max() < 0.05, footprint
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(static_map_module, "_in_blind_ring", lambda pose, cloud, blind: np.zeros(len(cloud), bool))
+        static = build_static_map(poses, clouds, vehicle, 6.0, MapSettings(footprint=0.0))
+        assert static.height_at(*under).max() > 0.5
 
 
 def ringed_scene(poses: list[np.ndarray], boxes_of) -> list[np.ndarray]:
@@ -433,3 +436,26 @@ def test_the_beams_that_returned_nothing_are_the_upward_ones_in_sectors_the_fram
     for heading, rings in ((-179.5, 12), (-90.5, 7), (90.5, 7), (45.5, 4)):
         assert np.sum(np.abs(yaw - heading) < 0.5) == rings
     assert np.degrees(np.arcsin(tilted[:, 2])).min() >= 2.0
+
+
+def test_a_walker_crossing_behind_the_robot_inside_its_blind_ring_is_not_the_ground():
+    """A robot 0.9 m up drives 0.1 m a frame; from frame 15 a walker crosses its path 1 m behind
+    the sensor's start, 0.5-1.5 m behind the robot, where the lowest ring (-15 degrees) never
+    reaches the ground from any pose of the recording. No frame saw the ground there, and the
+    walker's lowest returns had stood as ground 0.5-1 m up (the loading-dock pool's robots ended
+    their labels at that step behind them). Returns nearer than the blind ring are not ground: the
+    map keeps the floor's height there, and the last frame's label has no step behind the robot."""
+    poses = driving_along_x(30, 0.1, 0.9)
+
+    def boxes(k):
+        if k < 15:
+            return []
+        y = -2.0 + 0.3 * (k - 15)
+        return [((0.8, y - 0.25, 0.0), (1.2, y + 0.25, 1.8))]
+
+    robot = UGV.with_sensor_height(0.9)
+    static = build_static_map(poses, ringed_scene(poses, boxes), robot, 15.0, MapSettings())
+    heights = static.height_at(np.full(5, 1.0), np.linspace(-1.0, 1.0, 5))
+    assert np.nanmax(np.abs(heights)) < 0.05
+    label = label_frame(static, poses[-1], GridSpec(radius=15.0, num_directions=384), robot, Mount(0.9), len(poses) - 1)
+    assert label.depths[0] > 2.5  # straight behind: no step where the walker crossed

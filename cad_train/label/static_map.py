@@ -129,9 +129,15 @@ def build_static_map(
     grassy = porous_count >= 2
     meadow = _porous_around(porous_count.reshape(ny, nx), np.bincount(flat, minlength=ny * nx).reshape(ny, nx), s)
     frames_seeing = _frames_per_cell(flat, frame_of, ny * nx)
-    points, frame_of, flat = points[~porous], frame_of[~porous], flat[~porous]
+    # Nearer than its frame's beams reach the ground, a return is something standing on it (a walker
+    # passing behind the robot), never the ground: in cells no frame saw from beyond its blind ring,
+    # the walker's lowest returns had stood as ground 0.5-1 m up.
+    blind = _blind_ring(poses, clouds)
+    in_ring = np.concatenate([_in_blind_ring(pose, cloud, blind) for pose, cloud in zip(poses, clouds, strict=True)])
+    points, frame_of, flat, in_ring = points[~porous], frame_of[~porous], flat[~porous], in_ring[~porous]
     canopy = _canopy_points(flat, points[:, 2], vehicle.vehicle_height, ny * nx)
-    first_ground = _percentile_per_cell(flat[~canopy], points[~canopy, 2], s.ground_percentile, ny * nx)
+    seen_ground = ~canopy & ~in_ring
+    first_ground = _percentile_per_cell(flat[seen_ground], points[seen_ground, 2], s.ground_percentile, ny * nx)
     lowest_near = _neighbour_min(first_ground.reshape(ny, nx)).reshape(-1)
     around = _neighbour_median(first_ground.reshape(ny, nx)).reshape(-1)
     # The band starts at the cell's own ground, unless the cell's lowest points stand more than a
@@ -153,7 +159,7 @@ def build_static_map(
     m.moving = [points[dynamic & (frame_of == k), :2] for k in range(len(clouds))]
     static = ~dynamic
     not_ground = (overhang_only | raised)[flat]
-    ground_point = static & (np.abs(points[:, 2] - first_ground[flat]) <= vehicle.step_height) & ~not_ground
+    ground_point = static & (np.abs(points[:, 2] - first_ground[flat]) <= vehicle.step_height) & ~not_ground & ~in_ring
     ground = _percentile_per_cell(flat[ground_point], points[ground_point, 2], s.ground_percentile, ny * nx)
     # In grass, blades no beam passed beneath still stand as narrow bumps of ground: opened away.
     # Elsewhere a narrow bump is a rock or a box whose top was taken for ground: it stays a step.
@@ -167,7 +173,6 @@ def build_static_map(
     lasting = m.obstacle_frames.reshape(-1) >= s.lasting_share * frames_seeing
     m.obstacle = (counts >= s.min_band_points) & (~grassy | lasting).reshape(ny, nx)
     _path_ground(m, poses, vehicle, s.footprint)
-    blind = _blind_ring(poses, clouds)
     m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height, blind)
     void = _voids(m.ground, m.looked)
     m.ground = _fill_blind_ring(m, poses, blind, void)
@@ -454,6 +459,16 @@ def _voxel_keys(xyz: np.ndarray, m: StaticMap, v: float) -> np.ndarray:
 
 
 SECTORS = 72  # azimuth sectors of 5 degrees for the blind ring around the sensor
+
+
+BLIND_MARGIN = 0.9  # of the blind ring's radius: a ring's own returns scatter about it
+
+
+def _in_blind_ring(pose: np.ndarray, cloud: np.ndarray, blind: np.ndarray) -> np.ndarray:
+    """(N,) bool: the frame's returns nearer its sensor than BLIND_MARGIN of the blind ring in
+    their sector."""
+    local = (cloud - pose[:3, 3]) @ pose[:3, :3]
+    return np.hypot(local[:, 0], local[:, 1]) < BLIND_MARGIN * blind[_azimuth_bin(local, SECTORS)]
 
 
 def _blind_ring(poses, clouds) -> np.ndarray:
