@@ -14,6 +14,7 @@ import re
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -174,6 +175,11 @@ def test_a_restarted_roscore_is_registered_with_again(tmp_path):
             before = subprocess.run([*stream, str(tmp_path / "1.csv")], env=env, capture_output=True, text=True,
                                     timeout=120)  # fmt: skip
         assert before.returncode == 0, before.stderr[-2000:]
+        # the master stays down until the node has seen it gone (it polls every second: a new master
+        # up within that second would be noticed only as a restart)
+        deadline = time.monotonic() + 15.0
+        while "roscore unreachable at" not in (tmp_path / "node.log").read_text() and time.monotonic() < deadline:
+            time.sleep(0.2)
         with roscore(port=port) as env:  # the same address, a new master that knows nobody
             after = subprocess.run([*stream, str(tmp_path / "2.csv")], env=env, capture_output=True, text=True,
                                    timeout=120)  # fmt: skip
