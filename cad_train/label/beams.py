@@ -27,27 +27,32 @@ def elevation_deg(local: np.ndarray) -> np.ndarray:
     return np.degrees(np.arctan2(local[:, 2], np.maximum(np.hypot(local[:, 0], local[:, 1]), 1e-6)))
 
 
-def beam_bins(elevation: np.ndarray) -> np.ndarray:
-    """(bins,) bool over FINE_BIN bins from ELEVATION_MIN: the elevations at which many of the
-    frame's returns lie, its rings. Scattered returns (a non-repetitive pattern) make none."""
+def _ring_counts(elevation: np.ndarray) -> np.ndarray:
+    """Returns per FINE_BIN bin of elevation from ELEVATION_MIN."""
     bins = int((ELEVATION_MAX - ELEVATION_MIN) / FINE_BIN)
     index = np.clip(((elevation - ELEVATION_MIN) / FINE_BIN).astype(np.int64), 0, bins - 1)
-    counts = np.bincount(index, minlength=bins)
+    return np.bincount(index, minlength=bins)
+
+
+def beam_bins(elevation: np.ndarray, counts: np.ndarray | None = None) -> np.ndarray:
+    """(bins,) bool over FINE_BIN bins from ELEVATION_MIN: the elevations at which many of the
+    frame's returns lie, its rings. Scattered returns (a non-repetitive pattern) make none."""
+    counts = _ring_counts(elevation) if counts is None else counts
     return counts >= max(30, 0.001 * len(elevation))
 
 
 def beam_elevations(elevation: np.ndarray) -> np.ndarray:
     """The centres (degrees) of the frame's rings: runs of neighbouring beam bins, each weighted by
     its returns (a ring's jitter spreads it over a few bins)."""
-    mask = beam_bins(elevation)
+    counts = _ring_counts(elevation)
+    mask = beam_bins(elevation, counts)
     if not mask.any():
         return np.zeros(0)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
-    starts, stops = edges[::2], edges[1::2]
-    index = np.clip(((elevation - ELEVATION_MIN) / FINE_BIN).astype(np.int64), 0, len(mask) - 1)
-    counts = np.bincount(index, minlength=len(mask)).astype(np.float64)
     centres = ELEVATION_MIN + (np.arange(len(mask)) + 0.5) * FINE_BIN
-    return np.array([np.average(centres[a:b], weights=counts[a:b]) for a, b in zip(starts, stops, strict=True)])
+    weights = counts.astype(np.float64)
+    runs = zip(edges[::2], edges[1::2], strict=True)
+    return np.array([np.average(centres[a:b], weights=weights[a:b]) for a, b in runs])
 
 
 def missing_rays(pose: np.ndarray, cloud: np.ndarray, min_elevation: float = 2.0) -> np.ndarray:

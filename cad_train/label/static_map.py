@@ -24,7 +24,15 @@ import numpy as np
 from scipy.ndimage import convolve, maximum_filter, minimum_filter
 
 from cad_train.common.profiles import VehicleProfile
-from cad_train.label.beams import ELEVATION_MAX, ELEVATION_MIN, FINE_BIN, beam_bins, elevation_deg, missing_rays
+from cad_train.label.beams import (
+    ELEVATION_MAX,
+    ELEVATION_MIN,
+    FINE_BIN,
+    beam_bins,
+    elevation_deg,
+    missing_rays,
+    sensor_axes,
+)
 from cad_train.label.porous import PorousSettings, porous_points
 
 VOID_LOOKS = 3  # frames whose rings crossed a cell without a return before it is a void
@@ -467,7 +475,7 @@ BLIND_MARGIN = 0.9  # of the blind ring's radius: a ring's own returns scatter a
 def _in_blind_ring(pose: np.ndarray, cloud: np.ndarray, blind: np.ndarray) -> np.ndarray:
     """(N,) bool: the frame's returns nearer its sensor than BLIND_MARGIN of the blind ring in
     their sector."""
-    local = (cloud - pose[:3, 3]) @ pose[:3, :3]
+    local = sensor_axes(pose, cloud)
     return np.hypot(local[:, 0], local[:, 1]) < BLIND_MARGIN * blind[_azimuth_bin(local, SECTORS)]
 
 
