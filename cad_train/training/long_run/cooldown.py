@@ -23,6 +23,7 @@ from cad_train.training.long_run.run import (
     RUNS,
     LongRun,
     SessionLimits,
+    next_batch,
     open_run,
     open_stream,
     stop_on_signals,
@@ -57,10 +58,10 @@ def cooldown(name: str, samples: int, out: Path, limits: SessionLimits | None = 
         try:
             val = validation_samples(settings)
             while done < steps and not stop["now"]:
-                pool.add(producers.take(timeout=0.0 if len(pool) >= settings.start_pool else 5.0))
-                if len(pool) < settings.start_pool:
+                batch = next_batch(pool, producers, settings)
+                if batch is None:
                     continue
-                run.step(pool.batch(batch_size), lr=cooldown_rate(settings.preset.train.lr, done, steps))
+                run.step(batch, lr=cooldown_rate(settings.preset.train.lr, done, steps))
                 done += 1
                 if done % 200 == 0:
                     log.info("cooldown: %d of %d steps, %.1f samples/s", done, steps,

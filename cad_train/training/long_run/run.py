@@ -448,10 +448,10 @@ def train(
             while go_on(end):
                 losses, seen, started = [], 0, time.monotonic()
                 while go_on(min(started + settings.checkpoint_minutes * 60, end)):
-                    pool.add(producers.take(timeout=0.0 if len(pool) >= settings.start_pool else 5.0))
-                    if len(pool) < settings.start_pool:
+                    batch = next_batch(pool, producers, settings)
+                    if batch is None:
                         continue
-                    losses.append(run.step(pool.batch(cfg.train.batch_size)))
+                    losses.append(run.step(batch))
                     seen += cfg.train.batch_size
                 elapsed = time.monotonic() - started
                 run.counters["seconds"] += elapsed
@@ -471,6 +471,13 @@ def open_stream(run: LongRun, limits: SessionLimits) -> tuple[SamplePool, WorldP
     pool = SamplePool(settings.pool, cfg.grid, cfg.model.num_history, settings.run_seed + run.counters["steps"],
                       settings.history_repeat)  # fmt: skip
     return pool, WorldProducers(settings.spec(), run.counters["cursor"], limits.world_workers, limits.nice)
+
+
+def next_batch(pool: SamplePool, producers: WorldProducers, settings: RunSettings) -> dict | None:
+    """Takes what the world workers have drawn into the pool, then a batch of it; None while the
+    pool holds fewer than `start_pool` samples (it waits up to 5 s for a world then)."""
+    pool.add(producers.take(timeout=0.0 if len(pool) >= settings.start_pool else 5.0))
+    return pool.batch(settings.preset.train.batch_size) if len(pool) >= settings.start_pool else None
 
 
 @contextlib.contextmanager
