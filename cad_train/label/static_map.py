@@ -485,7 +485,7 @@ def _blind_ring(poses, clouds) -> np.ndarray:
     shadows the same sectors in every frame; a pool ahead shadows only the frames near it."""
     nearest = np.full((len(clouds), SECTORS), np.inf)
     for k, (pose, cloud) in enumerate(zip(poses, clouds, strict=True)):
-        local = (cloud - pose[:3, 3]) @ pose[:3, :3]
+        local = sensor_axes(pose, cloud)
         low = cloud[:, 2] - pose[2, 3] < -0.2  # below the sensor in the map's axes, however it is tilted
         np.minimum.at(nearest[k], _azimuth_bin(local[low], SECTORS), np.hypot(local[low, 0], local[low, 1]))
     return np.median(nearest, axis=0)
@@ -507,7 +507,7 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
     bins = int((ELEVATION_MAX - ELEVATION_MIN) / ELEVATION_BIN)
     for pose, cloud in zip(poses, clouds, strict=True):
         origin, rotation = pose[:3, 3], pose[:3, :3]
-        local = (cloud - origin) @ rotation  # the sensor's own frame: beams at fixed elevations there
+        local = sensor_axes(pose, cloud)  # the sensor's own frame: beams at fixed elevations there
         r = np.hypot(local[:, 0], local[:, 1])
         e_bin = _elevation_bin(local[:, 2], r, bins)
         sector = _azimuth_bin(local, 360)
