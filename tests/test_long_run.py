@@ -189,6 +189,7 @@ def test_the_candidate_is_the_average_or_the_raw_weights(tmp_path):
 
 
 def test_a_cooldown_trains_a_branch_at_a_rate_falling_to_zero_and_leaves_the_run_as_it_was(tmp_path, monkeypatch):
+    from cad_train.training.long_run import cooldown as cooling
     from cad_train.training.long_run.cooldown import cooldown, cooldown_rate
 
     root = tmp_path / "training"
@@ -197,20 +198,32 @@ def test_a_cooldown_trains_a_branch_at_a_rate_falling_to_zero_and_leaves_the_run
     folder, settings, _ = open_run("tiny", None, root)
     held = LongRun(folder, settings, torch.device("cpu"))
     held.load()
-    rates = []
-    step = LongRun.step
-    monkeypatch.setattr(LongRun, "step", lambda self, batch, lr=None: rates.append(lr) or step(self, batch, lr))
+    rates, pools = [], []
+    step, batch = LongRun.step, cooling.next_batch
+    monkeypatch.setattr(LongRun, "step", lambda self, b, lr=None: rates.append(lr) or step(self, b, lr))
+    monkeypatch.setattr(cooling, "next_batch", lambda pool, *a: pools.append(len(pool)) or batch(pool, *a))
     scores = cooldown("tiny", 10, tmp_path / "cool.pt", SessionLimits(threads=1), root)
     base = settings.preset.train.lr
     assert rates == pytest.approx([base * (1 - k / 5) for k in range(5)])  # 10 samples, batches of 2
     assert cooldown_rate(base, 0, 4) == base and cooldown_rate(base, 2, 4) == base / 2
+    assert pools[0] == settings.pool  # the first step draws from a full pool, not from start_pool's few
     assert (root / "tiny" / "state.pt").read_bytes() == state  # the run goes on from where it was
     written = torch.load(tmp_path / "cool.pt", weights_only=False)
-    assert written["data"]["cooldown_samples"] == 10 and written["data"]["weights"] == "raw"
+    assert written["data"]["cooldown_samples"] == 10 and written["data"]["weights"] == "average"
     assert written["data"]["cooldown_from_samples"] == held.counters["samples"]
     assert written["data"]["samples"] == held.counters["samples"] + 10
-    assert any(not torch.equal(written["model"][k], v) for k, v in held.model.state_dict().items())
+    assert any(not torch.equal(written["model"][k], v) for k, v in held.ema.state_dict().items())
     assert 0.0 <= scores["total_accuracy"] <= 1.0
+    cooldown("tiny", 10, tmp_path / "raw.pt", SessionLimits(threads=1), root, weights="raw")
+    raw, average = (torch.load(tmp_path / f, weights_only=False) for f in ("raw.pt", "cool.pt"))
+    assert raw["data"]["weights"] == "raw"
+    # five steps move the average (decay 0.999) a little way from the run's; the raw weights are the model's
+    run_average = held.ema.state_dict()
+    nearer = [(average["model"][k] - run_average[k]).abs().sum() < (raw["model"][k] - run_average[k]).abs().sum()
+              for k, _ in held.model.named_parameters()]  # fmt: skip
+    assert sum(nearer) > len(nearer) / 2
+    with pytest.raises(ValueError, match="average or raw"):
+        cooldown("tiny", 10, tmp_path / "x.pt", SessionLimits(threads=1), root, weights="best")
     with pytest.raises(FileNotFoundError, match="no state.pt"):
         (root / "empty").mkdir()
         (root / "empty" / "run.yaml").write_text((root / "tiny" / "run.yaml").read_text())

@@ -145,8 +145,8 @@ def run(
         int | None,
         typer.Option(
             min=8,
-            help="With --candidate: first train a branch of this many samples, the rate decaying to zero, "
-            "and write its weights (the run's state stays as it is).",
+            help="With --candidate: first train a branch of this many samples from a full sample pool, the "
+            "rate decaying to zero, and write its --weights (the run's state stays as it is).",
         ),
     ] = None,
 ) -> None:
@@ -168,7 +168,8 @@ def run(
                 raise ValueError("--cooldown needs --candidate: where to write the cooled-down weights")
             from cad_train.training.long_run.cooldown import cooldown as cool
 
-            scores = cool(name, cooldown, candidate, SessionLimits(hours, device, threads, world_workers, nice), root)
+            limits = SessionLimits(hours, device, threads, world_workers, nice)
+            scores = cool(name, cooldown, candidate, limits, root, weights.value)
             typer.echo(f"wrote {candidate} after a cooldown of {cooldown} samples: {scores} (then cad-train export it)")
             return
         if candidate is not None:

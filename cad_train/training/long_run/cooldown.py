@@ -4,9 +4,14 @@ The run trains at a constant rate without an end (its running average is the eve
 A constant rate keeps the weights moving around the loss's floor; decaying it settles them there,
 as the last part of a warmup-stable-decay schedule does. `cad-train run NAME --cooldown SAMPLES
 --candidate OUT` loads the run's state, trains SAMPLES more on the worlds after its cursor with
-the rate falling linearly from the run's to zero, and writes the weights it ends with. The run's
-own state is not touched: its next session goes on at the constant rate from where it was, and a
-later cooldown branches from there.
+the rate falling linearly from the run's to zero, and writes the running average it ends with
+(carried on from the run's; `weights="raw"`: the weights themselves). The run's own state is not
+touched: its next session goes on at the constant rate from where it was, and a later cooldown
+branches from there.
+
+The branch waits for a full sample pool before its first step. A run's pool is not kept in its
+state, so a branch that started at `start_pool` took its first steps, at nearly the full rate, on
+a few worlds (stop 43: its raw weights read -96 noise units on the scorecard).
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from cad_train.training.long_run.run import (
     stop_on_signals,
     validation_samples,
 )
+from cad_train.training.long_run.stream import SamplePool, WorldProducers
 
 log = logging.getLogger(__name__)
 
@@ -38,9 +44,24 @@ def cooldown_rate(base: float, step: int, steps: int) -> float:
     return base * (1.0 - step / steps)
 
 
-def cooldown(name: str, samples: int, out: Path, limits: SessionLimits | None = None, root: Path = RUNS) -> dict:
-    """Trains a branch of run `name` for `samples` samples at a rate decaying to zero and writes
-    its final weights to `out` (a cad-train checkpoint); returns their validation scores."""
+def fill_pool(pool: SamplePool, producers: WorldProducers, stop: dict) -> None:
+    """Adds the world workers' samples to `pool` until it is full (or a stop is asked)."""
+    log.info("cooldown: filling the sample pool (%d samples) before the first step", pool.capacity)
+    started = time.monotonic()
+    while len(pool) < pool.capacity and not stop["now"]:
+        pool.add(producers.take(timeout=5.0))
+    log.info("cooldown: the pool holds %d samples after %.0f s", len(pool), time.monotonic() - started)
+
+
+def cooldown(
+    name: str, samples: int, out: Path, limits: SessionLimits | None = None, root: Path = RUNS,
+    weights: str = "average",
+) -> dict:  # fmt: skip
+    """Trains a branch of run `name` for `samples` samples at a rate decaying to zero, from a full
+    sample pool, and writes its running average (or its `weights` "raw") to `out` (a cad-train
+    checkpoint); returns the validation scores of what it wrote."""
+    if weights not in ("average", "raw"):
+        raise ValueError(f"weights: average or raw, got {weights!r}")
     limits = limits or SessionLimits()
     folder, settings, resuming = open_run(name, None, root)
     if not resuming:
@@ -57,6 +78,7 @@ def cooldown(name: str, samples: int, out: Path, limits: SessionLimits | None = 
     with stop_on_signals() as stop:
         try:
             val = validation_samples(settings)
+            fill_pool(pool, producers, stop)
             while done < steps and not stop["now"]:
                 batch = next_batch(pool, producers, settings)
                 if batch is None:
@@ -70,9 +92,10 @@ def cooldown(name: str, samples: int, out: Path, limits: SessionLimits | None = 
             producers.close()
     if done < steps:
         raise RuntimeError(f"cooldown stopped after {done} of {steps} steps: no candidate written")
-    run.ema.load_state_dict(run.model.state_dict())  # the settled weights are the candidate
+    if weights == "raw":
+        run.ema.load_state_dict(run.model.state_dict())  # validate() scores the average
     scores = run.validate(val)
     extra = {"cooldown_from_samples": start["samples"], "cooldown_samples": done * batch_size}
-    run.candidate(out, "raw", extra)
+    run.candidate(out, weights, extra)
     log.info("cooldown of %s from %d samples: %s", name, start["samples"], scores)
     return scores
