@@ -179,6 +179,32 @@ def test_grass_returns_rise_into_the_blades_and_the_ground_truth_stays_free():
     assert (depths == grid.radius).all()
 
 
+def test_grass_blades_stand_on_the_ground_below_them_not_over_a_ditch():
+    from cad_train.sim.ground import VEGETATION, Ground
+    from cad_train.sim.lidar import BLADE_SLOPE_MARGIN
+
+    ground = Ground.flat(-40, -40, 40, 40, material="grass")
+    ground.fill(5.0, -40, 6.2, 40, -0.5)  # a ditch 1.2 m wide and 0.5 m deep ahead, grass on its floor and walls
+    world = empty_world(ground)
+    top = VEGETATION["grass"]
+
+    def hanging(effects):
+        scan, pose = flat_scan(exact("vlp16"), 0.8, effects, world=world)
+        xyz = scan.points[:, :3] @ pose[:3, :3].T + pose[:3, 3]
+        over = xyz[:, 2] - ground.height_at(xyz[:, 0], xyz[:, 1])
+        return scan, (over > top + BLADE_SLOPE_MARGIN) & (xyz[:, 0] > 5.0) & (xyz[:, 0] < 6.1)  # not on the wall
+
+    before, floating = hanging(SensorEffects())
+    after, still = hanging(SensorEffects(grass_on_its_ground=True))
+    # beams ending on the far wall came back from 'blades' at the bank's height over the ditch
+    assert floating.sum() > 20 and still.sum() == 0
+    assert len(after.points) == len(before.points)  # the same beams return: only where from changes
+    flat, _ = flat_scan(exact("vlp16"), 0.8, world=empty_world(Ground.flat(-40, -40, 40, 40, material="grass")))
+    level, _ = flat_scan(exact("vlp16"), 0.8, SensorEffects(grass_on_its_ground=True),
+                         world=empty_world(Ground.flat(-40, -40, 40, 40, material="grass")))  # fmt: skip
+    assert np.array_equal(flat.points, level.points)  # on level grass every blade stands on its ground
+
+
 def test_puddles_return_little_light_and_stay_drivable():
     from cad_train.sim.ground import Ground
 

@@ -2,7 +2,7 @@
 hand labels of the real OS1-128 frames: the tables of docs/autolabel.md.
 
     python tools/autolabel_check.py [--frames 40] [--sensor vlp16 ...] [--family park ...] [--real-only]
-        [--foliage-depth 1.2 --foliage-gaps 0.3] [--porous-top 0]
+        [--foliage-depth 1.2 --foliage-gaps 0.3] [--porous-top 0] [--opening-cells 5]
 """
 
 import argparse
@@ -31,6 +31,8 @@ def main() -> None:
     parser.add_argument("--foliage-depth", type=float, default=0.0, help="m: foliage returns from inside the plant")
     parser.add_argument("--foliage-gaps", type=float, default=0.0, help="share of beams foliage lets through")
     parser.add_argument("--porous-top", type=float, default=PorousSettings().top, help="0: keep grass in the map")
+    parser.add_argument("--opening-cells", type=int, default=MapSettings().opening_cells,
+                        help="the ground map's opening in grass (cells)")  # fmt: skip
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         s = real_agreement(Path(tmp) / "os1_128")
@@ -46,8 +48,13 @@ def main() -> None:
     print("| family | sensor | within 0.5 m: observable | trusted | abstained | per category (trusted) | s |")
     print("|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
-        effects = SensorEffects(foliage_depth_m=args.foliage_depth, foliage_gaps=args.foliage_gaps)
-        settings = AutolabelSettings(map=MapSettings(porous=PorousSettings(top=args.porous_top)))
+        # grass on its ground (stop 44): before, the trail's ditches held 'blades' floating over them
+        effects = SensorEffects(
+            foliage_depth_m=args.foliage_depth, foliage_gaps=args.foliage_gaps, grass_on_its_ground=True
+        )
+        settings = AutolabelSettings(
+            map=MapSettings(porous=PorousSettings(top=args.porous_top), opening_cells=args.opening_cells)
+        )
         for family in args.family or sorted(FAMILIES):
             for sensor in sensors:
                 root = Path(tmp) / f"{family}_{sensor}"

@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import Field
 
 from cad_train.common.strict import Strict
-from cad_train.sim.ground import ABSORBED, MATERIAL_IDS, MATERIALS, VEGETATION
+from cad_train.sim.ground import ABSORBED, MATERIAL_IDS, MATERIALS, VEGETATION, Ground
 from cad_train.sim.objects import VEGETATION as FOLIAGE
 from cad_train.sim.raycast import HeightField, cast_rays
 from cad_train.sim.sensors import SensorModel
@@ -59,6 +59,11 @@ class SensorEffects(Strict):
         False, description="the body boxes are level with the vehicle when the LiDAR is tilted on it (off: they "
         "tilt with the LiDAR, as the benchmark sets were drawn; a LiDAR pitched 15 degrees raises the back of such "
         "a box above itself)",
+    )  # fmt: skip
+    grass_on_its_ground: bool = Field(
+        False, description="a beam ending on grass comes back from a blade only where the ground below that "
+        "blade lies within the grass's height (off: as the benchmark sets were drawn, where a beam ending on a "
+        "ditch's grassy far wall came back from a 'blade' floating over the ditch at the bank's height)",
     )  # fmt: skip
 
 
@@ -121,7 +126,7 @@ def simulate_scan(
     is_object = returns.kind == OBJECT_HIT
     row = np.where(is_object, returns.primitive_id.astype(np.int64) - 1, 0)
     material = world.ground.material_at(returns.world_xyz[:, 0], returns.world_xyz[:, 1])
-    lost = _soft_ground(returns, material, rng)
+    lost = _soft_ground(returns, material, rng, world.ground if effects.grass_on_its_ground else None)
     if lost.any():
         keep = ~lost
         returns.keep(keep)
@@ -178,10 +183,20 @@ def _cast(primitives, ground, sensor, pose, rng, beam_offsets_deg, effects, swee
     )
 
 
-def _soft_ground(returns: _Returns, material: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+# m: the ground below a blade may lie this much lower than the blade's rise says (a 6% slope over the
+# 1.5 m a grazing beam is pulled back at most)
+BLADE_SLOPE_MARGIN = 0.1
+
+
+def _soft_ground(
+    returns: _Returns, material: np.ndarray, rng: np.random.Generator, ground: Ground | None = None
+) -> np.ndarray:
     """Rays that end in vegetation's blades come back early (returns is moved); the mask of rays
     that water and glass swallow. Soft materials draw random numbers only where they are hit:
-    worlds without them (the v1 and v2 benchmark sets) keep their random streams, and so their bytes."""
+    worlds without them (the v1 and v2 benchmark sets) keep their random streams, and so their bytes.
+    With `ground`, a blade stands on the ground below it: a beam that ends on a steep grassy face (a
+    ditch's far wall) comes back from the face itself where the pulled-back point would hang higher
+    above the ground under it than blades grow."""
     on_ground = returns.kind == GROUND_HIT
     n = len(returns.ranges)
     for name, top in VEGETATION.items():
@@ -189,6 +204,10 @@ def _soft_ground(returns: _Returns, material: np.ndarray, rng: np.random.Generat
         if cover.any():
             rise = rng.uniform(0.0, top, n) * (cover & (rng.random(n) < 0.8))
             back = np.minimum(rise / np.maximum(-returns.world_dirs[:, 2], 0.05), 1.5)
+            if ground is not None:
+                blade = returns.world_xyz - returns.world_dirs * back[:, None]
+                hangs = blade[:, 2] - ground.height_at(blade[:, 0], blade[:, 1]) > top + BLADE_SLOPE_MARGIN
+                back = np.where(hangs, 0.0, back)  # over a void (NaN) the blade stays, as before
             returns.ranges = returns.ranges - back
             returns.world_xyz = returns.world_xyz - returns.world_dirs * back[:, None]
     lost = np.zeros(n, bool)

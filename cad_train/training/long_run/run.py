@@ -132,6 +132,10 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=1.0, description="share of training robot worlds whose LiDAR is pitched 6-20 degrees "
         "down, the recorded mount saying so",
     )  # fmt: skip
+    grass_on_its_ground: bool = Field(
+        False, description="training worlds' grass returns from blades standing on the ground below them "
+        "(SensorEffects.grass_on_its_ground; off: beams ending on a ditch's grassy wall came back over the ditch)",
+    )  # fmt: skip
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
         "and shape when this run starts",
@@ -154,7 +158,7 @@ class RunSettings(Strict):
             streets=self.streets(), head_on=self.head_on, head_on_still=self.head_on_still,
             tall_mounts=self.tall_mounts, tall_mounts_mast=self.tall_mounts_mast,
             tall_mount_streets=self.tall_mount_streets, tall_mount_bodies_stay=self.tall_mount_bodies_stay,
-            van_bodies=self.van_bodies, tilted_mounts=self.tilted_mounts,
+            van_bodies=self.van_bodies, tilted_mounts=self.tilted_mounts, grass_on_its_ground=self.grass_on_its_ground,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

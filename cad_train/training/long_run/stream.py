@@ -118,6 +118,7 @@ class StreamSpec:
     tall_mount_bodies_stay: bool = False  # a tall mount's body keeps its drawn height (else it rises with the LiDAR)
     van_bodies: float = 0.0  # share of the car worlds with a body whose body is a van's flat roof (draw.van_body)
     tilted_mounts: float = 0.0  # share of the training robot worlds whose LiDAR is pitched TILTED_PITCH down
+    grass_on_its_ground: bool = False  # the training stream's grass blades stand on the ground below them
 
     def _picked(self, share: float, index: int, stream: int) -> np.random.Generator | None:
         """World `index`'s generator on its own `stream` when the world is among the `share` picked
@@ -202,6 +203,10 @@ class StreamSpec:
             if self.foliage_gaps > 0:
                 update["foliage_gaps"] = round(float(rng.uniform(0.0, self.foliage_gaps)), 3)
             config = config.model_copy(update={"effects": config.effects.model_copy(update=update)})
+        if stream == 0 and self.grass_on_its_ground:  # draws nothing: only grass returns over steep ground move
+            config = config.model_copy(
+                update={"effects": config.effects.model_copy(update={"grass_on_its_ground": True})}
+            )
         if stream == 0 and self.streets is not None:
             config = self.streets.apply(config, np.random.default_rng([self.run_seed, index, STREET_STREAM]))
         world = None
