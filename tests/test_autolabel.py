@@ -216,6 +216,33 @@ def test_a_low_rock_on_bare_ground_keeps_its_step_where_grass_is_opened_away():
     assert np.concatenate(right).mean() > 0.95
 
 
+def test_in_grass_a_step_must_clear_the_blades_noise_elsewhere_the_step_height():
+    """A 0.2 m map: seen ground at 0 m with a 0.1 m bump at 3 m (blades a few returns left) and a
+    0.2 m bank from 6 m. In grass the bump is noise (MapSettings.grass_step_margin), the bank a
+    step; on bare ground the bump is a step (0.1 m > the UGV's 0.08 m)."""
+    from cad_train.label.static_map import StaticMap
+
+    n = 100
+    x, _ = np.meshgrid((np.arange(n) + 0.5) * 0.2 - 10.0, np.arange(n))
+    ground = np.where((x > 3.0) & (x < 3.2), 0.1, 0.0) + np.where(x > 6.0, 0.2, 0.0)
+    seen = np.ones((n, n), np.int32) * 5
+    pose = np.eye(4)
+    pose[2, 3] = 0.5
+    grid = GridSpec(radius=10.0, num_directions=384)
+
+    def ahead(grass: bool, margin: float) -> float:
+        m = StaticMap(-10.0, -10.0, 0.2, ground, np.zeros((n, n), bool), seen, seen * 0, seen,
+                      grass=np.full((n, n), grass), grass_step_margin=margin)  # fmt: skip
+        angles = grid.direction_angles()
+        k = int(np.argmin(np.abs(angles)))
+        return float(label_frame(m, pose, grid, UGV, Mount(height=0.5)).depths[k])
+
+    assert MapSettings().grass_step_margin == pytest.approx(0.04)
+    assert ahead(grass=True, margin=0.04) == pytest.approx(5.9, abs=0.11)  # the bank, not the blades
+    assert ahead(grass=True, margin=0.0) == pytest.approx(2.9, abs=0.11)
+    assert ahead(grass=False, margin=0.04) == pytest.approx(2.9, abs=0.11)  # bare ground: the bump blocks
+
+
 def test_a_roof_sensors_blind_ring_around_where_the_vehicle_stood_is_ground_not_a_void():
     """A car's roof LiDAR 2 m up sees no ground within 6.5 m (the roof hides it) and drives 0.25 m a
     frame: seen ground cannot enclose that disk from both sides, and a void there would put a drop

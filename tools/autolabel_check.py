@@ -33,6 +33,8 @@ def main() -> None:
     parser.add_argument("--porous-top", type=float, default=PorousSettings().top, help="0: keep grass in the map")
     parser.add_argument("--opening-cells", type=int, default=MapSettings().opening_cells,
                         help="the ground map's opening in grass (cells)")  # fmt: skip
+    parser.add_argument("--grass-step-margin", type=float, default=MapSettings().grass_step_margin,
+                        help="m a step in grass must clear the step height by")  # fmt: skip
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         s = real_agreement(Path(tmp) / "os1_128")
@@ -53,7 +55,11 @@ def main() -> None:
             foliage_depth_m=args.foliage_depth, foliage_gaps=args.foliage_gaps, grass_on_its_ground=True
         )
         settings = AutolabelSettings(
-            map=MapSettings(porous=PorousSettings(top=args.porous_top), opening_cells=args.opening_cells)
+            map=MapSettings(
+                porous=PorousSettings(top=args.porous_top),
+                opening_cells=args.opening_cells,
+                grass_step_margin=args.grass_step_margin,
+            )
         )
         for family in args.family or sorted(FAMILIES):
             for sensor in sensors:

@@ -203,7 +203,10 @@ def label_frame(
     r = np.arange(0.0, radius + MARCH_STEP, MARCH_STEP)
     xs, ys = ox + dx[:, None] * r[None, :], oy + dy[:, None] * r[None, :]
     seen = static.value_at(static.ground_frames > 0, xs, ys, False)
-    ground_depth, down = _ground_steps(static.height_at(xs, ys), base, r, vehicle.step_height, static.cell, seen)
+    step = vehicle.step_height
+    if static.grass is not None and static.grass_step_margin > 0:  # blades leave the ground's height uncertain
+        step = step + static.grass_step_margin * static.value_at(static.grass, xs, ys, False)
+    ground_depth, down = _ground_steps(static.height_at(xs, ys), base, r, step, static.cell, seen)
     obstacles = static.obstacle | static.moving_cells(index) if index >= 0 else static.obstacle
     blocked = static.value_at(obstacles, xs, ys, False)
     first = np.argmax(blocked, axis=1)

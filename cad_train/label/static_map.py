@@ -55,6 +55,7 @@ class MapSettings:
     opening_cells: int = 3  # the ground map's opening in grass (cells): bumps narrower than this are blades
     meadow_share: float = 0.1  # grass: this share of the points around a cell (5 x 5 cells) are porous
     footprint: float = 0.25  # m around each pose's sensor: ground the vehicle stood on (_path_ground); 0: off
+    grass_step_margin: float = 0.04  # m: in grass a step must clear the step height by this much (blades' noise)
 
 
 @dataclass
@@ -71,6 +72,8 @@ class StaticMap:
     porous_points: int = 0  # points rays passed beneath (grass blades), out of the map
     moving: list[np.ndarray] = field(default_factory=list)  # per mapped frame: xy of its moving points
     min_points: int = 1  # points of a frame's movers in a cell before it blocks (MapSettings.min_band_points)
+    grass: np.ndarray | None = None  # (ny, nx) bool: cells whose ground was opened as grass (_without_blades)
+    grass_step_margin: float = 0.0  # MapSettings.grass_step_margin
 
     def cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(row, col, inside) of positions; row and col are clipped where outside."""
@@ -121,7 +124,7 @@ def build_static_map(
     empty = np.zeros((ny, nx))
     counts = empty.astype(np.int32)
     m = StaticMap(lo[0], lo[1], s.cell, empty + np.nan, empty.astype(bool), counts, counts, counts)
-    m.min_points = s.min_band_points
+    m.min_points, m.grass_step_margin = s.min_band_points, s.grass_step_margin
     keep = [_inside(m, c) for c in clouds]
     clouds = [c[k] for c, k in zip(clouds, keep, strict=True)]
     points = np.concatenate(clouds)
@@ -171,7 +174,7 @@ def build_static_map(
     ground = _percentile_per_cell(flat[ground_point], points[ground_point, 2], s.ground_percentile, ny * nx)
     # In grass, blades no beam passed beneath still stand as narrow bumps of ground: opened away.
     # Elsewhere a narrow bump is a rock or a box whose top was taken for ground: it stays a step.
-    m.ground = _without_blades(ground.reshape(ny, nx), meadow, s.opening_cells)
+    m.ground, m.grass = _without_blades(ground.reshape(ny, nx), meadow, s.opening_cells)
     m.ground_frames = _frames_per_cell(flat[ground_point], frame_of[ground_point], ny * nx).reshape(ny, nx)
     obstacle_point = static & in_band
     counts = np.bincount(flat[obstacle_point], minlength=ny * nx).reshape(ny, nx)
@@ -260,15 +263,17 @@ def _porous_around(porous: np.ndarray, points: np.ndarray, s: MapSettings) -> np
     return convolve(porous.astype(float), AROUND, mode="constant") >= s.meadow_share * total
 
 
-def _without_blades(ground: np.ndarray, meadow: np.ndarray, size: int) -> np.ndarray:
+def _without_blades(ground: np.ndarray, meadow: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
     """The ground opened (`_opened`) in grass: cells near porous returns (`meadow`), and cells where
     the opening lowers a TEXTURE_SHARE of the seen cells around by more than 3 cm. Far grass has
     few rays passing beneath its blades, but its bumps are everywhere; a lone rock's are one patch
-    (a 0.5 m rock 0.15 m high on bare ground keeps its step: tests/test_autolabel.py)."""
+    (a 0.5 m rock 0.15 m high on bare ground keeps its step: tests/test_autolabel.py). Returns the
+    ground and the cells taken for grass."""
     opened = _opened(ground, size)
     lowered = convolve((ground - opened > 0.03).astype(float), TEXTURE, mode="constant")
     seen = np.maximum(convolve(np.isfinite(ground).astype(float), TEXTURE, mode="constant"), 1.0)
-    return np.where(meadow | (lowered >= TEXTURE_SHARE * seen), opened, ground)
+    grass = meadow | (lowered >= TEXTURE_SHARE * seen)
+    return np.where(grass, opened, ground), grass
 
 
 def _opened(ground: np.ndarray, size: int) -> np.ndarray:
