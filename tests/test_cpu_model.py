@@ -164,6 +164,18 @@ def test_a_corrupt_onnx_falls_back_to_torchscript_with_the_reason(cpu_run, tmp_p
         CADModel.load(tmp_path / "no_onnx.pt", backend="onnxruntime")
 
 
+def test_cad_eval_scores_in_float32_whichever_backend_is_fastest_here(cpu_run, tmp_path):
+    from cad_train.methods.registry import CADMethod
+
+    _, _, path = cpu_run
+    expected = "onnxruntime" if "onnxruntime" in INSTALLED else "torchscript"
+    assert CADMethod(path).model.backend_name == expected  # not OpenVINO's bf16, not a timing race
+    extra = {"cad_model.json": "", ONNX_FILE: ""}
+    module = torch.jit.load(str(path), _extra_files=extra)
+    torch.jit.save(module, str(tmp_path / "no_onnx.pt"), _extra_files={"cad_model.json": extra["cad_model.json"]})
+    assert CADMethod(tmp_path / "no_onnx.pt").model.backend_name == "torchscript"
+
+
 def test_a_mirrored_and_turned_sample_is_the_same_scene_with_its_labels_moved():
     """Augmentation is exact: the statistics of the mirrored, turned points are the statistics of
     the original flipped and rolled along directions, as the labels are."""

@@ -21,11 +21,20 @@ DEFAULT_BASELINES = {
 }
 
 
+# Scores must not hang on which backend wins the timing race at load, nor on a CPU's bf16 units
+# (OpenVINO runs bfloat16 where they exist): a model is scored in float32 on ONNX Runtime where its
+# file carries ONNX, else on TorchScript. The runtime keeps picking the fastest (speed is timed apart).
+SCORING_BACKEND = "onnxruntime"
+
+
 class CADMethod:
-    """An exported CADNet (TorchScript, `cad-train export`)."""
+    """An exported CADNet (TorchScript, `cad-train export`), run in float32 for scoring."""
 
     def __init__(self, path: Path, device: str = "cpu"):
-        self.model = CADModel.load(path, device)
+        try:
+            self.model = CADModel.load(path, device, backend=SCORING_BACKEND)
+        except ValueError:  # no ONNX in the file, a model on points, a GPU, or no ONNX Runtime here
+            self.model = CADModel.load(path, device, backend="torchscript")
         self.name = path.stem
         self.num_frames = self.model.num_frames
         self.grid = self.model.grid
