@@ -116,3 +116,10 @@ tilted_mounts: 0.15
 # worlds. A mast robot carries its LiDAR on a thin mast above a low body: the body now keeps its
 # top's drawn height above the ground (cad_train.training.long_run.stream).
 tall_mount_bodies_stay: true
+# Amended at stop 44 (497,104 samples): cad-sim's grass pulled a return back along its beam by the
+# blade's rise over the beam's slope, wherever the beam ended on grass: a beam ending on the grassy
+# far wall of a trail's ditch came back from a 'blade' floating over the ditch at the bank's height,
+# so the ditch looked like ground beyond its edge (the labeller read 28% of the VLP-16 trail's ditch
+# directions). A blade now stands on the ground below it (SensorEffects.grass_on_its_ground): 4.4% of
+# a trail's returns move, no other family has grass. The benchmark sets keep their bytes (off there).
+grass_on_its_ground: true
