@@ -242,3 +242,33 @@ def test_the_parts_left_out_of_the_score_fingerprint_are_not_imported_by_the_sco
     for part in NOT_SCORING:
         prefix = "cad_train." + part.replace("/", ".")
         assert not [m for m in loaded if m == prefix or m.startswith(prefix + ".")], part
+
+
+def test_the_stairwell_rows_are_the_means_over_the_scans_noise_seeds():
+    """A model that puts each forward border at its nearest return beyond 4.5 m: what it reads moves
+    with the scans' noise, and the rows over two seeds are the means of each seed's rows."""
+    from cad_train.nav.blind_zone import blind_zone_rows
+    from cad_train.reports.scorecard import STAIRWELL_SEEDS
+
+    class NearestReturn:
+        grid, num_frames = GridSpec(radius=15.0, num_radial=128, num_directions=96), 2
+
+        def infer(self, frames, poses, mount):
+            p = frames[0]
+            r, a = np.hypot(p[:, 0], p[:, 1]), np.arctan2(p[:, 1], p[:, 0])
+            k = r > 4.5
+            n = self.grid.num_directions
+            j = np.clip(((a[k] + np.pi) / (2 * np.pi) * n).astype(int), 0, n - 1)
+            depths = np.full(n, self.grid.radius)
+            np.minimum.at(depths, j, r[k])
+            return depths, np.full(n, 0.5)
+
+    model = NearestReturn()
+    one, two = (blind_zone_rows(model, (5.0, 3.0), seeds=(s,)) for s in (0, 1))
+    both = blind_zone_rows(model, (5.0, 3.0), seeds=(0, 1))
+    for a, b, mean in zip(one, two, both, strict=True):
+        assert mean.within == pytest.approx((a.within + b.within) / 2)
+        assert mean.model_median == pytest.approx((a.model_median + b.model_median) / 2)
+        assert mean.truth_median == pytest.approx(a.truth_median)  # the scene does not move
+    assert any(a.model_median != b.model_median for a, b in zip(one, two, strict=True))
+    assert len(STAIRWELL_SEEDS) >= 4

@@ -33,21 +33,26 @@ class BlindZoneRow:
     confidence: float
 
 
-def blind_zone_rows(model, distances=DISTANCES) -> list[BlindZoneRow]:
+def blind_zone_rows(model, distances=DISTANCES, seeds: tuple[int, ...] = (0,)) -> list[BlindZoneRow]:
+    """One row per distance; with several `seeds` (the scans' noise, each seed's scans drawn over the
+    distances in turn), each row's figures are their means over the seeds."""
     built = build_scenario("stairhall", "static", 0)
     world, sensor = built.world, sensor_model("vlp16")
-    ground, rng = world.ground.native(), np.random.default_rng(0)
+    ground = world.ground.native()
     angles = model.grid.direction_angles()
     forward = np.abs(angles) < np.radians(FORWARD_DEG)
     primitives = world.primitives_at(0.0)
-    rows = []
-    for distance in distances:
-        x = STAIR_EDGE_X - distance
-        poses = [planar(x, -0.5, 0.0, built.vehicle.sensor_height) for _ in range(model.num_frames)]
-        frames = [simulate_scan(world, primitives, ground, sensor, p, rng).points for p in poses]
-        depths, confidence = model.infer(frames, poses, Mount(built.vehicle.sensor_height))
-        truth, _ = accessible_depth(world.ground, primitives, poses[0], angles, built.vehicle, model.grid.radius)
-        good = np.abs(depths[forward] - truth[forward]) <= 0.5
-        rows.append(BlindZoneRow(distance, float(np.median(truth[forward])), float(np.median(depths[forward])),
-                                 float(good.mean()), float(np.mean(confidence[forward]))))  # fmt: skip
-    return rows
+    figures = np.zeros((len(distances), 4))
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        for k, distance in enumerate(distances):
+            x = STAIR_EDGE_X - distance
+            poses = [planar(x, -0.5, 0.0, built.vehicle.sensor_height) for _ in range(model.num_frames)]
+            frames = [simulate_scan(world, primitives, ground, sensor, p, rng).points for p in poses]
+            depths, confidence = model.infer(frames, poses, Mount(built.vehicle.sensor_height))
+            truth, _ = accessible_depth(world.ground, primitives, poses[0], angles, built.vehicle, model.grid.radius)
+            good = np.abs(depths[forward] - truth[forward]) <= 0.5
+            figures[k] += [np.median(truth[forward]), np.median(depths[forward]), good.mean(),
+                           np.mean(confidence[forward])]  # fmt: skip
+    figures /= len(seeds)
+    return [BlindZoneRow(d, *map(float, f)) for d, f in zip(distances, figures, strict=True)]

@@ -164,13 +164,17 @@ def kitti_gates(method: CADMethod, scan_path: Path = KITTI) -> dict[str, float]:
 # (2.2 m: 39-57%), as a curb inside a tall mount's blind ring is guessed or not; the gate takes each
 # row's mean over these four (docs/training.md, stop 39).
 MOUNT_SEEDS = (999, 998, 997, 996)
+# The stairwell's scans for each of these noise seeds: on one seed the shipped model read 83-91% from
+# 5 m (mean 86.6%, sd 3.1 over eight), its neighbouring directions flipping together at the
+# tolerance's edge; the gate takes the mean (docs/training.md, stop 44).
+STAIRWELL_SEEDS = tuple(range(8))
 
 
 def robot_gates(model: CADModel, seeds: tuple[int, ...] = MOUNT_SEEDS) -> dict[str, float]:
     """The worst of the mount rows, each the mean over `seeds` streets (cad_train.evaluation.mounts),
     and the stairwell faced head-on by a still robot (cad_train.nav.blind_zone): what
     tests/test_shipped_model.py asks of a shipped model."""
-    far, near = blind_zone_rows(model, distances=(5.0, 3.0))
+    far, near = blind_zone_rows(model, distances=(5.0, 3.0), seeds=STAIRWELL_SEEDS)
     rows = [np.mean([mount_accuracy(model, row, seed=seed) for seed in seeds]) for row in MOUNT_ROWS]
     return {"mount_worst": _pct(min(rows)), "stairwell_5m": _pct(far.within), "stairwell_3m": _pct(near.within)}
 
