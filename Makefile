@@ -44,6 +44,7 @@ bench: setup  ## benchmarks; figures go to docs/benchmarks.md by hand
 	$(PY) -m benchmarks.bench_train
 	$(PY) -m benchmarks.bench_node_latency
 	$(PY) -m benchmarks.bench_node_realtime
+	$(PY) -m benchmarks.bench_autolabel
 
 sanitize: setup  ## the native tests and the Python tests of the native code under ASan + UBSan
 	bash tools/sanitize.sh

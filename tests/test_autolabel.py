@@ -203,6 +203,21 @@ def test_grass_that_beams_pass_beneath_is_neither_ground_nor_obstacle():
     assert static.obstacle[field].mean() < 0.01 < 0.03 < without.obstacle[field].mean()  # blades blocked there
 
 
+def test_the_rays_tails_are_sampled_as_a_grid_as_wide_as_the_longest_tail_would_sample_them():
+    """The ragged samples of porous.lowest_passes against the dense grid they replaced: the same
+    (ray, distance) pairs in the same order, bit for bit."""
+    from cad_train.label.porous import STEP, _tail_samples
+
+    rng = np.random.default_rng(0)
+    length = rng.uniform(0.2, 12.0, 3000)
+    tail = np.minimum(rng.uniform(0.0, 12.0, 3000), length)
+    grid = (length - tail)[:, None] + np.arange(int(np.ceil(tail.max() / STEP)) + 1)[None, :] * STEP
+    kept = grid < length[:, None] - 0.3
+    ray, d = _tail_samples(length, tail, 0.3)
+    assert np.array_equal(ray, np.nonzero(kept)[0]) and np.array_equal(d, grid[kept])
+    assert len(d) < 0.5 * grid.size
+
+
 def test_a_low_rock_on_bare_ground_keeps_its_step_where_grass_is_opened_away():
     """The rock's top is taken for ground (its cells are all rock), a patch 0.15 m above the field:
     a step. The opening that takes blades out of the grass would take it out too."""

@@ -53,12 +53,25 @@ def lowest_passes(columns: _Columns, origins, clouds, s: PorousSettings, max_ray
         offsets, length, tail = offsets[use], length[use], np.minimum(tail[use], length[use])
         if not len(length):
             continue
-        d = (length - tail)[:, None] + np.arange(int(np.ceil(tail.max() / STEP)) + 1)[None, :] * STEP
-        before_end = d < length[:, None] - s.end_margin
-        samples = (origin + offsets[:, None, :] * (d / length[:, None])[..., None])[before_end]
+        ray, d = _tail_samples(length, tail, s.end_margin)
+        samples = origin + offsets[ray] * (d / length[ray])[:, None]
         flat, inside = columns.index(samples)
         np.minimum.at(lowest, flat[inside], samples[inside, 2])
     return lowest
+
+
+def _tail_samples(length: np.ndarray, tail: np.ndarray, end_margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """(ray, distance) of the samples STEP apart along each ray's last `tail` m, short of its last
+    `end_margin`: ragged, one ray's run after another (a grid as wide as the longest tail held
+    twenty times the samples kept, most of them past their ray's end)."""
+    start = length - tail
+    limit = length - end_margin
+    count = np.clip(np.ceil((limit - start) / STEP).astype(np.int64) + 1, 0, None)  # one spare, masked below
+    ray = np.repeat(np.arange(len(length)), count)
+    k = np.arange(len(ray)) - np.repeat(np.cumsum(count) - count, count)
+    d = start[ray] + k * STEP
+    keep = d < limit[ray]
+    return ray[keep], d[keep]
 
 
 def porous_points(x0: float, y0: float, size: tuple[float, float], origins, clouds, points: np.ndarray,
