@@ -218,6 +218,32 @@ def test_the_rays_tails_are_sampled_as_a_grid_as_wide_as_the_longest_tail_would_
     assert len(d) < 0.5 * grid.size
 
 
+def test_a_beam_over_a_floor_no_return_reached_is_not_the_ground_where_rays_passed_beneath_it():
+    """A rack's beam 1.3 m up over a 1 m strip of floor that returned nothing (the loading dock's
+    racks), the floor seen before and beyond it: rays to the floor beyond pass under the beam, so
+    its returns are no ground; the strip is filled from the floor around and the way ahead is free
+    (the UGV is 1 m tall). Without the rule the beam stood as ground 1.3 m up and blocked."""
+    xs, ys = np.meshgrid(np.arange(1.0, 12.0, 0.05), np.arange(-3.0, 3.0, 0.05))
+    strip = (xs >= 4.0) & (xs < 5.0)
+    floor = np.column_stack([xs[~strip], ys[~strip], np.zeros((~strip).sum())])
+    beam = np.column_stack([xs[strip], ys[strip], np.full(strip.sum(), 1.3)])
+    poses, clouds = [], []
+    for x in np.linspace(-1.0, 0.0, 6):
+        pose = np.eye(4)
+        pose[:3, 3] = (x, 0.0, 0.5)
+        poses.append(pose)
+        clouds.append(np.concatenate([floor, beam]))
+    grid = GridSpec(radius=10.0, num_directions=384)
+    ahead = int(np.argmin(np.abs(grid.direction_angles())))
+
+    def border(settings: MapSettings) -> float:
+        static = build_static_map(poses, clouds, UGV, 10.0, settings)
+        return float(label_frame(static, poses[-1], grid, UGV, Mount(height=0.5)).depths[ahead])
+
+    assert border(MapSettings()) == pytest.approx(10.0)
+    assert border(MapSettings(overhead_above=None)) == pytest.approx(4.0, abs=0.2)  # a step up at the beam
+
+
 def test_a_low_rock_on_bare_ground_keeps_its_step_where_grass_is_opened_away():
     """The rock's top is taken for ground (its cells are all rock), a patch 0.15 m above the field:
     a step. The opening that takes blades out of the grass would take it out too."""
@@ -386,10 +412,11 @@ def test_the_ground_the_vehicle_stood_on_is_drivable_whatever_returns_its_body_l
     own body 0.55-0.65 m up within 0.3 m ahead of the sensor that the self filter left (a corridor
     recording had them, fewer than a fifth of the frames per voxel). They made the only points of
     the cells along its path, whose 10th percentile was then ground 0.6 m up: every direction ended
-    at a step down at the robot. Two rules keep that ground at the wheels' height: the vehicle
-    stood there (`_path_ground`, footprint 0.25 m), and returns nearer than the blind ring are no
-    ground (since stop 43). Each holds alone: the ground under the path is 0 with the footprint
-    rule and without it, and with the footprint rule and the ring rule both off it stands 0.6 m up."""
+    at a step down at the robot. Three rules keep that ground at the wheels' height: the vehicle
+    stood there (`_path_ground`, footprint 0.25 m), returns nearer than the blind ring are no
+    ground (since stop 43), and returns that rays passed beneath are no ground (since stop 44).
+    Each holds alone: the ground under the path is 0 with the footprint rule and without it, with
+    the ring rule off too, and with all three off it stands 0.6 m up."""
     rng = np.random.default_rng(4)
     poses, clouds = driving_along_x(12, 0.1, 0.7), []
     for pose in poses:
@@ -407,6 +434,8 @@ def test_the_ground_the_vehicle_stood_on_is_drivable_whatever_returns_its_body_l
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(static_map_module, "_in_blind_ring", lambda pose, cloud, blind: np.zeros(len(cloud), bool))
         static = build_static_map(poses, clouds, vehicle, 6.0, MapSettings(footprint=0.0))
+        assert np.abs(static.height_at(*under)).max() < 0.05  # rays to the ground passed beneath them
+        static = build_static_map(poses, clouds, vehicle, 6.0, MapSettings(footprint=0.0, overhead_above=None))
         assert static.height_at(*under).max() > 0.5
 
 

@@ -74,14 +74,25 @@ def _tail_samples(length: np.ndarray, tail: np.ndarray, end_margin: float) -> tu
     return ray[keep], d[keep]
 
 
-def porous_points(x0: float, y0: float, size: tuple[float, float], origins, clouds, points: np.ndarray,
-                  s: PorousSettings, max_rays: int, reach: float) -> np.ndarray:  # fmt: skip
+class RayPasses:
+    """The lowest height at which a ray of the recording crossed each column of a map spanning
+    size = (width, height) m from (x0, y0) (lowest_passes)."""
+
+    def __init__(self, x0: float, y0: float, size: tuple[float, float], origins, clouds, s: PorousSettings,
+                 max_rays: int, reach: float):  # fmt: skip
+        self.columns = _Columns(x0, y0, size[0], size[1], s.column)
+        self.lowest = lowest_passes(self.columns, origins, clouds, s, max_rays, reach)
+
+    def under(self, points: np.ndarray) -> np.ndarray:
+        """The lowest pass in each point's column (inf: none crossed it)."""
+        flat, _ = self.columns.index(points)
+        return self.lowest[flat]
+
+
+def porous_points(passes: RayPasses, points: np.ndarray, s: PorousSettings) -> np.ndarray:
     """Which `points` (the clouds' concatenation, odom frame) rays passed beneath: between `below`
-    and `top` above their column's lowest pass. The map spans size = (width, height) m from (x0, y0)."""
+    and `top` above their column's lowest pass."""
     if s.top <= 0 or not len(points):
         return np.zeros(len(points), bool)
-    columns = _Columns(x0, y0, size[0], size[1], s.column)
-    lowest = lowest_passes(columns, origins, clouds, s, max_rays, reach)
-    flat, _ = columns.index(points)
-    under = lowest[flat]
+    under = passes.under(points)
     return (points[:, 2] > under + s.below) & (points[:, 2] < under + s.top)

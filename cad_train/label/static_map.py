@@ -33,7 +33,7 @@ from cad_train.label.beams import (
     missing_rays,
     sensor_axes,
 )
-from cad_train.label.porous import PorousSettings, porous_points
+from cad_train.label.porous import PorousSettings, RayPasses, porous_points
 
 VOID_LOOKS = 3  # frames whose rings crossed a cell without a return before it is a void
 
@@ -56,6 +56,7 @@ class MapSettings:
     meadow_share: float = 0.1  # grass: this share of the points around a cell (5 x 5 cells) are porous
     footprint: float = 0.25  # m around each pose's sensor: ground the vehicle stood on (_path_ground); 0: off
     grass_step_margin: float = 0.04  # m: in grass a step must clear the step height by this much (blades' noise)
+    overhead_above: float | None = 0.3  # m: a return this far above a ray that passed beneath it is no ground
 
 
 @dataclass
@@ -133,8 +134,9 @@ def build_static_map(
     flat = row * nx + col
     # Grass: blades that other beams passed beneath are neither ground nor obstacle. Its cells keep
     # how many frames saw anything there, for the lasting test of obstacles below.
-    porous = porous_points(m.x0, m.y0, (nx * s.cell, ny * s.cell), origins, clouds, points, s.porous,
-                           s.carve_rays, s.reliable_range)  # fmt: skip
+    passes = RayPasses(m.x0, m.y0, (nx * s.cell, ny * s.cell), origins, clouds, s.porous, s.carve_rays,
+                       s.reliable_range)  # fmt: skip
+    porous = porous_points(passes, points, s.porous)
     m.porous_points = int(porous.sum())
     porous_count = np.bincount(flat[porous], minlength=ny * nx)
     grassy = porous_count >= 2
@@ -147,7 +149,12 @@ def build_static_map(
     in_ring = np.concatenate([_in_blind_ring(pose, cloud, blind) for pose, cloud in zip(poses, clouds, strict=True)])
     points, frame_of, flat, in_ring = points[~porous], frame_of[~porous], flat[~porous], in_ring[~porous]
     canopy = _canopy_points(flat, points[:, 2], vehicle.vehicle_height, ny * nx)
-    seen_ground = ~canopy & ~in_ring
+    # A return that a ray passed beneath, above the blades' layer, is not the ground either: a
+    # rack's beam or a table's top over a floor that no beam reached (the loading dock's racks).
+    overhead = np.zeros(len(points), bool)
+    if s.overhead_above is not None:
+        overhead = points[:, 2] > passes.under(points) + s.overhead_above
+    seen_ground = ~canopy & ~in_ring & ~overhead
     first_ground = _percentile_per_cell(flat[seen_ground], points[seen_ground, 2], s.ground_percentile, ny * nx)
     lowest_near = _neighbour_min(first_ground.reshape(ny, nx)).reshape(-1)
     around = _neighbour_median(first_ground.reshape(ny, nx)).reshape(-1)
@@ -170,7 +177,8 @@ def build_static_map(
     m.moving = [points[dynamic & (frame_of == k), :2] for k in range(len(clouds))]
     static = ~dynamic
     not_ground = (overhang_only | raised)[flat]
-    ground_point = static & (np.abs(points[:, 2] - first_ground[flat]) <= vehicle.step_height) & ~not_ground & ~in_ring
+    near_floor = np.abs(points[:, 2] - first_ground[flat]) <= vehicle.step_height
+    ground_point = static & near_floor & ~not_ground & ~in_ring & ~overhead
     ground = _percentile_per_cell(flat[ground_point], points[ground_point, 2], s.ground_percentile, ny * nx)
     # In grass, blades no beam passed beneath still stand as narrow bumps of ground: opened away.
     # Elsewhere a narrow bump is a rock or a box whose top was taken for ground: it stays a step.
