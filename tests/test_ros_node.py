@@ -17,6 +17,7 @@ from cad_layer.outputs import FREE, OCCUPIED, UNKNOWN
 from cad_train.common.ros_processes import handled_every_cloud, node, play, record, roscore, wait_for_diagnostics
 from cad_train.data.bags import read_messages, stamp_ns, typestore
 from cad_train.data.labels import read_depths
+from cad_train.methods.registry import SCORING_BACKEND
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from tests.damaged import damaged_copy
 
@@ -60,10 +61,13 @@ def world(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def played(world):
+    # The node runs float32 ONNX Runtime, as cad-eval scores: "auto" may pick OpenVINO's bfloat16 on a
+    # CPU with bf16 units, whose borders differ from float32's in a few rays (tests/test_cpu_model.py
+    # bounds that), and these tests compare the node's conversions with offline predictions.
     root, bag = world
     with roscore() as env:
         subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
-        with node(env, root / "node.log"), record(env, root / "out.bag", TOPICS):
+        with node(env, root / "node.log", {"backend": SCORING_BACKEND}), record(env, root / "out.bag", TOPICS):
             bad = subprocess.run(
                 [sys.executable, "tests/ros_bad_clouds.py"], env=env, capture_output=True, text=True, timeout=60
             )
@@ -183,7 +187,7 @@ def test_without_a_mount_in_tf_the_sensor_height_parameter_places_the_ground(wor
     bare = tmp_path / "bare.bag"
     drop_tf(bag, bare, ("/tf", "/tf_static"))
     logs = {}
-    for name, params in (("fallback", {"sensor_height": 0.8}), ("none", {})):
+    for name, params in (("fallback", {"sensor_height": 0.8, "backend": SCORING_BACKEND}), ("none", {})):
         with roscore() as env:
             subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
             with node(env, tmp_path / f"{name}.log", params), record(env, tmp_path / f"{name}.bag", TOPICS):
@@ -196,7 +200,7 @@ def test_without_a_mount_in_tf_the_sensor_height_parameter_places_the_ground(wor
     from cad_layer import pointcloud2_to_array
 
     clouds = {stamp_ns(m): m for m in read_messages(bare, "/points")}
-    model = CADModel.load(SHIPPED_MODEL)
+    model = CADModel.load(SHIPPED_MODEL, backend=SCORING_BACKEND)
     expected, _ = model.infer([pointcloud2_to_array(clouds[stamp_ns(scans[-1])])], [np.eye(4)], Mount(0.8))
     ranges = np.minimum(np.asarray(scans[-1].ranges, np.float64), model.grid.radius)
     assert np.isclose(ranges, expected, atol=1e-4).mean() >= 0.99

@@ -63,7 +63,7 @@ def lowest_passes(columns: _Columns, origins, clouds, s: PorousSettings, max_ray
 def _tail_samples(length: np.ndarray, tail: np.ndarray, end_margin: float) -> tuple[np.ndarray, np.ndarray]:
     """(ray, distance) of the samples STEP apart along each ray's last `tail` m, short of its last
     `end_margin`: ragged, one ray's run after another (a grid as wide as the longest tail held
-    twenty times the samples kept, most of them past their ray's end)."""
+    about three times the samples kept, the rest past their ray's end)."""
     start = length - tail
     limit = length - end_margin
     count = np.clip(np.ceil((limit - start) / STEP).astype(np.int64) + 1, 0, None)  # one spare, masked below
@@ -89,10 +89,9 @@ class RayPasses:
         return self.lowest[flat]
 
 
-def porous_points(passes: RayPasses, points: np.ndarray, s: PorousSettings) -> np.ndarray:
+def porous_points(points: np.ndarray, under: np.ndarray, s: PorousSettings) -> np.ndarray:
     """Which `points` (the clouds' concatenation, odom frame) rays passed beneath: between `below`
-    and `top` above their column's lowest pass."""
-    if s.top <= 0 or not len(points):
+    and `top` above their column's lowest pass (`under`, RayPasses.under)."""
+    if s.top <= 0:
         return np.zeros(len(points), bool)
-    under = passes.under(points)
     return (points[:, 2] > under + s.below) & (points[:, 2] < under + s.top)

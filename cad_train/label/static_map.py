@@ -136,7 +136,8 @@ def build_static_map(
     # how many frames saw anything there, for the lasting test of obstacles below.
     passes = RayPasses(m.x0, m.y0, (nx * s.cell, ny * s.cell), origins, clouds, s.porous, s.carve_rays,
                        s.reliable_range)  # fmt: skip
-    porous = porous_points(passes, points, s.porous)
+    under = passes.under(points)  # the lowest height a ray crossed each point's column at
+    porous = porous_points(points, under, s.porous)
     m.porous_points = int(porous.sum())
     porous_count = np.bincount(flat[porous], minlength=ny * nx)
     grassy = porous_count >= 2
@@ -147,13 +148,13 @@ def build_static_map(
     # the walker's lowest returns had stood as ground 0.5-1 m up.
     blind = _blind_ring(poses, clouds)
     in_ring = np.concatenate([_in_blind_ring(pose, cloud, blind) for pose, cloud in zip(poses, clouds, strict=True)])
-    points, frame_of, flat, in_ring = points[~porous], frame_of[~porous], flat[~porous], in_ring[~porous]
+    points, frame_of, flat, in_ring, under = (a[~porous] for a in (points, frame_of, flat, in_ring, under))
     canopy = _canopy_points(flat, points[:, 2], vehicle.vehicle_height, ny * nx)
     # A return that a ray passed beneath, above the blades' layer, is not the ground either: a
     # rack's beam or a table's top over a floor that no beam reached (the loading dock's racks).
     overhead = np.zeros(len(points), bool)
     if s.overhead_above is not None:
-        overhead = points[:, 2] > passes.under(points) + s.overhead_above
+        overhead = points[:, 2] > under + s.overhead_above
     seen_ground = ~canopy & ~in_ring & ~overhead
     first_ground = _percentile_per_cell(flat[seen_ground], points[seen_ground, 2], s.ground_percentile, ny * nx)
     lowest_near = _neighbour_min(first_ground.reshape(ny, nx)).reshape(-1)
