@@ -15,7 +15,7 @@ from cad_train.cli.eval import app
 from cad_train.data.kitti import Sequence, sequence_vehicle
 from cad_train.data.labels import read_depths
 from cad_train.methods.baselines import HeightBand
-from cad_train.methods.registry import DEFAULT_BASELINES
+from cad_train.methods.registry import DEFAULT_BASELINES, SCORING_BACKEND
 from cad_train.sim.generate import SequenceConfig, generate_sequence
 from tests.test_shipped_model import SHIPPED
 from tests.tiny import tiny_dataset
@@ -142,7 +142,7 @@ def test_an_exported_model_is_scored_with_its_history(tmp_path):
     generate_sequence(config, tmp_path / "data")
     code, out = cad_eval("dataset", tmp_path / "data", "--method", SHIPPED, "--save-predictions", tmp_path / "pred")
     assert code == 0, out
-    model, seq = CADModel.load(SHIPPED), Sequence(tmp_path / "data" / "sequences" / "s")
+    model, seq = CADModel.load(SHIPPED, backend=SCORING_BACKEND), Sequence(tmp_path / "data" / "sequences" / "s")
     history = [2, 1, 0, 0, 0]
     expected, _ = model.infer([seq.scan(i) for i in history], [seq.poses[i] for i in history], Mount(0.8))
     np.testing.assert_allclose(read_depths(tmp_path / "pred" / "cad_cpu_sim" / "s" / "000002.data"), expected)

@@ -23,9 +23,12 @@ from cad_layer.ground import Mount
 from cad_layer.model import SHIPPED_MODEL, CADModel
 from cad_layer.ros.health import ERROR, OK, STALE, WARN
 from cad_train.common.ros_processes import free_port, node, roscore
+from cad_train.methods.registry import SCORING_BACKEND
 
 pytestmark = pytest.mark.ros
-PARAMS = {"sensor_frame": "lidar", "diagnostics_period": 0.5}
+# float32 ONNX Runtime, as the offline predictions below: "auto" may pick OpenVINO's bf16 on a CPU
+# with bf16 units, whose borders differ from float32's in a few rays (tests/test_cpu_model.py)
+PARAMS = {"sensor_frame": "lidar", "diagnostics_period": 0.5, "backend": SCORING_BACKEND}
 SOURCE = [sys.executable, "tests/ros_cloud_source.py"]
 
 
@@ -132,7 +135,7 @@ def test_clouds_of_0_1_and_2_million_points(faults):
 
 def test_nan_and_inf_points_are_left_out_and_the_rest_predicted(faults):
     phases, _, clouds = faults
-    model = CADModel.load(SHIPPED_MODEL)
+    model = CADModel.load(SHIPPED_MODEL, backend=SCORING_BACKEND)
     mount = Mount(float(clouds["height"]))
     ranges = phases["nan_inf"]["ranges"]
     checked = 0

@@ -87,7 +87,7 @@ def test_scans_match_offline_predictions_for_the_same_frames(played, tmp_path):
     )  # fmt: skip
     clouds = [stamp_ns(m) for m in read_messages(bag, "/points")]
     scans = read_messages(out, "/cad/scan")
-    model = CADModel.load(SHIPPED_MODEL)
+    model = CADModel.load(SHIPPED_MODEL, backend="torchscript")  # its grid only
     n, radius = model.grid.num_directions, model.grid.radius
     assert_every_cloud_accounted_for(out, len(clouds), scans)
     for scan in scans:
@@ -165,14 +165,15 @@ def test_missing_transforms_degrade_to_single_frame_without_stopping(world, tmp_
     drop_tf(bag, no_tf)
     with roscore() as env:
         subprocess.run(["rosparam", "set", "use_sim_time", "true"], env=env, check=True)
-        with node(env, tmp_path / "node.log", {"transform_tolerance": 0.05}), record(env, tmp_path / "o.bag", TOPICS):
+        params = {"transform_tolerance": 0.05, "backend": SCORING_BACKEND}
+        with node(env, tmp_path / "node.log", params), record(env, tmp_path / "o.bag", TOPICS):
             play(env, no_tf, rate=0.5)
             wait_for_diagnostics(env, handled_every_cloud, 60, "every cloud handled")
     log = (tmp_path / "node.log").read_text()
     assert "no tf odom <- lidar" in log and "single-frame prediction" in log
     scans = read_messages(tmp_path / "o.bag", "/cad/scan")
     assert_every_cloud_accounted_for(tmp_path / "o.bag", len(read_messages(no_tf, "/points")), scans)
-    model = CADModel.load(SHIPPED_MODEL)
+    model = CADModel.load(SHIPPED_MODEL, backend=SCORING_BACKEND)
     from cad_layer import pointcloud2_to_array
 
     clouds = {stamp_ns(m): m for m in read_messages(no_tf, "/points")}
