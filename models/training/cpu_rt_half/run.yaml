@@ -89,6 +89,7 @@ tall_mount_streets: 0.25
 tall_mount_bodies_stay: true
 van_bodies: 0.3
 tilted_mounts: 0.15
+grass_on_its_ground: true
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -187,5 +188,11 @@ amended:
   utc: '2026-12-18T16:47:30Z'
   changes:
     tall_mount_bodies_stay:
+    - false
+    - true
+- samples: 497104
+  utc: '2026-12-24T11:25:52Z'
+  changes:
+    grass_on_its_ground:
     - false
     - true
