@@ -141,6 +141,7 @@ def test_the_robot_gates_give_nothing_to_a_model_that_calls_everything_free():
     gates = robot_gates(AllFree(), seeds=(999, 998))
     assert gates["stairwell_3m"] == 0.0 and gates["stairwell_5m"] <= 15.0
     assert 0.0 < gates["mount_worst"] < 100.0
+    assert gates["facing"] == 0.0  # every bar and table passed
 
 
 def test_the_score_cache_finds_a_model_only_with_the_same_bytes_and_inputs(tmp_path):

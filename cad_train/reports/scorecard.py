@@ -28,6 +28,7 @@ from cad_train.common.profiles import CAR
 from cad_train.common.resources import config_file
 from cad_train.data.kitti import find_sequences
 from cad_train.data.semantickitti import first_objects
+from cad_train.evaluation.facing import facing_rows
 from cad_train.evaluation.mounts import MOUNT_ROWS, mount_accuracy
 from cad_train.evaluation.real import crop_scan, read_scan, score_scan
 from cad_train.evaluation.runner import evaluate
@@ -72,6 +73,7 @@ GATES = (
     Gate("mount_worst", "OS1-64 streets from every mount (0.3 m to a 2.2 m mast, tilted): the worst", True, 2.0),
     Gate("stairwell_5m", "VLP-16 facing a stairwell, 5 m before its edge: within 0.5 m", True, 5.0),
     Gate("stairwell_3m", "the same, 3 m before it (inside the blind ring)", True, 5.0),
+    Gate("facing", "VLP-16 driving at a boom barrier's bar or a table, 3 / 2 / 1.5 m: within 0.5 m", True, 3.0),
     Gate("nav_success", "cad-nav subset: runs that reach the goal", True, 1.0, "runs"),
     Gate("nav_collisions", "cad-nav subset: collisions", False, 1.0, "runs"),
     Gate("nav_drops", "cad-nav subset: collisions with a drop (negative obstacle)", False, 1.0, "runs"),
@@ -172,11 +174,18 @@ STAIRWELL_SEEDS = tuple(range(8))
 
 def robot_gates(model: CADModel, seeds: tuple[int, ...] = MOUNT_SEEDS) -> dict[str, float]:
     """The worst of the mount rows, each the mean over `seeds` streets (cad_train.evaluation.mounts),
-    and the stairwell faced head-on by a still robot (cad_train.nav.blind_zone): what
-    tests/test_shipped_model.py asks of a shipped model."""
+    the stairwell faced head-on by a still robot (cad_train.nav.blind_zone): what
+    tests/test_shipped_model.py asks of a shipped model; and thin objects a robot drives at
+    (cad_train.evaluation.facing), the mean of their rows."""
     far, near = blind_zone_rows(model, distances=(5.0, 3.0), seeds=STAIRWELL_SEEDS)
     rows = [np.mean([mount_accuracy(model, row, seed=seed) for seed in seeds]) for row in MOUNT_ROWS]
-    return {"mount_worst": _pct(min(rows)), "stairwell_5m": _pct(far.within), "stairwell_3m": _pct(near.within)}
+    facing = np.mean([row.within for row in facing_rows(model)])
+    return {
+        "mount_worst": _pct(min(rows)),
+        "stairwell_5m": _pct(far.within),
+        "stairwell_3m": _pct(near.within),
+        "facing": _pct(facing),
+    }
 
 
 def speed_gates(models: dict[str, CADModel], v2: Path, repeats: int = 15) -> dict[str, dict[str, float]]:

@@ -151,8 +151,11 @@ def bollard(rng):
 
 def barrier(rng):
     """A boom barrier: two posts and a thin bar at knee-to-hip height."""
-    half = rng.uniform(1.0, 2.0)
-    bar = rng.uniform(0.5, 0.9)
+    return barrier_of(rng.uniform(1.0, 2.0), rng.uniform(0.5, 0.9), rng.uniform(0.4, 0.8))
+
+
+def barrier_of(half: float, bar: float, remission: float = 0.6):
+    """A boom barrier `half` m to either side of its centre (local y), its 7 cm bar from `bar` m up."""
     return (
         "barrier",
         [
@@ -160,7 +163,7 @@ def barrier(rng):
             _cyl(0, half, 0.05, 0, bar + 0.1, FENCE),
             _box(0, 0, 0.03, half, bar, bar + 0.07, FENCE),
         ],
-        rng.uniform(0.4, 0.8),
+        remission,
         True,
         0.0,
     )

@@ -123,3 +123,12 @@ tall_mount_bodies_stay: true
 # directions). A blade now stands on the ground below it (SensorEffects.grass_on_its_ground): 4.4% of
 # a trail's returns move, no other family has grass. The benchmark sets keep their bytes (off there).
 grass_on_its_ground: true
+# Amended at stop 45: a VLP-16 robot 0.8 m up drove into a boom barrier's 7 cm bar in 4 of cad-nav's 20
+# sidewalk runs and stuck behind half of one in 2 more (the shipped model of stop 41; docs/navigation.md).
+# Faced head-on from 2 m the bar shows in one ring, ground beneath and beyond it, and every model read
+# 14-33% of its directions (a table top 38-65%). The families stand such things beside their paths,
+# and a street's barriers across sidewalks only tall-mount robots drive. A quarter of the robot worlds
+# now have 1-3 barriers (bar across the way), tables, benches, chairs, bins, cones, bollards or signs
+# dropped 0.6-6 m ahead of where their sequence ends, where the truth finds the way there drivable
+# (cad_train.sim.path_objects, its own random stream).
+path_objects: 0.25

@@ -26,13 +26,14 @@ from cad_train.data.samples import collate, relabel
 from cad_train.sim.approach import head_on_path
 from cad_train.sim.draw import STILL_SPEED, drawn_world, van_body
 from cad_train.sim.generate import SequenceConfig, frame_stream
+from cad_train.sim.path_objects import drop_on_path
 from cad_train.sim.randomise import scene_params
 from cad_train.sim.scenarios import build_world
 from cad_train.sim.world import World
 
 # Their own random streams: the worlds drawn stay the same with or without them.
 MOUNT_ERROR_STREAM, FOLIAGE_STREAM, STREET_STREAM, HEAD_ON_STREAM, TALL_MOUNT_STREAM = 11, 12, 13, 14, 15
-TALL_STREET_STREAM, VAN_BODY_STREAM, TILTED_MOUNT_STREAM = 16, 17, 18
+TALL_STREET_STREAM, VAN_BODY_STREAM, TILTED_MOUNT_STREAM, PATH_OBJECT_STREAM = 16, 17, 18, 19
 # m: a robot's LiDAR on a mast, above the 0.3-1.2 m that randomise draws for robots (its 1.5-2.2 m
 # are cars, which keep off sidewalks and so never look down a curb from there)
 TALL_MOUNTS = (1.2, 2.2)
@@ -119,6 +120,7 @@ class StreamSpec:
     van_bodies: float = 0.0  # share of the car worlds with a body whose body is a van's flat roof (draw.van_body)
     tilted_mounts: float = 0.0  # share of the training robot worlds whose LiDAR is pitched TILTED_PITCH down
     grass_on_its_ground: bool = False  # the training stream's grass blades stand on the ground below them
+    path_objects: float = 0.0  # share of training robot worlds with barriers, tables, ... dropped on the way ahead
 
     def _picked(self, share: float, index: int, stream: int) -> np.random.Generator | None:
         """World `index`'s generator on its own `stream` when the world is among the `share` picked
@@ -187,6 +189,19 @@ class StreamSpec:
         world.ego_path = route
         return world
 
+    def _path_objects(self, config: SequenceConfig, index: int, world: World | None) -> World | None:
+        """The world with 1-3 objects dropped ahead of where its robot's sequence ends
+        (cad_train.sim.path_objects); the world as it was where none is picked or none fits."""
+        rng = self._picked(self.path_objects, index, PATH_OBJECT_STREAM)
+        if rng is None or config.resolved_vehicle().name != "ugv":
+            return world
+        world = world or build_world(config.scenario, config.seed, **config.params)
+        vehicle, rate = config.resolved_vehicle(), config.resolved_sensor().rate_hz
+        times = [config.start_time + k / rate for k in range(config.frames)]
+        poses = [world.ego_pose(t, vehicle.sensor_height) for t in times]
+        drop_on_path(world, poses, times[-1], vehicle, config.radius, rng)
+        return world
+
     def world_samples(self, index: int, stream: int = 0) -> list[WorldSample]:
         """The samples of world `index` of a stream (the training stream wraps at distinct_worlds)."""
         if stream == 0 and self.distinct_worlds is not None:
@@ -212,6 +227,7 @@ class StreamSpec:
         world = None
         if stream == 0:
             world = self._head_on_world(config, index)
+            world = self._path_objects(config, index, world)
         mount = config.mount()
         drawn_frame = mount.model_frame()
         if stream == 0 and self.mount_error is not None:

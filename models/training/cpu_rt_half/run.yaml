@@ -90,6 +90,7 @@ tall_mount_bodies_stay: true
 van_bodies: 0.3
 tilted_mounts: 0.15
 grass_on_its_ground: true
+path_objects: 0.25
 warm_start: cpu_rt_worlds
 warm_started:
   run: cpu_rt_worlds
@@ -196,3 +197,9 @@ amended:
     grass_on_its_ground:
     - false
     - true
+- samples: 529352
+  utc: '2026-12-24T13:34:55Z'
+  changes:
+    path_objects:
+    - 0.0
+    - 0.25
