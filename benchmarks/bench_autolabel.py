@@ -36,8 +36,9 @@ def main() -> None:
     print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for family in FAMILIES:
+            effects = SensorEffects(grass_on_its_ground=True, walkers_keep_clear=True)  # as autolabel_check records
             config = SequenceConfig(scenario=family, seed=3, frames=args.frames, sensor="vlp16", sequence="s",
-                                    effects=SensorEffects(grass_on_its_ground=True))  # fmt: skip
+                                    effects=effects)  # fmt: skip
             recording = Sequence(generate_sequence(config, Path(tmp) / family / "data"))
             seconds = []
             for _ in range(args.repeats):

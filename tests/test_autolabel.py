@@ -530,3 +530,49 @@ def test_a_walker_crossing_behind_the_robot_inside_its_blind_ring_is_not_the_gro
     assert np.nanmax(np.abs(heights)) < 0.05
     label = label_frame(static, poses[-1], GridSpec(radius=15.0, num_directions=384), robot, Mount(0.9), len(poses) - 1)
     assert label.depths[0] > 2.5  # straight behind: no step where the walker crossed
+
+
+def test_a_wall_ends_a_grazing_ray_at_its_face_not_at_the_edge_of_the_cell_its_noise_spills_into():
+    """A wall along x whose face lies on a cell edge of the map, its returns 2 cm noisy across it:
+    half of them fall in the nearer cell. A ray at 8-20 degrees to the wall meets the face where
+    the exact truth does; entering the nearer cell, it would stop 0.2 m laterally early, 0.6-1.4 m
+    along the ray."""
+    rng = np.random.default_rng(0)
+    poses = driving_along_x(8, 0.3, 0.8)
+    probe = build_static_map(poses, [np.zeros((1, 3))] * len(poses), UGV, 12.0, MapSettings())
+    face = probe.y0 + probe.cell * round((1.6 - probe.y0) / probe.cell)  # a cell edge near y = 1.6
+    gx, gy = np.meshgrid(np.arange(-12.0, 15.0, 0.1), np.arange(-12.0, face, 0.1))
+    ground = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], 1)
+    wx, wz = np.meshgrid(np.arange(-12.0, 15.0, 0.05), np.arange(0.0, 2.0, 0.1))
+    wall = np.stack([wx.ravel(), face + rng.normal(0.0, 0.02, wx.size), wz.ravel()], 1)
+    static = build_static_map(poses, [np.concatenate([ground, wall])] * len(poses), UGV, 12.0, MapSettings())
+    grid = GridSpec(radius=12.0, num_directions=384)
+    angles = grid.direction_angles()
+    pose = poses[4]
+    label = label_frame(static, pose, grid, UGV, Mount(height=0.8))
+    grazing = (angles > np.radians(8)) & (angles < np.radians(20))
+    truth = (face - pose[1, 3]) / np.sin(angles[grazing])
+    lateral = (truth - label.depths[grazing]) * np.sin(angles[grazing])
+    assert np.abs(lateral).max() < 0.06  # within the returns' noise of the face
+    assert (np.abs(label.depths[grazing] - truth) <= 0.5).all()
+
+
+def test_a_ray_passing_beside_a_walker_goes_on_and_one_through_it_stops_at_it():
+    """synthetic_crossing's person, a column of points, in frame 7 at (6, 0.8): the rays 0.1-0.2 m
+    beside the column, through its 0.2 m cells, go on to the wall at x = 11; those through it stop."""
+    poses, clouds = synthetic_crossing()
+    static = build_static_map(poses, clouds, UGV, 15.0, MapSettings())
+    grid = GridSpec(radius=15.0, num_directions=1440)  # 0.25 degrees: several rays cross the cell
+    angles = grid.direction_angles()
+    k = 7
+    pose = poses[k]
+    label = label_frame(static, pose, grid, UGV, Mount(height=0.8), k)
+    dx, dy = 6.0 - pose[0, 3], -2.0 + 0.4 * k
+    offset = np.abs(np.sin(angles) * dx - np.cos(angles) * dy)  # each ray's distance from the column
+    ahead = np.cos(angles) > 0.9
+    through = ahead & (offset < 0.03)
+    beside = ahead & (offset > 0.1) & (offset < 0.2)
+    assert through.any() and beside.any()
+    assert np.allclose(label.depths[through], np.hypot(dx, dy), atol=0.1)
+    wall = (11.0 - pose[0, 3]) / np.cos(angles[beside])
+    assert np.allclose(label.depths[beside], wall, atol=0.3)  # on to the wall

@@ -7,7 +7,9 @@ never saw with no hand labels, against the alternatives. Rows:
 - the auto-labels and the same frames unlabelled for a mean teacher (config/adapt_auto_teacher.yaml);
 - the mean teacher on the same frames, unlabelled (config/adapt.yaml, no labels at all);
 - 5% of the pool labelled exactly, the rest unlabelled (config/adapt.yaml: the hand-label recipe);
-- every pool frame labelled exactly (the ceiling).
+- every pool frame labelled exactly (config/adapt.yaml);
+- every pool frame labelled exactly, with each auto-label row's own recipe: the ceiling each auto row
+  is measured against (only the labels differ).
 
 Each is scored on the test split; the auto-labels themselves are scored against the exact truth.
 Runs are kept in OUT/<row>/, so a second call continues.
@@ -82,15 +84,22 @@ def auto_run(auto_root: Path, out: Path, cfg: CADConfig, init: Path, data: Path,
     """A fine-tune on the pool's auto-labels (OUT/auto); with `teacher`, the same frames also train
     unlabelled, for a mean teacher (OUT/auto_teacher, config/adapt_auto_teacher.yaml: a user passes
     the folder as --data and --unlabeled)."""
-    folder = out / ("auto_teacher" if teacher else "auto")
+    title = "auto-labels + mean teacher" if teacher else "auto-labels"
+    return recipe_run(auto_root, out / ("auto_teacher" if teacher else "auto"), cfg, init, data, teacher, title)
+
+
+def recipe_run(labels: Path, folder: Path, cfg: CADConfig, init: Path, data: Path, teacher: bool, title: str) -> dict:
+    """A fine-tune with `cfg` on the pool labelled as in `labels` (the auto-labels, or the exact truth:
+    the same recipe with only the labels changed); with `teacher` the same frames also train
+    unlabelled. Kept in `folder`; scored on `data`'s test split."""
     done = folder / "test.json"
     if done.exists():
         return json.loads(done.read_text())
-    train, val = select([auto_root], [], 1.0, None, cfg.train.frame_stride, cfg.train.seed, True)
+    train, val = select([labels], [], 1.0, None, cfg.train.frame_stride, cfg.train.seed, True)
     if teacher:
         train += [replace(ref, labeled=False) for ref in train]
     fit(cfg, train, val, folder, init=init)
-    return scored_run(folder, train, data, 1.0, "auto-labels + mean teacher" if teacher else "auto-labels", init)
+    return scored_run(folder, train, data, 1.0, title, init)
 
 
 def main() -> None:
@@ -98,7 +107,7 @@ def main() -> None:
     parser.add_argument("--data", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--init", type=Path, default=SHIPPED_MODEL)
-    parser.add_argument("--rows", default="auto,auto_teacher,teacher,hand5,all")
+    parser.add_argument("--rows", default=",".join(TITLES)[len("shipped,") :])
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     hand, auto = CADConfig.load(Path("config/adapt.yaml")), CADConfig.load(Path("config/adapt_auto.yaml"))
@@ -121,26 +130,50 @@ def main() -> None:
             rows[name] = exact_run(args.data, args.out, 0.05, "teacher", hand, args.init)
         elif name == "all":
             rows[name] = exact_run(args.data, args.out, 1.0, "labels", hand, args.init)
+        elif name == "exact_auto":  # adapt_auto.yaml's recipe on the exact labels: the auto row's ceiling
+            rows[name] = recipe_run(args.data, args.out / name, auto, args.init, args.data, False, "exact labels")
+        elif name == "exact_teacher":  # adapt_auto_teacher.yaml's on the exact labels: auto_teacher's ceiling
+            title = "exact labels + mean teacher"
+            rows[name] = recipe_run(args.data, args.out / name, both, args.init, args.data, True, title)
         else:
-            raise SystemExit(f"unknown row {name!r}: auto, auto_teacher, teacher, hand5, all")
+            raise SystemExit(f"unknown row {name!r}: {', '.join(TITLES)}")
         print(name, json.dumps(rows[name]), flush=True)
     print(table(rows, labels))
     (args.out / "table.md").write_text(table(rows, labels) + "\n")
 
 
+TITLES = {
+    "shipped": "the shipped model",
+    "auto": "auto-labels only (adapt_auto.yaml)",
+    "auto_teacher": "auto-labels + mean teacher on the same frames (adapt_auto_teacher.yaml)",
+    "teacher": "mean teacher, the same frames unlabelled",
+    "hand5": "5% exact labels + the rest unlabelled",
+    "all": "every frame labelled exactly (adapt.yaml: half the draws, no teacher)",
+    "exact_auto": "every frame labelled exactly, adapt_auto.yaml's recipe (auto's ceiling)",
+    "exact_teacher": "every frame labelled exactly + mean teacher, adapt_auto_teacher.yaml's recipe "
+    "(auto_teacher's ceiling)",
+}
+# Each auto-label row against the same recipe on the exact labels: only the labels differ. The
+# study's first ceiling ("all", config/adapt.yaml) drew half as many samples and had no teacher, and
+# 8 exact frames with the teacher read 9 points above it on the dock (stop 44).
+CEILINGS = {"auto": "exact_auto", "auto_teacher": "exact_teacher"}
+
+
 def table(rows: dict, labels: dict | None) -> str:
-    titles = {"shipped": "the shipped model", "auto": "auto-labels only (adapt_auto.yaml)",
-              "auto_teacher": "auto-labels + mean teacher on the same frames (adapt_auto_teacher.yaml)",
-              "teacher": "mean teacher, the same frames unlabelled", "hand5": "5% exact labels + the rest unlabelled",
-              "all": "every frame labelled exactly (the ceiling)"}  # fmt: skip
-    head = "| training | labelled / unlabelled samples | test accuracy | test MAE (m) | gap closed |"
+    head = "| training | labelled / unlabelled samples | test accuracy | test MAE (m) | gap closed (accuracy / MAE) |"
     lines = [head, "|---" * 5 + "|"]
-    base, top = rows["shipped"]["total_accuracy"], rows.get("all", {}).get("total_accuracy")
+    base = rows["shipped"]
     for name, r in rows.items():
         counts = f"{r['labelled']} / {r['unlabelled']}" if "labelled" in r else "-"
-        closed = f"{100 * (r['total_accuracy'] - base) / (top - base):.0f}%" if top and top != base else "-"
+        ceiling = CEILINGS.get(name) if CEILINGS.get(name) in rows else "all"
+        top = rows.get(ceiling)
+        closed = "-"
+        if top and name not in ("shipped", *CEILINGS.values(), "all"):
+            gaps = [(r[k] - base[k]) / (top[k] - base[k]) if top[k] != base[k] else float("nan")
+                    for k in ("total_accuracy", "total_mae")]  # fmt: skip
+            closed = f"{100 * gaps[0]:.0f}% / {100 * gaps[1]:.0f}% (of {ceiling})"
         accuracy = f"{100 * r['total_accuracy']:.2f}%"
-        lines.append(f"| {titles[name]} | {counts} | {accuracy} | {r['total_mae']:.3f} | {closed} |")
+        lines.append(f"| {TITLES[name]} | {counts} | {accuracy} | {r['total_mae']:.3f} | {closed} |")
     if labels:
         lines.append("")
         lines.append(

@@ -2,7 +2,7 @@
 hand labels of the real OS1-128 frames: the tables of docs/autolabel.md.
 
     python tools/autolabel_check.py [--frames 40] [--sensor vlp16 ...] [--family park ...] [--real-only]
-        [--foliage-depth 1.2 --foliage-gaps 0.3] [--porous-top 0] [--opening-cells 5]
+        [--foliage-depth 1.2 --foliage-gaps 0.3] [--porous-top 0] [--opening-cells 5] [--walkers-through]
 """
 
 import argparse
@@ -35,6 +35,7 @@ def main() -> None:
                         help="the ground map's opening in grass (cells)")  # fmt: skip
     parser.add_argument("--grass-step-margin", type=float, default=MapSettings().grass_step_margin,
                         help="m a step in grass must clear the step height by")  # fmt: skip
+    parser.add_argument("--walkers-through", action="store_true", help="walkers may walk through the robot")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         s = real_agreement(Path(tmp) / "os1_128")
@@ -50,10 +51,13 @@ def main() -> None:
     print("| family | sensor | within 0.5 m: observable | trusted | abstained | per category (trusted) | s |")
     print("|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
-        # grass on its ground (stop 44): before, the trail's ditches held 'blades' floating over them
+        # grass on its ground (stop 44): before, the trail's ditches held 'blades' floating over them;
+        # walkers that keep clear of the robot (stop 45): before, a person stood inside it in 6 of the
+        # corridor recording's 40 frames, and the truth ended every direction at 0 m
         effects = SensorEffects(
-            foliage_depth_m=args.foliage_depth, foliage_gaps=args.foliage_gaps, grass_on_its_ground=True
-        )
+            foliage_depth_m=args.foliage_depth, foliage_gaps=args.foliage_gaps, grass_on_its_ground=True,
+            walkers_keep_clear=not args.walkers_through,
+        )  # fmt: skip
         settings = AutolabelSettings(
             map=MapSettings(
                 porous=PorousSettings(top=args.porous_top),

@@ -49,6 +49,17 @@ FORMAT = "cad-autolabel/1"
 # frames, 0.50 m in 3 frames, label well: docs/autolabel.md)
 MIN_TRAVEL = 0.4
 MARCH_STEP = 0.05  # m between samples along each ray
+# An obstacle ends a ray where the ray meets one of its returns, not where it enters the return's
+# 0.2 m cell: wall returns whose noise straddles a cell edge put the wall in the nearer cell, 0.2 m
+# laterally early, and a ray at 10 degrees to the wall 1.1 m early (the corridor's grazing rays,
+# docs/autolabel.md). A return within FACE_WIDTH of the ray is met; rays are followed through the
+# obstacle cells of the next FACE_REACH m; where no return is met the cell's edge stays the border.
+FACE_WIDTH = 0.05  # m
+FACE_REACH = 2.0  # m
+# A ray at angle a to a face meets its returns FACE_WIDTH / tan(a) before it crosses it (0.28 m at 10
+# degrees): the border is the nearest return within FACE_TIGHT of the ray, where there is one. The
+# nearest, not the one nearest the ray: a car's overhang 0.15 m before its side is what blocks.
+FACE_TIGHT = 0.02  # m
 SEEN_ENOUGH = 3  # frames that saw what ends a direction before it is trusted fully
 
 
@@ -211,6 +222,9 @@ def label_frame(
     blocked = static.value_at(obstacles, xs, ys, False)
     first = np.argmax(blocked, axis=1)
     obstacle_depth = np.where(blocked[np.arange(len(angles)), first], r[first], np.inf)
+    ends = np.flatnonzero((obstacle_depth <= ground_depth) & (obstacle_depth < radius))
+    movers = static.moving[index] if 0 <= index < len(static.moving) else np.zeros((0, 2))
+    obstacle_depth[ends] = _face_hits(static, _Rays(ox, oy, dx, dy, r), blocked, first, ends, movers)
     depth = np.minimum(np.minimum(ground_depth, obstacle_depth), radius)
     free = ~(depth < radius)
     is_obstacle = obstacle_depth <= ground_depth
@@ -221,6 +235,39 @@ def label_frame(
         static, rays, depth, np.where(free, "free", np.where(is_obstacle, "obstacle", np.where(down, "down", "up")))
     )
     return FrameLabel(depth, category, confidence.astype(np.float32))
+
+
+def _face_hits(
+    static: StaticMap, rays: _Rays, blocked: np.ndarray, first: np.ndarray, ends: np.ndarray, movers: np.ndarray
+) -> np.ndarray:
+    """For the rays `ends` (indices) that an obstacle cell ends at sample first[i] (`blocked`: the
+    samples in the frame's obstacle cells), the range where each meets a return (within FACE_WIDTH)
+    of the static obstacles or of this frame's `movers` (xy) in the cells it crosses within
+    FACE_REACH. A ray that meets none there keeps the first cell's edge where a static obstacle
+    cell is among them (a cell it only clips); where they are all a mover's, it passed beside the
+    mover: its border is the next obstacle cell beyond (inf: none)."""
+    ox, oy, dx, dy, r = rays
+    reach = int(round(FACE_REACH / (r[1] - r[0])))
+    out = r[first[ends]].astype(np.float64)
+    nx = static.obstacle.shape[1]
+    mover_row, mover_col, _ = static.cells(movers[:, 0], movers[:, 1])
+    mover_flat = mover_row * nx + mover_col
+    for k, i in enumerate(ends):
+        j = np.arange(first[i], min(first[i] + reach, len(r)))
+        j = j[blocked[i, j]]
+        row, col, _ = static.cells(ox + dx[i] * r[j], oy + dy[i] * r[j])
+        cells = np.unique(row * nx + col)
+        points = np.concatenate([static.obstacle_points_in(cells), movers[np.isin(mover_flat, cells)]])
+        px, py = points[:, 0] - ox, points[:, 1] - oy
+        along, across = px * dx[i] + py * dy[i], np.abs(py * dx[i] - px * dy[i])
+        met = (across <= FACE_WIDTH) & (along >= r[first[i]] - static.cell)
+        if met.any():  # the nearest return the ray passes within FACE_TIGHT of, else within FACE_WIDTH
+            tight = met & (across <= FACE_TIGHT)
+            out[k] = max(float(along[tight if tight.any() else met].min()), 0.0)
+        elif not static.obstacle.reshape(-1)[cells].any():
+            beyond = np.flatnonzero(blocked[i, first[i] + reach :])
+            out[k] = r[first[i] + reach + beyond[0]] if len(beyond) else np.inf
+    return out
 
 
 def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float, seen=None):

@@ -75,6 +75,17 @@ class StaticMap:
     min_points: int = 1  # points of a frame's movers in a cell before it blocks (MapSettings.min_band_points)
     grass: np.ndarray | None = None  # (ny, nx) bool: cells whose ground was opened as grass (_without_blades)
     grass_step_margin: float = 0.0  # MapSettings.grass_step_margin
+    # the static band points of the obstacle cells, xy, by cell: those of flat cell c (row * nx + col)
+    # are obstacle_xy[obstacle_starts[c]:obstacle_starts[c + 1]] (where a ray meets them, not the cell)
+    obstacle_xy: np.ndarray | None = None
+    obstacle_starts: np.ndarray | None = None
+
+    def obstacle_points_in(self, flat_cells: np.ndarray) -> np.ndarray:
+        """(P, 2) the obstacle points of these flat cells; none where the map keeps no points."""
+        if self.obstacle_xy is None or len(flat_cells) == 0:
+            return np.zeros((0, 2))
+        starts, ends = self.obstacle_starts[flat_cells], self.obstacle_starts[flat_cells + 1]
+        return np.concatenate([self.obstacle_xy[a:b] for a, b in zip(starts, ends, strict=True)])
 
     def cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(row, col, inside) of positions; row and col are clipped where outside."""
@@ -192,6 +203,10 @@ def build_static_map(
     # shows in most frames that see its cell (the trail: 3 of 6 frames against 35 of 40).
     lasting = m.obstacle_frames.reshape(-1) >= s.lasting_share * frames_seeing
     m.obstacle = (counts >= s.min_band_points) & (~grassy | lasting).reshape(ny, nx)
+    kept = obstacle_point & m.obstacle.reshape(-1)[flat]
+    order = np.argsort(flat[kept], kind="stable")
+    m.obstacle_xy = points[kept][order, :2]
+    m.obstacle_starts = np.concatenate([[0], np.cumsum(np.bincount(flat[kept], minlength=ny * nx))])
     _path_ground(m, poses, vehicle, s.footprint)
     m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height, blind)
     void = _voids(m.ground, m.looked)

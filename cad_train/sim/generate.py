@@ -19,6 +19,7 @@ from cad_train.sim.ground_truth import accessible_depth
 from cad_train.sim.lidar import SensorEffects, simulate_scan
 from cad_train.sim.scenarios import FAMILIES, build_world
 from cad_train.sim.sensors import SensorModel, sensor_model
+from cad_train.sim.walkers import CLEARANCE, keep_clear_of_ego
 from cad_train.sim.world import World
 
 DEFAULT_VEHICLE = {"hdl64": "car"}  # every other sensor rides on the UGV by default
@@ -90,6 +91,9 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
     """Yields (index, t, pose, scan, depths, categories) for each frame of the sequence."""
     world = world or build_world(config.scenario, config.seed, **config.params)
     sensor, vehicle = config.resolved_sensor(), config.resolved_vehicle()
+    if config.effects.walkers_keep_clear:  # moves walkers of `world` along their lanes in time
+        times = config.start_time + np.arange(config.frames) / sensor.rate_hz
+        keep_clear_of_ego(world, times, vehicle.sensor_height, CLEARANCE.get(vehicle.name, CLEARANCE["ugv"]))
     angles = config.grid().direction_angles()
     native_ground = world.ground.native()
     rng = np.random.default_rng([config.seed, 1])  # the world used stream [seed]; noise uses its own

@@ -65,6 +65,11 @@ class SensorEffects(Strict):
         "blade lies within the grass's height (off: as the benchmark sets were drawn, where a beam ending on a "
         "ditch's grassy far wall came back from a 'blade' floating over the ditch at the bank's height)",
     )  # fmt: skip
+    walkers_keep_clear: bool = Field(
+        False, description="people and cyclists whose lane would take them through the ego during the sequence "
+        "cross it earlier or later (cad_train.sim.walkers; off: as the benchmark sets were drawn, where a walker "
+        "could stand inside the robot and the truth end every direction at 0 m)",
+    )  # fmt: skip
 
 
 _MATERIAL_CLASS = np.array([cls for cls, _ in MATERIALS.values()], np.uint32)

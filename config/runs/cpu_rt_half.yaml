@@ -132,3 +132,9 @@ grass_on_its_ground: true
 # dropped 0.6-6 m ahead of where their sequence ends, where the truth finds the way there drivable
 # (cad_train.sim.path_objects, its own random stream).
 path_objects: 0.25
+# Amended at stop 45 too: cad-sim's people and cyclists kept their lanes whatever the ego did, and in
+# 12% of the training worlds one came within reach of the ego (2% of all frames had one inside the
+# robot: the truth ends every direction at 0 m there). Found by the labeller's check (docs/autolabel.md:
+# 15 of the VLP-16 corridor's 40 frames). They now cross the ego's path before or after it
+# (SensorEffects.walkers_keep_clear, cad_train.sim.walkers; draws nothing).
+walkers_keep_clear: true

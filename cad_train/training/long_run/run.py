@@ -136,6 +136,10 @@ class RunSettings(Strict):
         False, description="training worlds' grass returns from blades standing on the ground below them "
         "(SensorEffects.grass_on_its_ground; off: beams ending on a ditch's grassy wall came back over the ditch)",
     )  # fmt: skip
+    walkers_keep_clear: bool = Field(
+        False, description="training worlds' people and cyclists whose lane would take them through the ego cross "
+        "it earlier or later (SensorEffects.walkers_keep_clear; off: 2% of the frames had a walker inside the ego)",
+    )  # fmt: skip
     path_objects: float = Field(
         0.0, ge=0.0, le=1.0, description="share of training robot worlds with 1-3 barriers, tables, benches, chairs, "
         "bins, cones, bollards or signs dropped on the way ahead of where the sequence ends (sim.path_objects)",
@@ -163,7 +167,7 @@ class RunSettings(Strict):
             tall_mounts=self.tall_mounts, tall_mounts_mast=self.tall_mounts_mast,
             tall_mount_streets=self.tall_mount_streets, tall_mount_bodies_stay=self.tall_mount_bodies_stay,
             van_bodies=self.van_bodies, tilted_mounts=self.tilted_mounts, grass_on_its_ground=self.grass_on_its_ground,
-            path_objects=self.path_objects,
+            path_objects=self.path_objects, walkers_keep_clear=self.walkers_keep_clear,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

@@ -121,6 +121,7 @@ class StreamSpec:
     tilted_mounts: float = 0.0  # share of the training robot worlds whose LiDAR is pitched TILTED_PITCH down
     grass_on_its_ground: bool = False  # the training stream's grass blades stand on the ground below them
     path_objects: float = 0.0  # share of training robot worlds with barriers, tables, ... dropped on the way ahead
+    walkers_keep_clear: bool = False  # the training stream's people and cyclists cross the ego's path, not the ego
 
     def _picked(self, share: float, index: int, stream: int) -> np.random.Generator | None:
         """World `index`'s generator on its own `stream` when the world is among the `share` picked
@@ -218,10 +219,11 @@ class StreamSpec:
             if self.foliage_gaps > 0:
                 update["foliage_gaps"] = round(float(rng.uniform(0.0, self.foliage_gaps)), 3)
             config = config.model_copy(update={"effects": config.effects.model_copy(update=update)})
-        if stream == 0 and self.grass_on_its_ground:  # draws nothing: only grass returns over steep ground move
-            config = config.model_copy(
-                update={"effects": config.effects.model_copy(update={"grass_on_its_ground": True})}
-            )
+        # draw nothing: only grass returns over steep ground move, and walkers that would meet the ego
+        fixes = {"grass_on_its_ground": self.grass_on_its_ground, "walkers_keep_clear": self.walkers_keep_clear}
+        if stream == 0 and any(fixes.values()):
+            fixes = {k: v for k, v in fixes.items() if v}
+            config = config.model_copy(update={"effects": config.effects.model_copy(update=fixes)})
         if stream == 0 and self.streets is not None:
             config = self.streets.apply(config, np.random.default_rng([self.run_seed, index, STREET_STREAM]))
         world = None

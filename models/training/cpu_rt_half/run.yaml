@@ -90,6 +90,7 @@ tall_mount_bodies_stay: true
 van_bodies: 0.3
 tilted_mounts: 0.15
 grass_on_its_ground: true
+walkers_keep_clear: true
 path_objects: 0.25
 warm_start: cpu_rt_worlds
 warm_started:
@@ -203,3 +204,9 @@ amended:
     path_objects:
     - 0.0
     - 0.25
+- samples: 536824
+  utc: '2026-12-24T13:50:36Z'
+  changes:
+    walkers_keep_clear:
+    - false
+    - true
