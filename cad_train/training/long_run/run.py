@@ -53,6 +53,16 @@ METRICS = ["utc", "hours", "steps", "samples", "worlds", "train_loss", "samples_
            "val_accuracy", "val_mae", "val_confidence", "val_observable_accuracy", "val_start_accuracy"]  # fmt: skip
 
 
+def _share(description: str):
+    """A share in [0, 1] of the training worlds, 0 (off) unless a run's config sets it."""
+    return Field(0.0, ge=0.0, le=1.0, description=description)
+
+
+def _flag(description: str):
+    """A fix to the training worlds, off unless a run's config turns it on (older runs keep their worlds)."""
+    return Field(False, description=description)
+
+
 class RunSettings(Strict):
     preset: CADConfig
     run_seed: int = Field(0, ge=0)
@@ -76,7 +86,7 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=1.0,
         description="share of drawn samples whose older history slots repeat a newer frame, as at a start",
     )  # fmt: skip
-    still_share: float = Field(0.0, ge=0.0, le=1.0, description="share of worlds whose ego waits in place")
+    still_share: float = _share("share of worlds whose ego waits in place")
     mount_error_tilt_deg: float = Field(
         0.0, ge=0.0, le=10.0, description="training worlds' recorded mounts off in roll and pitch by up to this"
     )
@@ -91,57 +101,53 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=0.9,
         description="training worlds' foliage lets a share of the beams through to what lies behind, drawn up to this",
     )  # fmt: skip
-    low_curb_share: float = Field(
-        0.0, ge=0.0, le=1.0, description="share of training streets and parking lots whose curbs are 0.04-0.11 m"
-    )
+    low_curb_share: float = _share("share of training streets and parking lots whose curbs are 0.04-0.11 m")
     sidewalk_cross_slope: float = Field(
         0.0, ge=0.0, le=0.08, description="training streets' sidewalks rise away from the road by up to this"
     )
-    hedges: float = Field(
-        0.0, ge=0.0, le=1.0, description="training streets' sidewalk edges are lined by hedges, a share per world "
+    hedges: float = _share(
+        "training streets' sidewalk edges are lined by hedges, a share per world "
         "drawn up to this",
     )  # fmt: skip
-    head_on: float = Field(
-        0.0, ge=0.0, le=1.0, description="share of training worlds whose ego drives head-on at a border (a drop "
+    head_on: float = _share(
+        "share of training worlds whose ego drives head-on at a border (a drop "
         "where the world has one in reach), stopping 0.3-7 m before it",
     )  # fmt: skip
-    head_on_still: float = Field(
-        0.0, ge=0.0, le=1.0, description="share of the head-on worlds whose ego waits 0.3-7 m before the border, "
+    head_on_still: float = _share(
+        "share of the head-on worlds whose ego waits 0.3-7 m before the border, "
         "as a robot stopped at an edge does",
     )  # fmt: skip
-    tall_mounts: float = Field(
-        0.0, ge=0.0, le=1.0, description="share of training robot worlds whose LiDAR sits 1.2-2.2 m up, on a mast"
-    )
-    tall_mounts_mast: bool = Field(
-        False, description="those robots are as tall as their mast (VehicleProfile.mast_height): canopies below "
+    tall_mounts: float = _share("share of training robot worlds whose LiDAR sits 1.2-2.2 m up, on a mast")
+    tall_mounts_mast: bool = _flag(
+        "those robots are as tall as their mast (VehicleProfile.mast_height): canopies below "
         "its top block",
     )  # fmt: skip
-    tall_mount_streets: float = Field(
-        0.0, ge=0.0, le=1.0, description="share of the tall-mount robot worlds redrawn as a street, the robot on "
+    tall_mount_streets: float = _share(
+        "share of the tall-mount robot worlds redrawn as a street, the robot on "
         "its sidewalk (the kerb beside it inside a mast's blind ring)",
     )  # fmt: skip
-    tall_mount_bodies_stay: bool = Field(
-        False, description="a tall-mount robot's drawn body keeps its top's height above the ground, the LiDAR "
+    tall_mount_bodies_stay: bool = _flag(
+        "a tall-mount robot's drawn body keeps its top's height above the ground, the LiDAR "
         "on a thin mast above it (off: the body's top stays just below the LiDAR, a column hiding the ground)",
     )  # fmt: skip
-    van_bodies: float = Field(
-        0.0, ge=0.0, le=1.0, description="share of the training car worlds with a body whose body is a van's "
+    van_bodies: float = _share(
+        "share of the training car worlds with a body whose body is a van's "
         "flat roof, which hides the road from 4.5 m to beyond R ahead (cad_train.sim.draw.van_body)",
     )  # fmt: skip
-    tilted_mounts: float = Field(
-        0.0, ge=0.0, le=1.0, description="share of training robot worlds whose LiDAR is pitched 6-20 degrees "
+    tilted_mounts: float = _share(
+        "share of training robot worlds whose LiDAR is pitched 6-20 degrees "
         "down, the recorded mount saying so",
     )  # fmt: skip
-    grass_on_its_ground: bool = Field(
-        False, description="training worlds' grass returns from blades standing on the ground below them "
+    grass_on_its_ground: bool = _flag(
+        "training worlds' grass returns from blades standing on the ground below them "
         "(SensorEffects.grass_on_its_ground; off: beams ending on a ditch's grassy wall came back over the ditch)",
     )  # fmt: skip
-    walkers_keep_clear: bool = Field(
-        False, description="training worlds' people and cyclists whose lane would take them through the ego cross "
+    walkers_keep_clear: bool = _flag(
+        "training worlds' people and cyclists whose lane would take them through the ego cross "
         "it earlier or later (SensorEffects.walkers_keep_clear; off: 2% of the frames had a walker inside the ego)",
     )  # fmt: skip
-    path_objects: float = Field(
-        0.0, ge=0.0, le=1.0, description="share of training robot worlds with 1-3 barriers, tables, benches, chairs, "
+    path_objects: float = _share(
+        "share of training robot worlds with 1-3 barriers, tables, benches, chairs, "
         "bins, cones, bollards or signs dropped on the way ahead of where the sequence ends (sim.path_objects)",
     )  # fmt: skip
     warm_start: str | None = Field(
