@@ -107,7 +107,7 @@ def main() -> None:
     parser.add_argument("--data", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--init", type=Path, default=SHIPPED_MODEL)
-    parser.add_argument("--rows", default=",".join(TITLES)[len("shipped,") :])
+    parser.add_argument("--rows", default=",".join(ROWS))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     hand, auto = CADConfig.load(Path("config/adapt.yaml")), CADConfig.load(Path("config/adapt_auto.yaml"))
@@ -136,7 +136,7 @@ def main() -> None:
             title = "exact labels + mean teacher"
             rows[name] = recipe_run(args.data, args.out / name, both, args.init, args.data, True, title)
         else:
-            raise SystemExit(f"unknown row {name!r}: {', '.join(TITLES)}")
+            raise SystemExit(f"unknown row {name!r}: {', '.join(ROWS)}")
         print(name, json.dumps(rows[name]), flush=True)
     print(table(rows, labels))
     (args.out / "table.md").write_text(table(rows, labels) + "\n")
@@ -153,6 +153,7 @@ TITLES = {
     "exact_teacher": "every frame labelled exactly + mean teacher, adapt_auto_teacher.yaml's recipe "
     "(auto_teacher's ceiling)",
 }
+ROWS = tuple(name for name in TITLES if name != "shipped")  # what --rows can ask for; shipped is always scored
 # Each auto-label row against the same recipe on the exact labels: only the labels differ. The
 # study's first ceiling ("all", config/adapt.yaml) drew half as many samples and had no teacher, and
 # 8 exact frames with the teacher read 9 points above it on the dock (stop 44).

@@ -65,6 +65,11 @@ class SequenceConfig(Strict):
     def grid(self) -> GridSpec:
         return GridSpec(radius=self.radius, num_directions=self.num_directions)
 
+    def frame_times(self) -> list[float]:
+        """Each frame's stamp (s): the sequence's start, then one per sensor period."""
+        rate = self.resolved_sensor().rate_hz
+        return [self.start_time + k / rate for k in range(self.frames)]
+
     def mount(self) -> Mount:
         """The mount as a user would record it (tf, sensor.yaml): height (with its error) and tilt."""
         roll, pitch = self.mount_tilt_deg
@@ -92,8 +97,8 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
     world = world or build_world(config.scenario, config.seed, **config.params)
     sensor, vehicle = config.resolved_sensor(), config.resolved_vehicle()
     if config.effects.walkers_keep_clear:  # moves walkers of `world` along their lanes in time
-        times = config.start_time + np.arange(config.frames) / sensor.rate_hz
-        keep_clear_of_ego(world, times, vehicle.sensor_height, CLEARANCE.get(vehicle.name, CLEARANCE["ugv"]))
+        clearance = CLEARANCE.get(vehicle.name, CLEARANCE["ugv"])
+        keep_clear_of_ego(world, np.array(config.frame_times()), vehicle.sensor_height, clearance)
     angles = config.grid().direction_angles()
     native_ground = world.ground.native()
     rng = np.random.default_rng([config.seed, 1])  # the world used stream [seed]; noise uses its own
@@ -108,8 +113,7 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
         pitch, roll = sway * np.sin(2 * np.pi * t / np.array([3.7, 2.9]) + phase)
         return world.ego_pose(t, vehicle.sensor_height, pitch + mount_pitch, roll + mount_roll)
 
-    for k in range(config.frames):
-        t = config.start_time + k / sensor.rate_hz
+    for k, t in enumerate(config.frame_times()):
         pose = sensor_pose(t)
         check_margin(world, pose, config.radius)
         primitives = world.primitives_at(t)

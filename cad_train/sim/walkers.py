@@ -1,8 +1,9 @@
 """People and cyclists that do not walk through the ego.
 
 cad-sim's walkers keep their lanes whatever the ego does, and the ego drives its path blind to
-them: in 15 of the 40 frames of the labeller's VLP-16 corridor recording a person stood within the
-robot, and the exact truth ended every direction at 0 m (docs/autolabel.md). Real people pass a
+them: in the labeller's VLP-16 corridor recording a person came within 1 m of the LiDAR in 15 of
+its 40 frames and stood inside the robot in 6, where the exact truth ends every direction at 0 m
+(docs/autolabel.md). Real people pass a
 robot, they do not walk through it. `keep_clear_of_ego` moves each walker that would come within
 reach of the ego during a sequence along its own path in time (its phase), by the smallest shift
 that keeps it clear at every frame: it still crosses the ego's path, before or after the ego.
@@ -41,8 +42,7 @@ def keep_clear_of_ego(world: World, times: np.ndarray, sensor_height: float, cle
                 obj.path.phase = shifted[0]
                 kept.append(obj)
                 break
-        else:
-            obj.path.phase = start  # nowhere clear along its lane: it leaves
+        # else: nowhere clear along its lane (_clear_at restores the phase): it leaves
     world.objects[:] = kept
     return changed
 

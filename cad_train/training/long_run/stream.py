@@ -197,8 +197,7 @@ class StreamSpec:
         if rng is None or config.resolved_vehicle().name != "ugv":
             return world
         world = world or build_world(config.scenario, config.seed, **config.params)
-        vehicle, rate = config.resolved_vehicle(), config.resolved_sensor().rate_hz
-        times = [config.start_time + k / rate for k in range(config.frames)]
+        vehicle, times = config.resolved_vehicle(), config.frame_times()
         poses = [world.ego_pose(t, vehicle.sensor_height) for t in times]
         drop_on_path(world, poses, times[-1], vehicle, config.radius, rng)
         return world
