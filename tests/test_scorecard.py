@@ -181,9 +181,8 @@ def test_score_pair_scores_a_model_once_and_times_both_every_time(tmp_path, monk
     candidate, reference = tmp_path / "cand.pt", tmp_path / "ref.pt"
     candidate.write_bytes(b"a")
     reference.write_bytes(b"b")
-    args = dict(
-        v2=tmp_path, v1=tmp_path, cache_folder=tmp_path / "scores", real=tmp_path / "real", kitti=tmp_path / "k.bin"
-    )
+    splits = scorecard.TestSplits(tmp_path, tmp_path, tmp_path)
+    args = dict(splits=splits, cache_folder=tmp_path / "scores", real=tmp_path / "real", kitti=tmp_path / "k.bin")
     scores, cached = scorecard.score_pair(candidate, reference, **args)
     assert scored == ["cand.pt", "ref.pt"] and cached == []
     assert scores[candidate] == {"v2_total": 1.0, "ms_vlp16": 9.0}
@@ -273,3 +272,43 @@ def test_the_stairwell_rows_are_the_means_over_the_scans_noise_seeds():
         assert mean.truth_median == pytest.approx(a.truth_median)  # the scene does not move
     assert any(a.model_median != b.model_median for a, b in zip(one, two, strict=True))
     assert len(STAIRWELL_SEEDS) >= 4
+
+
+def test_the_v2_gates_read_the_split_with_its_errata_and_report_it_as_first_drawn(monkeypatch, tmp_path):
+    from types import SimpleNamespace
+
+    from cad_train.reports import scorecard
+
+    def evaluate(method, selection):  # each folder scores its own known accuracy
+        value = {"errata": 0.9, "drawn": 0.8, "v1": 0.7}[selection]
+        groups = {"sensor/vlp16": {"observable_accuracy": value - 0.1, "total_accuracy": 0.0},
+                  "scenario/trail": {"total_accuracy": value - 0.2}}  # fmt: skip
+        scores = {"total_accuracy": value, "observable_accuracy": value + 0.05, "observable_share": 0.5}
+        return SimpleNamespace(scores=scores, breakdown=groups)
+
+    monkeypatch.setattr(scorecard, "evaluate", evaluate)
+    monkeypatch.setattr(scorecard, "dataset_selection", lambda folder, *a: folder.name)
+    splits = scorecard.TestSplits(tmp_path / "errata", tmp_path / "drawn", tmp_path / "v1")
+    rows = scorecard.benchmark_gates(None, splits)
+    assert rows["v2_total"] == pytest.approx(90.0) and rows["v2_observable"] == pytest.approx(95.0)
+    assert rows["v2_worst_sensor"] == pytest.approx(80.0) and rows["v2_worst_scene"] == pytest.approx(70.0)
+    assert rows["v2_as_drawn_total"] == pytest.approx(80.0) and rows["v2_as_drawn_worst_scene"] == pytest.approx(60.0)
+    assert rows["v1_total"] == pytest.approx(70.0)
+    assert {k for k in rows if k.startswith("v2_as_drawn")} <= set(scorecard.REPORTED)  # never a gate
+    assert not {g.key for g in GATES} & set(scorecard.REPORTED)
+
+
+def test_the_v2_errata_change_only_the_effects_of_the_same_sequences():
+    from cad_train.common.resources import config_file
+    from cad_train.reports.scorecard import V2_ERRATA
+    from cad_train.sim.benchmark_set import load_benchmark_set
+
+    drawn = load_benchmark_set(config_file("benchmark_v2.yaml")).subset(split="test")
+    fixed = drawn.with_effects(**V2_ERRATA)
+    assert [s.sequence for s in fixed.sequences] == [s.sequence for s in drawn.sequences]
+    for a, b in zip(drawn.sequences, fixed.sequences, strict=True):
+        assert a.model_dump(exclude={"effects"}) == b.model_dump(exclude={"effects"})
+        assert b.effects.grass_on_its_ground and not a.effects.grass_on_its_ground  # v2 was drawn without it
+        assert a.effects.model_dump(exclude=set(V2_ERRATA)) == b.effects.model_dump(exclude=set(V2_ERRATA))
+    with pytest.raises(ValueError, match="no sensor effect grass_everywhere"):
+        drawn.with_effects(grass_everywhere=True)

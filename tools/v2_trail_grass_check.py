@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark v2's two test trails as v2 draws them (cad-sim's grass floating over the ditches) and
 drawn again from the same configs with grass standing on its ground (SensorEffects.grass_on_its_ground,
-stop 44), and each model on both (docs/training.md, stop 45). A side measurement: v2 stays the
-fixed test.
+stop 44), and each model on both (docs/training.md, stop 45). Since stop 46 the
+scorecard scores all of v2's test split with this fix on (scorecard.V2_ERRATA).
 
     build/venv/bin/python tools/v2_trail_grass_check.py models/cad_cpu_sim.pt cand.pt [--out data/v2_trails]
 """
@@ -23,11 +23,7 @@ TRAILS = ["test_trail_os164", "test_trail_paved_vlp16"]
 
 def trails(grass_on_its_ground: bool):
     spec = load_benchmark_set(Path("config/benchmark_v2.yaml")).subset(split="test", only=TRAILS)
-    if not grass_on_its_ground:
-        return spec
-    fixed = [e.model_copy(update={"effects": e.effects.model_copy(update={"grass_on_its_ground": True})})
-             for e in spec.sequences]  # fmt: skip
-    return spec.model_copy(update={"sequences": fixed})
+    return spec.with_effects(grass_on_its_ground=True) if grass_on_its_ground else spec
 
 
 def main() -> None:

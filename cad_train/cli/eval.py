@@ -208,17 +208,15 @@ def scorecard(
     a cad-nav subset, speed) and whether the candidate ships by the rule of docs/training.md."""
     from cad_layer.model import SHIPPED_MODEL
     from cad_train.reports import scorecard as card
-    from cad_train.reports.score_cache import TEST_SPLITS
 
     with reported_errors():
         reference = against or SHIPPED_MODEL
         for path in (model, reference):
             if not path.is_file():
                 raise FileNotFoundError(f"no model at {path}")
-        v2 = card.test_split(card.CONFIGS / TEST_SPLITS["v2"], data / "v2_test")
-        v1 = card.test_split(card.CONFIGS / TEST_SPLITS["v1"], data / "v1_test")
+        splits = card.TestSplits.generate(data)
         scores, cached = card.score_pair(
-            model, reference, v2, v1, nav_seeds=nav_seeds, cache_folder=None if no_cache else data / "scores"
+            model, reference, splits, nav_seeds=nav_seeds, cache_folder=None if no_cache else data / "scores"
         )
         for path in cached:
             typer.echo(

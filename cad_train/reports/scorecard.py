@@ -39,7 +39,7 @@ from cad_train.nav.loop import run
 from cad_train.nav.perception import make_perception
 from cad_train.nav.scenarios import LAYOUTS, MODES, build_scenario
 from cad_train.reports.real_section import KITTI, REAL
-from cad_train.reports.score_cache import ScoreCache, fingerprint
+from cad_train.reports.score_cache import TEST_SPLITS, ScoreCache, fingerprint
 from cad_train.sim.benchmark_set import generate_benchmark_set, load_benchmark_set
 
 CONFIGS = config_file(".")
@@ -59,10 +59,10 @@ class Gate:
 
 
 GATES = (
-    Gate("v2_total", "benchmark v2 test: all directions", True, 0.5),
-    Gate("v2_observable", "benchmark v2 test: observable directions", True, 0.5),
-    Gate("v2_worst_sensor", "benchmark v2 test: worst sensor, observable", True, 2.0),
-    Gate("v2_worst_scene", "benchmark v2 test: worst scene, observable", True, 2.0),
+    Gate("v2_total", "benchmark v2 test (its errata on): all directions", True, 0.5),
+    Gate("v2_observable", "benchmark v2 test (its errata on): observable directions", True, 0.5),
+    Gate("v2_worst_sensor", "benchmark v2 test (its errata on): worst sensor, observable", True, 2.0),
+    Gate("v2_worst_scene", "benchmark v2 test (its errata on): worst scene, observable", True, 2.0),
     Gate("v1_total", "benchmark v1 test: all directions", True, 0.5),
     Gate("real_blocked", "real streets: most blocked within 2 m", False, 1.0),
     Gate("real_blocked_first", "real streets, first frame: most blocked within 2 m", False, 1.0),
@@ -80,21 +80,49 @@ GATES = (
     Gate("ms_hdl64", "inference ms, 5 frames of HDL-64E (median)", False, 2.0, "ms"),
     Gate("ms_vlp16", "inference ms, 5 frames of VLP-16 (median)", False, 1.0, "ms"),
 )
-REPORTED = ("kitti_semantic", "v2_observable_share")  # shown, not gates
+# shown, not gates; v2 as first drawn: what its errata change (V2_ERRATA)
+REPORTED = ("kitti_semantic", "v2_observable_share", "v2_as_drawn_total", "v2_as_drawn_observable",
+            "v2_as_drawn_worst_scene")  # fmt: skip
 
 
-def test_split(config: Path, out: Path) -> Path:
-    """The test split of a benchmark config, generated into `out` once (kept while its configs match)."""
-    generate_benchmark_set(load_benchmark_set(config).subset(split="test"), out)
+# Benchmark v2's test split as the gates score it: its configs and seeds, drawn with the simulator
+# fixes found since it was drawn (its errata: docs/training.md, "The ship rule"). Each is a
+# SensorEffects flag that draws no random numbers of its own, so a sequence it does not touch keeps
+# its bytes. As first drawn, the split is scored too and reported beside the gates.
+V2_ERRATA = {"grass_on_its_ground": True}  # stop 46: blades floated over the trail's ditches
+
+
+def test_split(config: Path, out: Path, errata: dict[str, bool] | None = None) -> Path:
+    """The test split of a benchmark config (with `errata` switched on in every sequence), generated
+    into `out` once (kept while its configs match)."""
+    spec = load_benchmark_set(config).subset(split="test")
+    generate_benchmark_set(spec.with_effects(**errata) if errata else spec, out)
     return out
+
+
+@dataclass(frozen=True)
+class TestSplits:
+    """The benchmark test splits the scorecard scores, each generated once into its folder."""
+
+    v2: Path  # v2 with its errata: the v2 gates
+    v2_as_drawn: Path  # v2 as first drawn: reported only
+    v1: Path
+
+    __test__ = False  # not a pytest class
+
+    @classmethod
+    def generate(cls, data: Path) -> TestSplits:
+        v2, v1 = CONFIGS / TEST_SPLITS["v2"], CONFIGS / TEST_SPLITS["v1"]
+        return cls(test_split(v2, data / "v2_test_errata", V2_ERRATA), test_split(v2, data / "v2_test"),
+                   test_split(v1, data / "v1_test"))  # fmt: skip
 
 
 def _pct(value: float) -> float:
     return 100.0 * float(value)
 
 
-def benchmark_gates(method: CADMethod, v2: Path, v1: Path) -> dict[str, float]:
-    result = evaluate(method, dataset_selection(v2, "test", None, 1))
+def _v2_rows(method: CADMethod, folder: Path, prefix: str) -> dict[str, float]:
+    result = evaluate(method, dataset_selection(folder, "test", None, 1))
     groups = result.breakdown
     worst = {
         kind: min(
@@ -102,13 +130,20 @@ def benchmark_gates(method: CADMethod, v2: Path, v1: Path) -> dict[str, float]:
         )
         for kind in ("sensor", "scenario")
     }
-    v1_result = evaluate(method, dataset_selection(v1, "test", None, 1))
     return {
-        "v2_total": _pct(result.scores["total_accuracy"]),
-        "v2_observable": _pct(result.scores["observable_accuracy"]),
-        "v2_observable_share": _pct(result.scores["observable_share"]),
-        "v2_worst_sensor": worst["sensor"],
-        "v2_worst_scene": worst["scenario"],
+        f"{prefix}_total": _pct(result.scores["total_accuracy"]),
+        f"{prefix}_observable": _pct(result.scores["observable_accuracy"]),
+        f"{prefix}_observable_share": _pct(result.scores["observable_share"]),
+        f"{prefix}_worst_sensor": worst["sensor"],
+        f"{prefix}_worst_scene": worst["scenario"],
+    }
+
+
+def benchmark_gates(method: CADMethod, splits: TestSplits) -> dict[str, float]:
+    v1_result = evaluate(method, dataset_selection(splits.v1, "test", None, 1))
+    return {
+        **_v2_rows(method, splits.v2, "v2"),
+        **{k: v for k, v in _v2_rows(method, splits.v2_as_drawn, "v2_as_drawn").items() if k in REPORTED},
         "v1_total": _pct(v1_result.scores["total_accuracy"]),
     }
 
@@ -236,12 +271,12 @@ def nav_gates(model_path: Path, seeds: int) -> dict[str, float]:
 
 
 def quality_scores(
-    model_path: Path, v2: Path, v1: Path, real: Path = REAL, kitti: Path = KITTI, nav_seeds: int = 2
+    model_path: Path, splits: TestSplits, real: Path = REAL, kitti: Path = KITTI, nav_seeds: int = 2
 ) -> dict[str, float]:
     """Every gate but speed: what a model file scores whatever the machine's load."""
     method = CADMethod(model_path)
     return {
-        **benchmark_gates(method, v2, v1),
+        **benchmark_gates(method, splits),
         **real_gates(method, real),
         **kitti_gates(method, kitti),
         **robot_gates(method.model),
@@ -250,7 +285,7 @@ def quality_scores(
 
 
 def score_pair(
-    candidate: Path, reference: Path, v2: Path, v1: Path, nav_seeds: int = 2, cache_folder: Path | None = None,
+    candidate: Path, reference: Path, splits: TestSplits, nav_seeds: int = 2, cache_folder: Path | None = None,
     real: Path = REAL, kitti: Path = KITTI,
 ) -> tuple[dict[Path, dict[str, float]], list[Path]]:  # fmt: skip
     """Both models' gates: the quality scores from `cache_folder` where a model file was scored with
@@ -266,12 +301,12 @@ def score_pair(
         if kept is not None:
             cached.append(path)
         else:
-            kept = quality_scores(path, v2, v1, real, kitti, nav_seeds)
+            kept = quality_scores(path, splits, real, kitti, nav_seeds)
             if cache:
                 cache.put(path, kept)
         scores[path] = dict(kept)
     models = {path: CADModel.load(path) for path in scores}
-    for path, timed in speed_gates(models, v2).items():
+    for path, timed in speed_gates(models, splits.v2).items():
         scores[path].update(timed)
     return scores, cached
 

@@ -13,6 +13,7 @@ from pydantic import Field, model_validator
 
 from cad_train.common.strict import Strict
 from cad_train.sim.generate import SequenceConfig, generate_sequence
+from cad_train.sim.lidar import SensorEffects
 from cad_train.sim.randomise import randomised
 
 log = logging.getLogger(__name__)
@@ -49,6 +50,15 @@ class BenchmarkSet(Strict):
             kept = [s.model_copy(update={"frames": min(s.frames, max_frames)}) for s in kept]
         suffix = "-".join(part for part in (split, "part" if only or max_frames else None) if part)
         return BenchmarkSet(name=f"{self.name}-{suffix}" if suffix else self.name, sequences=kept)
+
+    def with_effects(self, **flags: bool) -> BenchmarkSet:
+        """The same sequences (configs and seeds) with these SensorEffects flags set in every one: a
+        simulator fix switched on for a set drawn before it (the scorecard's errata)."""
+        unknown = sorted(set(flags) - set(SensorEffects.model_fields))
+        if unknown:
+            raise ValueError(f"no sensor effect {', '.join(unknown)}")
+        fixed = [s.model_copy(update={"effects": s.effects.model_copy(update=flags)}) for s in self.sequences]
+        return self.model_copy(update={"sequences": fixed})
 
 
 def load_benchmark_set(path: str | Path) -> BenchmarkSet:
