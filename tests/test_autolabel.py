@@ -576,3 +576,63 @@ def test_a_ray_passing_beside_a_walker_goes_on_and_one_through_it_stops_at_it():
     assert np.allclose(label.depths[through], np.hypot(dx, dy), atol=0.1)
     wall = (11.0 - pose[0, 3]) / np.cos(angles[beside])
     assert np.allclose(label.depths[beside], wall, atol=0.3)  # on to the wall
+
+
+def test_a_ray_beside_a_column_goes_on_and_one_between_a_walls_sparse_returns_stops():
+    """A static column (its near half, radius 0.1 m, at (6, 0)) before a wall at x = 11: rays that
+    clip its 0.2 m cells 0.05-0.15 m beside its surface pass it (its returns all lie on one side)
+    and end at the wall; rays through it stop at its face. A wall at y = 3 seen as returns 0.18 m
+    apart: a ray crossing it between two returns, none within FACE_WIDTH, has returns on both
+    sides and stops at the wall."""
+    poses = driving_along_x(8, 0.3, 0.8)
+    gx, gy = np.meshgrid(np.arange(-4.0, 14.0, 0.1), np.arange(-2.9, 8.0, 0.1))  # on beyond the wall
+    ground = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], 1)
+    t, z = np.meshgrid(np.linspace(np.pi / 2, 3 * np.pi / 2, 24), np.arange(0.0, 1.5, 0.05))
+    column = np.stack([6.0 + 0.1 * np.cos(t.ravel()), 0.1 * np.sin(t.ravel()), z.ravel()], 1)
+    wy, wz = np.meshgrid(np.arange(-3.0, 3.0, 0.05), np.arange(0.0, 2.0, 0.1))
+    back = np.stack([np.full(wy.size, 11.0), wy.ravel(), wz.ravel()], 1)
+    sx, sz = np.meshgrid(np.arange(-4.0, 14.0, 0.18), np.arange(0.0, 2.0, 0.1))  # one or two per cell
+    side = np.stack([sx.ravel(), np.full(sx.size, 3.0), sz.ravel()], 1)
+    cloud = np.concatenate([ground, column, back, side])
+    static = build_static_map(poses, [cloud] * len(poses), UGV, 15.0, MapSettings())
+    grid = GridSpec(radius=15.0, num_directions=1440)
+    angles = grid.direction_angles()
+    pose = poses[0]
+    label = label_frame(static, pose, grid, UGV, Mount(height=0.8))
+    dx = 6.0 - pose[0, 3]
+    offset = np.abs(np.sin(angles) * dx)  # each ray's distance from the column's axis
+    ahead = np.cos(angles) > 0.95
+    through = ahead & (offset < 0.05)
+    beside = ahead & (offset > 0.15) & (offset < 0.25)
+    assert through.any() and beside.any()
+    assert np.allclose(label.depths[through], dx - 0.1, atol=0.1)  # its face
+    assert np.allclose(label.depths[beside], (11.0 - pose[0, 3]) / np.cos(angles[beside]), atol=0.3)
+    crossing = (angles > np.radians(30)) & (angles < np.radians(60))
+    ranges = 3.0 / np.sin(angles[crossing])
+    hit_x = pose[0, 3] + ranges * np.cos(angles[crossing])
+    gap = np.abs((hit_x + 4.0) / 0.18 - np.round((hit_x + 4.0) / 0.18)) * 0.18  # to the nearest return
+    between = gap * np.sin(angles[crossing]) > autolabel_module.FACE_WIDTH + 0.005  # no return met
+    assert between.any()
+    assert (np.abs(label.depths[crossing][between] - ranges[between]) <= 0.5).all()  # stops at the wall
+
+
+@pytest.mark.parametrize("lasting_share", [0.5, 0.0])
+def test_a_person_who_stood_a_while_before_a_wall_leaves_the_map_and_a_bin_stays(lasting_share):
+    """A robot drives 0.4 m a frame past a wall 4.3 m to its left; a person stands 0.1 m before the
+    wall in the first 3 of 16 frames, then leaves. The rays that pass where they stood end on the
+    wall or the ground within 0.4 m, too near to carve all of them, but their cells' ground is seen in more frames:
+    an obstacle must show in half the frames that see its cell (`MapSettings.lasting_share`). The
+    wall and a bin that stands still stay; with the test off (0) the person stays too."""
+    poses = driving_along_x(16, 0.4, 0.5)
+    wall, bin_box = ((-5.0, 4.3, 0.0), (15.0, 4.5, 2.0)), ((6.0, -2.3, 0.0), (6.4, -1.7, 1.0))
+    person = ((3.0, 3.9, 0.0), (3.4, 4.2, 1.8))
+
+    def boxes(k):
+        return [wall, bin_box] + ([person] if k < 3 else [])
+
+    settings = MapSettings(lasting_share=lasting_share, porous=PorousSettings(top=0.0))
+    static = build_static_map(poses, ringed_scene(poses, boxes), UGV, 15.0, settings)
+    stood = static.value_at(static.obstacle, np.array([3.1, 3.3, 3.1, 3.3]), np.array([3.95, 3.95, 4.15, 4.15]), False)
+    assert (not stood.any()) if lasting_share else stood.any()
+    assert static.value_at(static.obstacle, np.array([6.2]), np.array([-2.0]), False).all()
+    assert static.value_at(static.obstacle, np.arange(0.0, 6.0, 0.5), np.full(12, 4.35), False).all()

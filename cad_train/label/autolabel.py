@@ -243,9 +243,9 @@ def _face_hits(
     """For the rays `ends` (indices) that an obstacle cell ends at sample first[i] (`blocked`: the
     samples in the frame's obstacle cells), the range where each meets a return (within FACE_WIDTH)
     of the static obstacles or of this frame's `movers` (xy) in the cells it crosses within
-    FACE_REACH. A ray that meets none there keeps the first cell's edge where a static obstacle
-    cell is among them (a cell it only clips); where they are all a mover's, it passed beside the
-    mover: its border is the next obstacle cell beyond (inf: none)."""
+    FACE_REACH. A ray that meets none there passed beside the mover or the static obstacle whose
+    cells it clips (`_beside`): its border is the next obstacle cell beyond (inf: none); else it
+    keeps the first cell's edge."""
     ox, oy, dx, dy, r = rays
     reach = int(round(FACE_REACH / (r[1] - r[0])))
     out = r[first[ends]].astype(np.float64)
@@ -264,10 +264,25 @@ def _face_hits(
         if met.any():  # the nearest return the ray passes within FACE_TIGHT of, else within FACE_WIDTH
             tight = met & (across <= FACE_TIGHT)
             out[k] = max(float(along[tight if tight.any() else met].min()), 0.0)
-        elif not static.obstacle.reshape(-1)[cells].any():
+        elif not static.obstacle.reshape(-1)[cells].any() or _beside(static, rays, i, cells, r[first[i]]):
             beyond = np.flatnonzero(blocked[i, first[i] + reach :])
             out[k] = r[first[i] + reach + beyond[0]] if len(beyond) else np.inf
     return out
+
+
+def _beside(static: StaticMap, rays: _Rays, i: int, cells: np.ndarray, start: float) -> bool:
+    """Ray i met no return in the static obstacle `cells` it crosses from `start`: it passes beside
+    what they hold (a column whose cell it clips) when every return there and in the cells around
+    them lies on one side of it. Returns on both sides are a face it crosses between two of them
+    (a wall seen sparsely), and the first cell's edge stays the border."""
+    nx = static.obstacle.shape[1]
+    around = (cells[:, None] + np.array([dy * nx + dx for dy in (-1, 0, 1) for dx in (-1, 0, 1)])).ravel()
+    around = np.unique(around[(around >= 0) & (around < static.obstacle.size)])
+    points = static.obstacle_points_in(around)
+    px, py = points[:, 0] - rays.ox, points[:, 1] - rays.oy
+    along, side = px * rays.dx[i] + py * rays.dy[i], py * rays.dx[i] - px * rays.dy[i]
+    side = side[(along >= start - static.cell) & (along <= start + FACE_REACH + static.cell)]
+    return bool(len(side)) and bool((side > 0).all() or (side < 0).all())
 
 
 def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float, seen=None):

@@ -51,7 +51,7 @@ class MapSettings:
     margin: float = 2.0  # m of map beyond the labelled circle
     fill_cells: int = 20  # how far unseen ground is filled in from seen ground (cells)
     porous: PorousSettings = PorousSettings()  # returns that rays passed beneath (grass) leave the map
-    lasting_share: float = 0.5  # in cells with grass, an obstacle shows in this share of the frames seeing it
+    lasting_share: float = 0.5  # an obstacle shows in this share of the frames that see its cell
     opening_cells: int = 3  # the ground map's opening in grass (cells): bumps narrower than this are blades
     meadow_share: float = 0.1  # grass: this share of the points around a cell (5 x 5 cells) are porous
     footprint: float = 0.25  # m around each pose's sensor: ground the vehicle stood on (_path_ground); 0: off
@@ -143,7 +143,7 @@ def build_static_map(
     frame_of = np.concatenate([np.full(len(c), k) for k, c in enumerate(clouds)])
     row, col, _ = m.cells(points[:, 0], points[:, 1])
     flat = row * nx + col
-    # Grass: blades that other beams passed beneath are neither ground nor obstacle. Its cells keep
+    # Grass: blades that other beams passed beneath are neither ground nor obstacle. Every cell keeps
     # how many frames saw anything there, for the lasting test of obstacles below.
     passes = RayPasses(m.x0, m.y0, (nx * s.cell, ny * s.cell), origins, clouds, s.porous, s.carve_rays,
                        s.reliable_range)  # fmt: skip
@@ -151,7 +151,6 @@ def build_static_map(
     porous = porous_points(points, under, s.porous)
     m.porous_points = int(porous.sum())
     porous_count = np.bincount(flat[porous], minlength=ny * nx)
-    grassy = porous_count >= 2
     meadow = _porous_around(porous_count.reshape(ny, nx), np.bincount(flat, minlength=ny * nx).reshape(ny, nx), s)
     frames_seeing = _frames_per_cell(flat, frame_of, ny * nx)
     # Nearer than its frame's beams reach the ground, a return is something standing on it (a walker
@@ -200,9 +199,10 @@ def build_static_map(
     counts = np.bincount(flat[obstacle_point], minlength=ny * nx).reshape(ny, nx)
     m.obstacle_frames = _frames_per_cell(flat[obstacle_point], frame_of[obstacle_point], ny * nx).reshape(ny, nx)
     # A blade no beam passed beneath still lands in the band now and then; a rock in the grass
-    # shows in most frames that see its cell (the trail: 3 of 6 frames against 35 of 40).
+    # shows in most frames that see its cell (the trail: 3 of 6 frames against 35 of 40). So does a
+    # person who stood a while before a wall, where no ray passed through them to carve them.
     lasting = m.obstacle_frames.reshape(-1) >= s.lasting_share * frames_seeing
-    m.obstacle = (counts >= s.min_band_points) & (~grassy | lasting).reshape(ny, nx)
+    m.obstacle = (counts >= s.min_band_points) & lasting.reshape(ny, nx)
     kept = obstacle_point & m.obstacle.reshape(-1)[flat]
     order = np.argsort(flat[kept], kind="stable")
     m.obstacle_xy = points[kept][order, :2]
