@@ -21,7 +21,8 @@ OPEN_STREETS = ["ouster_os1_128_street", "ouster_os1_32", "velodyne_vls128"]
 # The VLS-128's car reaches 1.05 m left and 1.9 m right of its LiDAR; in one frame its side reads as
 # an obstacle 1.97 m away (docs/real_sensors.md): the node's ego_box crops it, as a user sets it.
 EGO_BOX = {"velodyne_vls128": (3.0, 3.0, 1.2, 2.1)}
-MOUNT_ACCURACY = 0.75  # the shipped model: 0.785-0.98 over these mounts on this street (2.2 m lowest; docs/training.md, stop 46)
+# the shipped model: 0.785-0.98 over these mounts on this street (2.2 m lowest; docs/training.md, stop 46)
+MOUNT_ACCURACY = 0.75
 # SemanticKITTI read geometrically (scorecard.kitti_gates): the share of directions whose border lies
 # more than 0.5 m beyond the first physical object; the issue's target is 2%. The semantic road-border
 # labels are reported only: a UGV drives over flush curbs (docs/training.md, "The ship rule"). Measured
