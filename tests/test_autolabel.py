@@ -467,7 +467,8 @@ def test_a_walker_keeping_pace_beside_the_robot_leaves_no_trail_where_its_beams_
     they carve the trail; counted as nothing, the walker stays in the static map as a wall along
     the robot's path (the QT64 pool's largest error class). The bin stays either way. The grass
     test is off: rays to the ground beyond pass beneath the walker's knees, and a cell it filled in
-    one frame of twelve would leave as blades do."""
+    one frame of twelve would leave as blades do. So is the lasting test, which takes such a cell
+    out on its own (since stop 46): this test is of carving."""
     poses = driving_along_x(12, 0.5, 0.5)
     bin_box = ((6.0, -2.3, 0.0), (6.4, -1.7, 1.0))
 
@@ -475,7 +476,7 @@ def test_a_walker_keeping_pace_beside_the_robot_leaves_no_trail_where_its_beams_
         x = 0.5 * k
         return [((x - 0.25, 1.75, 0.0), (x + 0.25, 2.25, 1.8)), bin_box]
 
-    settings = MapSettings(carve_missing=carve_missing, porous=PorousSettings(top=0.0))
+    settings = MapSettings(carve_missing=carve_missing, porous=PorousSettings(top=0.0), lasting_share=0.0)
     static = build_static_map(poses, ringed_scene(poses, boxes), UGV, 15.0, settings)
     trail = static.value_at(static.obstacle, np.arange(1.0, 4.5, 0.5), np.full(7, 1.7), False)  # its near face
     assert (not trail.any()) if carve_missing else trail.all()
