@@ -258,8 +258,8 @@ def _face_hits(
         row, col, _ = static.cells(ox + dx[i] * r[j], oy + dy[i] * r[j])
         cells = np.unique(row * nx + col)
         points = np.concatenate([static.obstacle_points_in(cells), movers[np.isin(mover_flat, cells)]])
-        px, py = points[:, 0] - ox, points[:, 1] - oy
-        along, across = px * dx[i] + py * dy[i], np.abs(py * dx[i] - px * dy[i])
+        along, side = _along_side(rays, i, points)
+        across = np.abs(side)
         met = (across <= FACE_WIDTH) & (along >= r[first[i]] - static.cell)
         if met.any():  # the nearest return the ray passes within FACE_TIGHT of, else within FACE_WIDTH
             tight = met & (across <= FACE_TIGHT)
@@ -278,11 +278,15 @@ def _beside(static: StaticMap, rays: _Rays, i: int, cells: np.ndarray, start: fl
     nx = static.obstacle.shape[1]
     around = (cells[:, None] + np.array([dy * nx + dx for dy in (-1, 0, 1) for dx in (-1, 0, 1)])).ravel()
     around = np.unique(around[(around >= 0) & (around < static.obstacle.size)])
-    points = static.obstacle_points_in(around)
-    px, py = points[:, 0] - rays.ox, points[:, 1] - rays.oy
-    along, side = px * rays.dx[i] + py * rays.dy[i], py * rays.dx[i] - px * rays.dy[i]
+    along, side = _along_side(rays, i, static.obstacle_points_in(around))
     side = side[(along >= start - static.cell) & (along <= start + FACE_REACH + static.cell)]
     return bool(len(side)) and bool((side > 0).all() or (side < 0).all())
+
+
+def _along_side(rays: _Rays, i: int, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each point's (P, 2) range along ray i and its signed distance across it (left positive)."""
+    px, py = points[:, 0] - rays.ox, points[:, 1] - rays.oy
+    return px * rays.dx[i] + py * rays.dy[i], py * rays.dx[i] - px * rays.dy[i]
 
 
 def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float, seen=None):
