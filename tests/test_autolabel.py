@@ -16,7 +16,7 @@ from cad_train.data.labels import read_confidence
 from cad_train.label import autolabel as autolabel_module
 from cad_train.label import static_map as static_map_module
 from cad_train.label.autolabel import FORMAT, AutolabelSettings, autolabel, label_frame
-from cad_train.label.autolabel_score import real_agreement, score_against_truth
+from cad_train.label.autolabel_score import TRUSTED, real_agreement, score_against_truth
 from cad_train.label.porous import PorousSettings
 from cad_train.label.static_map import MapSettings, build_static_map
 from cad_train.sim.generate import SequenceConfig, frame_stream, generate_sequence
@@ -577,6 +577,11 @@ def test_a_ray_passing_beside_a_walker_goes_on_and_one_through_it_stops_at_it():
     assert np.allclose(label.depths[through], np.hypot(dx, dy), atol=0.1)
     wall = (11.0 - pose[0, 3]) / np.cos(angles[beside])
     assert np.allclose(label.depths[beside], wall, atol=0.3)  # on to the wall
+    # A walker moves while the sweep passes it: the rays that clip its cells beside its returns are
+    # not trusted; those through it are, and so are those that pass clear of its cells.
+    clear = ahead & (offset > 0.5) & (offset < 1.0)
+    assert (label.confidence[beside] < TRUSTED).any() and (label.confidence[through] >= TRUSTED).all()
+    assert (label.confidence[clear] >= TRUSTED).all()
 
 
 def test_a_ray_beside_a_column_goes_on_and_one_between_a_walls_sparse_returns_stops():
@@ -637,3 +642,25 @@ def test_a_person_who_stood_a_while_before_a_wall_leaves_the_map_and_a_bin_stays
     assert (not stood.any()) if lasting_share else stood.any()
     assert static.value_at(static.obstacle, np.array([6.2]), np.array([-2.0]), False).all()
     assert static.value_at(static.obstacle, np.arange(0.0, 6.0, 0.5), np.full(12, 4.35), False).all()
+
+
+def test_rays_to_a_wall_beyond_the_map_carve_a_person_who_stood_on_their_way():
+    """A robot drives 0.2 m a frame; a person stands 10 m ahead in the first 3 of 12 frames, then
+    leaves, before a wall 24 m ahead: beyond the map, which reaches 17 m past the poses. The rays
+    that later pass where they stood end on that wall. They carve the person out of the static map
+    though their returns lie outside it (at stop 46 only the map's returns were rays, and the
+    person's low voxels stayed). The person is still an obstacle of the frames they stood in, and a
+    bin that stands still stays. The lasting test is off: this test is of carving."""
+    poses = driving_along_x(12, 0.2, 0.5)
+    wall, bin_box = ((24.0, -15.0, 0.0), (24.5, 15.0, 3.0)), ((6.0, -2.3, 0.0), (6.4, -1.7, 1.0))
+    person = ((10.0, 1.8, 0.0), (10.4, 2.2, 1.8))
+
+    def boxes(k):
+        return [wall, bin_box] + ([person] if k < 3 else [])
+
+    settings = MapSettings(lasting_share=0.0, porous=PorousSettings(top=0.0))
+    static = build_static_map(poses, ringed_scene(poses, boxes), UGV, 15.0, settings)
+    x, y = np.array([10.1, 10.3, 10.1, 10.3]), np.array([1.9, 1.9, 2.1, 2.1])
+    assert not static.value_at(static.obstacle, x, y, False).any()
+    assert static.value_at(static.moving_cells(0), x, y, False).any()
+    assert static.value_at(static.obstacle, np.array([6.2]), np.array([-2.0]), False).all()

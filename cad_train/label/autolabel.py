@@ -224,31 +224,43 @@ def label_frame(
     obstacle_depth = np.where(blocked[np.arange(len(angles)), first], r[first], np.inf)
     ends = np.flatnonzero((obstacle_depth <= ground_depth) & (obstacle_depth < radius))
     movers = static.moving[index] if 0 <= index < len(static.moving) else np.zeros((0, 2))
-    obstacle_depth[ends] = _face_hits(static, _Rays(ox, oy, dx, dy, r), blocked, first, ends, movers)
+    rays = _Rays(ox, oy, dx, dy, r)
+    obstacle_depth[ends], beside_mover, met_mover = _face_hits(static, rays, blocked, first, ends, movers)
     depth = np.minimum(np.minimum(ground_depth, obstacle_depth), radius)
     free = ~(depth < radius)
     is_obstacle = obstacle_depth <= ground_depth
     category = np.where(free, FREE, np.where(is_obstacle, OTHER, np.where(down, NEGATIVE, OTHER))).astype(np.uint8)
     depth = np.where(free, radius, depth)
-    rays = _Rays(ox, oy, dx, dy, r)
     confidence = _confidence(
         static, rays, depth, np.where(free, "free", np.where(is_obstacle, "obstacle", np.where(down, "down", "up")))
     )
+    # A walker moves while the sweep passes it: a ray that clipped its cells between its returns
+    # may have met it at the frame's stamp (stair hall: 25 of 75 walker directions labelled free).
+    confidence[ends[beside_mover]] = 0.0
+    # A mover is seen once, in its own frame: a ray that met its return is as sure as this frame.
+    # Not in grass, where what carving finds moving is mostly blades (trail OS1-64: other 99 -> 92%).
+    met = ends[met_mover]
+    met = met[obstacle_depth[met] <= ground_depth[met]]
+    if static.grass is not None:
+        met = met[~static.value_at(static.grass, ox + dx[met] * depth[met], oy + dy[met] * depth[met], False)]
+    confidence[met] = 1.0
     return FrameLabel(depth, category, confidence.astype(np.float32))
 
 
 def _face_hits(
     static: StaticMap, rays: _Rays, blocked: np.ndarray, first: np.ndarray, ends: np.ndarray, movers: np.ndarray
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For the rays `ends` (indices) that an obstacle cell ends at sample first[i] (`blocked`: the
     samples in the frame's obstacle cells), the range where each meets a return (within FACE_WIDTH)
     of the static obstacles or of this frame's `movers` (xy) in the cells it crosses within
     FACE_REACH. A ray that meets none there passed beside the mover or the static obstacle whose
     cells it clips (`_beside`): its border is the next obstacle cell beyond (inf: none); else it
-    keeps the first cell's edge."""
+    keeps the first cell's edge. Also returns which of them went on beside a mover, and which met
+    a mover's return."""
     ox, oy, dx, dy, r = rays
     reach = int(round(FACE_REACH / (r[1] - r[0])))
     out = r[first[ends]].astype(np.float64)
+    beside_mover, met_mover = np.zeros(len(ends), bool), np.zeros(len(ends), bool)
     nx = static.obstacle.shape[1]
     mover_row, mover_col, _ = static.cells(movers[:, 0], movers[:, 1])
     mover_flat = mover_row * nx + mover_col
@@ -257,17 +269,21 @@ def _face_hits(
         j = j[blocked[i, j]]
         row, col, _ = static.cells(ox + dx[i] * r[j], oy + dy[i] * r[j])
         cells = np.unique(row * nx + col)
-        points = np.concatenate([static.obstacle_points_in(cells), movers[np.isin(mover_flat, cells)]])
-        along, side = _along_side(rays, i, points)
+        fixed = static.obstacle_points_in(cells)
+        along, side = _along_side(rays, i, np.concatenate([fixed, movers[np.isin(mover_flat, cells)]]))
         across = np.abs(side)
         met = (across <= FACE_WIDTH) & (along >= r[first[i]] - static.cell)
         if met.any():  # the nearest return the ray passes within FACE_TIGHT of, else within FACE_WIDTH
             tight = met & (across <= FACE_TIGHT)
-            out[k] = max(float(along[tight if tight.any() else met].min()), 0.0)
+            pick = tight if tight.any() else met
+            nearest = int(np.flatnonzero(pick)[np.argmin(along[pick])])
+            out[k] = max(float(along[nearest]), 0.0)
+            met_mover[k] = nearest >= len(fixed)
         elif not static.obstacle.reshape(-1)[cells].any() or _beside(static, rays, i, cells, r[first[i]]):
             beyond = np.flatnonzero(blocked[i, first[i] + reach :])
             out[k] = r[first[i] + reach + beyond[0]] if len(beyond) else np.inf
-    return out
+            beside_mover[k] = np.isin(mover_flat, cells).any()
+    return out, beside_mover, met_mover
 
 
 def _beside(static: StaticMap, rays: _Rays, i: int, cells: np.ndarray, start: float) -> bool:

@@ -137,6 +137,9 @@ def build_static_map(
     counts = empty.astype(np.int32)
     m = StaticMap(lo[0], lo[1], s.cell, empty + np.nan, empty.astype(bool), counts, counts, counts)
     m.min_points, m.grass_step_margin = s.min_band_points, s.grass_step_margin
+    # Rays to returns beyond the map still carve what they passed on the way (a walker who left,
+    # before a wall 20 m off); only the map's points are mapped.
+    rays = [c[np.isfinite(c).all(axis=1)] for c in clouds]
     keep = [_inside(m, c) for c in clouds]
     clouds = [c[k] for c, k in zip(clouds, keep, strict=True)]
     points = np.concatenate(clouds)
@@ -183,7 +186,7 @@ def build_static_map(
     in_band = (above > vehicle.step_height + s.noise_sigmas * noise[flat]) & (above < vehicle.vehicle_height)
     # ray samples carve only clearly above the band's floor: rays skim the ground they end on
     carve_floor = band_floor + 2 * vehicle.step_height
-    dynamic = _carved(m, _Frames(poses, clouds, frame_of), points, in_band, carve_floor, s)
+    dynamic = _carved(m, _Frames(poses, rays, frame_of), points, in_band, carve_floor, s)
     m.dynamic_points = int(dynamic.sum())
     m.moving = [points[dynamic & (frame_of == k), :2] for k in range(len(clouds))]
     static = ~dynamic
@@ -444,8 +447,8 @@ def _quiet_nan():
 
 class _Frames(NamedTuple):
     poses: list[np.ndarray]  # each frame's sensor pose (4x4 sensor -> odom)
-    clouds: list[np.ndarray]  # each frame's points (odom frame)
-    frame_of: np.ndarray  # the frame of each point of their concatenation
+    rays: list[np.ndarray]  # each frame's returns (odom frame), those beyond the map too
+    frame_of: np.ndarray  # the frame of each mapped point
 
 
 def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) -> np.ndarray:
@@ -455,12 +458,13 @@ def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) ->
     `reliable_range`: a walker keeping pace beside the robot has only the sky behind its old cells."""
     poses, clouds, frame_of = frames
     v = s.cell
+    reach = _map_reach(m, poses)  # m: where each frame's rays leave the map
     keys = _voxel_keys(points[in_band], m, v)
     hit_voxels, hit_inverse = np.unique(keys, return_inverse=True)
     hit_frames = _frames_per_cell(hit_inverse, frame_of[in_band], len(hit_voxels))
     passed = np.zeros(len(hit_voxels), np.int64)
     rng = np.random.default_rng(0)
-    for pose, cloud in zip(poses, clouds, strict=True):
+    for pose, cloud, far in zip(poses, clouds, reach, strict=True):
         origin = pose[:3, 3]
         rays = cloud if len(cloud) <= s.carve_rays else cloud[rng.choice(len(cloud), s.carve_rays, replace=False)]
         if s.carve_missing and len(hit_voxels):
@@ -470,7 +474,7 @@ def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) ->
             rays = np.concatenate([rays, origin + sky * (s.reliable_range + 2 * v)])
         offsets = rays - origin
         length = np.linalg.norm(offsets, axis=1)
-        steps = np.arange(v, max(float(length.max(initial=0.0)) - 2 * v, v), v)
+        steps = np.arange(v, max(min(float(length.max(initial=0.0)), far) - 2 * v, v), v)
         if not len(steps) or not len(hit_voxels):
             continue
         before_hit = steps[None, :] < length[:, None] - 2 * v  # not the voxel the ray ends in
@@ -486,6 +490,17 @@ def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) ->
     dynamic = np.zeros(len(points), bool)
     dynamic[np.flatnonzero(in_band)[moving_voxel[hit_inverse]]] = True
     return dynamic
+
+
+def _map_reach(m: StaticMap, poses) -> list[float]:
+    """Per frame, the distance from its sensor to the map's farthest corner (xy)."""
+    ny, nx = m.ground.shape
+    corners = np.array([[m.x0, m.y0], [m.x0 + nx * m.cell, m.y0 + ny * m.cell]])
+    out = []
+    for pose in poses:
+        far = np.abs(corners - pose[:2, 3]).max(axis=0)
+        out.append(float(np.hypot(*far)))
+    return out
 
 
 def _voxel_keys(xyz: np.ndarray, m: StaticMap, v: float) -> np.ndarray:
