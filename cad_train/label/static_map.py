@@ -456,7 +456,7 @@ def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) ->
     (free-space carving); ray samples below `carve_floor` (per cell) do not count. A ray is a
     return, or an upward beam that returned nothing (`beams.missing_rays`), carving to
     `reliable_range`: a walker keeping pace beside the robot has only the sky behind its old cells."""
-    poses, clouds, frame_of = frames
+    poses, returns, frame_of = frames
     v = s.cell
     reach = _map_reach(m, poses)  # m: where each frame's rays leave the map
     keys = _voxel_keys(points[in_band], m, v)
@@ -464,7 +464,7 @@ def _carved(m, frames: _Frames, points, in_band, carve_floor, s: MapSettings) ->
     hit_frames = _frames_per_cell(hit_inverse, frame_of[in_band], len(hit_voxels))
     passed = np.zeros(len(hit_voxels), np.int64)
     rng = np.random.default_rng(0)
-    for pose, cloud, far in zip(poses, clouds, reach, strict=True):
+    for pose, cloud, far in zip(poses, returns, reach, strict=True):
         origin = pose[:3, 3]
         rays = cloud if len(cloud) <= s.carve_rays else cloud[rng.choice(len(cloud), s.carve_rays, replace=False)]
         if s.carve_missing and len(hit_voxels):
