@@ -231,19 +231,13 @@ def label_frame(
     is_obstacle = obstacle_depth <= ground_depth
     category = np.where(free, FREE, np.where(is_obstacle, OTHER, np.where(down, NEGATIVE, OTHER))).astype(np.uint8)
     depth = np.where(free, radius, depth)
-    confidence = _confidence(
-        static, rays, depth, np.where(free, "free", np.where(is_obstacle, "obstacle", np.where(down, "down", "up")))
-    )
-    # A walker moves while the sweep passes it: a ray that clipped its cells between its returns
-    # may have met it at the frame's stamp (stair hall: 25 of 75 walker directions labelled free).
-    confidence[ends[beside_mover]] = 0.0
-    # A mover is seen once, in its own frame: a ray that met its return is as sure as this frame.
-    # Not in grass, where what carving finds moving is mostly blades (trail OS1-64: other 99 -> 92%).
-    met = ends[met_mover]
-    met = met[obstacle_depth[met] <= ground_depth[met]]
-    if static.grass is not None:
-        met = met[~static.value_at(static.grass, ox + dx[met] * depth[met], oy + dy[met] * depth[met], False)]
-    confidence[met] = 1.0
+    kind = np.where(free, "free", np.where(is_obstacle, "obstacle", np.where(down, "down", "up")))
+    mover = np.zeros(len(angles), bool)
+    mover[ends[met_mover]] = True
+    kind = np.where(mover & is_obstacle, "mover", kind)  # its border is a return of this frame's movers
+    beside = np.zeros(len(angles), bool)
+    beside[ends[beside_mover]] = True
+    confidence = _confidence(static, rays, depth, kind, beside)
     return FrameLabel(depth, category, confidence.astype(np.float32))
 
 
@@ -349,10 +343,17 @@ class _Rays(NamedTuple):
     r: np.ndarray  # the ranges sampled along them
 
 
-def _confidence(static: StaticMap, rays: _Rays, depth: np.ndarray, ends: np.ndarray) -> np.ndarray:
-    """How often what ends each direction (`ends`: free, obstacle, down, up) was seen (obstacles,
-    both sides of a step), looked at and found empty (voids), or, for free directions, how much of
-    the way was seen rather than filled in."""
+def _confidence(
+    static: StaticMap, rays: _Rays, depth: np.ndarray, ends: np.ndarray, beside_mover: np.ndarray
+) -> np.ndarray:
+    """How often what ends each direction (`ends`: free, obstacle, mover, down, up) was seen
+    (obstacles, both sides of a step), looked at and found empty (voids), or, for free directions,
+    how much of the way was seen rather than filled in. A mover is seen once, in its own frame: a
+    ray that met its return is as sure as this frame, except in grass, where what carving finds
+    moving is mostly blades (trail OS1-64: other 99 -> 92%). A ray that went on `beside_mover`
+    (clipping its cells between its returns) is not trusted: a walker moves while the sweep
+    passes it, and may have stood in the ray's way at the frame's stamp (stair hall: 25 of 75
+    walker directions labelled free)."""
     ox, oy, dx, dy, r = rays
     ex, ey = ox + dx * depth, oy + dy * depth
     just_before = depth - 2 * static.cell
@@ -365,11 +366,19 @@ def _confidence(static: StaticMap, rays: _Rays, depth: np.ndarray, ends: np.ndar
     )
     void = np.isnan(static.height_at(ax, ay))
     void_seen = static.value_at(static.looked, ax, ay)
-    seen = np.where(ends == "obstacle", obstacle_seen, np.where((ends == "down") & void, void_seen, ground_seen))
+    mover = ends == "mover"
+    if static.grass is not None:
+        mover &= ~static.value_at(static.grass, ex, ey, False)
+    obstacle_seen = np.where(mover, SEEN_ENOUGH, obstacle_seen)
+    seen = np.where(
+        (ends == "obstacle") | (ends == "mover"),
+        obstacle_seen,
+        np.where((ends == "down") & void, void_seen, ground_seen),
+    )
     confidence = np.minimum(seen / SEEN_ENOUGH, 1.0)
     path = static.value_at(static.ground_frames, ox + dx[:, None] * r[None, ::10], oy + dy[:, None] * r[None, ::10])
     observed = (path > 0).mean(axis=1)
-    return np.where(ends == "free", observed, confidence)
+    return np.where(beside_mover, 0.0, np.where(ends == "free", observed, confidence))
 
 
 def _near_max(static: StaticMap, grid: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
