@@ -1,6 +1,7 @@
 """The long-lived run: drawn worlds (seeded, disjoint from the benchmarks, cars built as cars), their
 samples and the pool, and a run that checkpoints, resumes where it stopped and refuses another grid."""
 
+import copy
 import csv
 import math
 from pathlib import Path
@@ -184,8 +185,47 @@ def test_the_candidate_is_the_average_or_the_raw_weights(tmp_path):
         assert written["data"]["weights"] == weights
         for name, value in source.state_dict().items():
             assert torch.equal(written["model"][name], value), name
-    with pytest.raises(ValueError, match="average or raw"):
+    with pytest.raises(ValueError, match="average, raw or soup"):
         held.candidate(tmp_path / "x.pt", "best")
+
+
+def test_the_soup_is_the_sample_weighted_mean_of_the_checkpoints_averages_and_goes_on_across_sessions(
+    tmp_path, monkeypatch
+):
+    root = tmp_path / "training"
+    seen = []  # (samples, running average) at every checkpoint, as the run saves it
+    save = LongRun.save
+    monkeypatch.setattr(
+        LongRun, "save",
+        lambda self: seen.append((self.counters["samples"], copy.deepcopy(self.ema.state_dict()))) or save(self),
+    )  # fmt: skip
+    config = _settings(tmp_path, _grid_dict(GRID), soup_from=4)
+    train("tiny", config, SessionLimits(hours=7 / 3600, threads=1), root)
+    train("tiny", None, SessionLimits(hours=7 / 3600, threads=1), root)  # a second session adds to the same soup
+    folder, settings, _ = open_run("tiny", None, root)
+    held = LongRun(folder, settings, torch.device("cpu"))
+    held.load()
+    joined = [(n, ema) for n, ema in seen if n >= 4]
+    assert len(joined) >= 3 and held.soup["count"] == len(joined) and held.soup["last"] == joined[-1][0]
+    weights = np.diff([4] + [n for n, _ in joined]).astype(float)
+    name = next(k for k, v in held.ema.state_dict().items() if v.dtype.is_floating_point and v.numel() > 8)
+    expected = sum(w * ema[name].double() for w, (_, ema) in zip(weights, joined, strict=True)) / weights.sum()
+    written = torch.load(held.candidate(tmp_path / "soup.pt", "soup"), weights_only=False)
+    assert torch.allclose(written["model"][name].double(), expected, atol=1e-6)
+    assert not torch.allclose(written["model"][name].double(), joined[-1][1][name].double(), atol=1e-6)
+    assert written["data"]["soup_checkpoints"] == len(joined) and written["data"]["soup_from"] == 4
+    restart, before = held.counters["samples"], len(seen)
+    amended = _settings(tmp_path, _grid_dict(GRID), soup_from=restart)
+    train("tiny", amended, SessionLimits(hours=4 / 3600, threads=1), root, amend_settings=True)
+    held.load()  # another soup_from: a new soup of this session's checkpoints only
+    assert held.soup["from"] == restart and held.soup["count"] == len(seen) - before
+    no_soup = _settings(tmp_path, _grid_dict(GRID))
+    train("bare", no_soup, SessionLimits(hours=4 / 3600, threads=1), root)
+    bare_folder, bare_settings, _ = open_run("bare", None, root)
+    bare = LongRun(bare_folder, bare_settings, torch.device("cpu"))
+    bare.load()
+    with pytest.raises(ValueError, match="keeps no soup: set soup_from"):
+        bare.candidate(tmp_path / "x.pt", "soup")
 
 
 def test_a_cooldown_trains_a_branch_at_a_rate_falling_to_zero_and_leaves_the_run_as_it_was(tmp_path, monkeypatch):

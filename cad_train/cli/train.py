@@ -27,6 +27,7 @@ VersionOption = version_option("cad-train")
 class CandidateWeights(StrEnum):
     average = "average"
     raw = "raw"
+    soup = "soup"
 
 
 app = command_app(__doc__)
@@ -139,7 +140,8 @@ def run(
         bool, typer.Option(help="On a resume, take --config's settings beyond the grid, model and worlds.")
     ] = False,
     weights: Annotated[
-        CandidateWeights, typer.Option(help="With --candidate: the running average, or the weights as they are.")
+        CandidateWeights,
+        typer.Option(help="With --candidate: the running average, the weights as they are, or the soup (soup_from)."),
     ] = CandidateWeights.average,
     cooldown: Annotated[
         int | None,

@@ -21,6 +21,12 @@ start_pool: 32
 epoch_samples: 2400
 warmup_steps: 200
 ema_decay: 0.999
+# Amended at stop 48: the soup (cad-train run cpu_rt_half --candidate OUT --weights soup), the mean of
+# the running average at every checkpoint from here on, weighed by samples. Single states swing by
+# more than the scorecard's noise (stop 47: -17.3 to +6.0 units within 25,000 samples); the two
+# shipped models were soups of three states, blended by hand. Kept in the state, it goes on across
+# sessions.
+soup_from: 753456
 checkpoint_minutes: 10
 val_worlds: 28
 val_stride: 6

@@ -73,6 +73,10 @@ class RunSettings(Strict):
     epoch_samples: int = Field(2400, ge=1, description="the loss schedule's epoch, in samples seen")
     warmup_steps: int = Field(200, ge=0)
     ema_decay: float = Field(0.999, ge=0.0, lt=1.0, description="the candidate: a running average of the weights")
+    soup_from: int | None = Field(
+        None, ge=0, description="the soup: the mean of the running average at every checkpoint from this many "
+        "samples on (a uniform average over hours, not minutes); None: none kept",
+    )  # fmt: skip
     checkpoint_minutes: float = Field(10.0, gt=0.0)
     val_worlds: int = Field(28, ge=1, description="held-out worlds of the validation stream")
     val_stride: int = Field(6, ge=1)
@@ -219,6 +223,7 @@ class LongRun:
             self.model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay
         )
         self.counters = {"steps": 0, "samples": 0, "cursor": 0, "seconds": 0.0}
+        self.soup: dict | None = None  # {"from", "count", "last", "weights"}: see add_to_soup
 
     # -- state -------------------------------------------------------------------------------
     def load(self) -> None:
@@ -227,6 +232,7 @@ class LongRun:
         self.ema.load_state_dict(state["ema"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.counters = state["counters"]
+        self.soup = state.get("soup")  # states saved before soups existed have none
 
     def warm_start(self, source: Path) -> dict:
         """Seeds every tensor that `source`'s running average has under the same name and shape
@@ -254,20 +260,57 @@ class LongRun:
                 "ema": self.ema.state_dict(),
                 "optimizer": self.optimizer.state_dict(),
                 "counters": self.counters,
+                "soup": self.soup,
                 "version": __version__,
             },
             self.folder / "state.pt",
         )
 
+    def add_to_soup(self) -> None:
+        """At a checkpoint: the running average joins the soup, the mean of every checkpoint's
+        running average since `soup_from` samples, each weighed by the samples seen since the one
+        before (a checkpoint cut short by a stop counts for little). Single states swing by more
+        than the scorecard's noise from one checkpoint to the next, and means of a few states held
+        where each alone did not (the soups shipped at stops 41 and 46); a soup kept in the state
+        goes on across sessions. Another `soup_from` (an amendment) starts a new soup."""
+        start, samples = self.settings.soup_from, self.counters["samples"]
+        if start is None or samples < start:
+            self.soup = None
+            return
+        if self.soup is None or self.soup["from"] != start:
+            self.soup = {"from": start, "count": 0, "samples": 0, "last": None,
+                         "weights": copy.deepcopy(self.ema.state_dict())}  # fmt: skip
+        weight = samples - (self.soup["last"] if self.soup["last"] is not None else start)
+        if self.soup["count"] and weight <= 0:
+            return
+        weight = max(weight, 1)
+        share = weight / (self.soup["samples"] + weight)
+        with torch.no_grad():
+            for name, value in self.ema.state_dict().items():
+                mean = self.soup["weights"][name]
+                if mean.dtype.is_floating_point:
+                    mean.add_(value - mean, alpha=share)
+                else:  # BatchNorm's batch counter: the newest
+                    mean.copy_(value)
+        self.soup.update(count=self.soup["count"] + 1, samples=self.soup["samples"] + weight, last=samples)
+
     def candidate(self, path: Path, weights: str = "average", extra: dict | None = None) -> Path:
-        """The running average (or, `weights` "raw", the weights as they are) as a cad-train
-        checkpoint, for `cad-train export` and the scorecard; `extra` joins its data record."""
-        if weights not in ("average", "raw"):
-            raise ValueError(f"weights: average or raw, got {weights!r}")
+        """The running average (or, `weights` "raw", the weights as they are; "soup", the soup's
+        mean) as a cad-train checkpoint, for `cad-train export` and the scorecard; `extra` joins
+        its data record."""
+        if weights not in ("average", "raw", "soup"):
+            raise ValueError(f"weights: average, raw or soup, got {weights!r}")
         c = self.counters
+        if weights == "soup":
+            if self.soup is None:
+                raise ValueError(f"{self.folder.name} keeps no soup: set soup_from in its config (--amend) and "
+                                 "train past it")  # fmt: skip
+            extra = {"soup_from": self.soup["from"], "soup_last": self.soup["last"],
+                     "soup_checkpoints": self.soup["count"], **(extra or {})}  # fmt: skip
+        chosen = {"average": self.ema.state_dict, "raw": self.model.state_dict, "soup": lambda: self.soup["weights"]}
         write_checkpoint(
             {
-                "model": (self.ema if weights == "average" else self.model).state_dict(),
+                "model": chosen[weights](),
                 "config": self.settings.preset.model_dump(),
                 "epoch": c["samples"] // self.settings.epoch_samples,
                 "best_val_mae": None,
@@ -476,6 +519,7 @@ def train(
                 run.counters["seconds"] += elapsed
                 run.counters["cursor"] = producers.done_below()
                 row = _metrics_row(run, settings, run.validate(val), losses, seen / max(elapsed, 1e-9), limits.device)
+                run.add_to_soup()
                 run.save()
                 _append_metrics(folder / "metrics.csv", row)
                 log.info("checkpoint: %s", row)
