@@ -345,6 +345,33 @@ def test_a_patch_with_no_returns_is_a_void_only_where_beams_meet_the_ground_stee
         assert (start - 0.3 <= ahead < end) if void else ahead == 15.0
 
 
+def test_the_gap_between_two_rings_on_ground_falling_away_is_unseen_ground_not_a_void():
+    """A 16-beam LiDAR 0.8 m up (rings every 2 degrees from -15 to -1) over ground falling 1.5%
+    ahead: its -7 and -5 degree rings meet the ground at 7.4 and 11.0 m, and nothing between them
+    returns. A beam would meet that gap's ground at the height of the seen ground around it; taken
+    at the robot's own level instead, the -5 degree ring seemed to aim at 9.1 m, and the gap was
+    looked at, found empty and called a void (the park VLP-16: free directions ending at 6-9 m)."""
+    slope, height = 0.015, 0.8
+    poses = driving_along_x(5, 0.05, height)
+    elevations = np.radians(np.arange(-15.0, 0.0, 2.0))
+    azimuths = np.radians(np.arange(-180.0, 180.0, 0.4))
+    e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
+    beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    clouds = []
+    for pose in poses:  # ground z = -slope * max(x, 0) - height of the level beneath the sensor
+        o = pose[:3, 3] - [0.0, 0.0, height]
+        t = height / (-beams[:, 2] - slope * np.maximum(beams[:, 0], 0.0))  # flat behind, falling ahead
+        hit = o + [0.0, 0.0, height] + beams * t[:, None]
+        keep = (t > 0) & (np.hypot(hit[:, 0] - o[0], hit[:, 1] - o[1]) < 16.0)
+        clouds.append(hit[keep])
+    robot = UGV.with_sensor_height(height)
+    static = build_static_map(poses, clouds, robot, 15.0, MapSettings())
+    gap = (np.array([8.5, 9.1, 9.7]), np.zeros(3))
+    assert np.isfinite(static.height_at(*gap)).all()  # filled in from the rings either side
+    label = label_frame(static, poses[0], GridSpec(radius=15.0, num_directions=384), robot, Mount(height))
+    assert label.depths[192] > 10.5  # straight ahead: past the gap, to the last seen ground
+
+
 def test_returns_that_move_with_the_sensor_are_its_own():
     """Points fixed in the sensor's frame (a bracket, mixed returns at the body's edge) while the
     world and the flat ground below go by: the first are the robot's, the others are not."""

@@ -548,6 +548,11 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
     ny, nx = m.ground.shape
     gx, gy = m.centres()
     looked = np.zeros((ny, nx), np.int32)
+    # Where a beam would meet unseen ground: at the height of the seen ground around it, not at the
+    # foot of the pose. On a slope the foot's level lies a beam-gap off at grazing angles: the park
+    # VLP-16's gap between its -7 and -5 degree rings, 0.1 m below the robot, was "looked at" by the
+    # -5 degree ring and read as a void (free directions ending at 6-9 m).
+    expected = _fill_unseen(m.ground, np.zeros(m.ground.shape, bool), s.fill_cells)
     bins = int((ELEVATION_MAX - ELEVATION_MIN) / ELEVATION_BIN)
     for pose, cloud in zip(poses, clouds, strict=True):
         origin, rotation = pose[:3, 3], pose[:3, :3]
@@ -557,7 +562,7 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
         sector = _azimuth_bin(local, 360)
         nearest = np.full((360, bins + 2), np.inf)
         np.minimum.at(nearest, (sector, e_bin), r)
-        ground = np.where(np.isnan(m.ground), origin[2] - sensor_height, m.ground).ravel()
+        ground = np.where(np.isnan(expected), origin[2] - sensor_height, expected).ravel()
         offsets = np.stack([gx.ravel(), gy.ravel(), ground], 1) - origin  # the map's axes, z up
         cells = offsets @ rotation
         distance = np.hypot(cells[:, 0], cells[:, 1])
