@@ -172,8 +172,8 @@ def test_a_tree_crown_over_a_sidewalk_is_overhead_not_an_obstacle_nor_the_ground
     assert static.value_at(static.obstacle, np.array([5.0]), np.array([5.0]), False).all()
 
 
-def field_with_a_rock(material: str, frames: int = 20):
-    """A VLP-16 0.5 m up driving 2 m along a bare track 2 m wide through a flat field of
+def field_with_a_rock(material: str, frames: int = 20, height: float = 0.5):
+    """A VLP-16 `height` m up driving 2 m along a bare track 2 m wide through a flat field of
     `material`, past a rock 0.5 m square and 0.15 m high 3 m to the side. cad-sim's grass returns
     from blades up to 0.25 m above the ground; its truth is the ground. Returns the poses, the
     clouds (odom frame) and each frame's exact depths."""
@@ -182,7 +182,9 @@ def field_with_a_rock(material: str, frames: int = 20):
     world = World("field", ground, Path(np.array([[-2.0, 0.0], [6.0, 0.0]]), 1.0))
     rock = Primitive("box", 0, 0, 0.0, 0.15, OTHER_OBJECT, hx=0.25, hy=0.25)
     world.add(lambda rng: ("rock", [rock], 0.3, False, 0.0), np.random.default_rng(0), 2.0, 3.0)
-    config = SequenceConfig(scenario="trail", seed=1, frames=frames, sensor="vlp16", vehicle="ugv", sensor_height=0.5)
+    config = SequenceConfig(
+        scenario="trail", seed=1, frames=frames, sensor="vlp16", vehicle="ugv", sensor_height=height
+    )
     poses, clouds, depths = [], [], []
     for _, _, pose, scan, truth, _ in frame_stream(config, world):
         poses.append(pose)
@@ -201,6 +203,33 @@ def test_grass_that_beams_pass_beneath_is_neither_ground_nor_obstacle():
     assert np.percentile(np.abs(static.ground[seen]), 90) < 0.05  # the surface, not the blades
     without = build_static_map(poses, clouds, UGV, 10.0, MapSettings(porous=PorousSettings(top=0.0)))
     assert static.obstacle[field].mean() < 0.01 < 0.03 < without.obstacle[field].mean()  # blades blocked there
+
+
+def test_a_far_blade_that_a_later_sweeps_ring_passed_4_cm_beneath_is_grass_and_ground_noise_is_not():
+    """A LiDAR 0.8 m up; its -5 degree ring meets the ground at 9.14 m, and in grass a beam comes
+    back early from a blade, here 1.5 m back along the beam, 0.13 m up (cad-sim pulls a grazing
+    beam back by up to 1.5 m). Half a metre back, the next sweep's same ring ends on the ground at
+    8.64 m and crosses the blade's column 0.087 m up: 4.3 cm beneath the blade. With a margin of
+    5 cm that blade stood as a 0.13 m obstacle (the trail's far grass: free directions ending at
+    5-13 m); 3 cm, about a LiDAR's range noise, still keeps a ground return 2 cm above the ray
+    that skims it."""
+    from cad_train.label.porous import RayPasses, porous_points
+
+    down = np.radians(5.0)
+    blade = np.array(
+        [0.8 / np.tan(down) - 1.5 * np.cos(down), 0.0, 0.8 - (0.8 / np.tan(down) - 1.5 * np.cos(down)) * np.tan(down)]
+    )
+    noisy_ground = np.array([8.0, 0.0, 0.0])
+    origins = [np.array([0.0, 0.0, 0.8]), np.array([-0.5, 0.0, 0.8])]
+    clouds = [blade[None, :], np.array([[0.8 / np.tan(down) - 0.5, 0.0, 0.0]])]
+    passes = RayPasses(-2.0, -2.0, (14.0, 4.0), origins, clouds, PorousSettings(), 100, 20.0)
+    ground_pass = passes.under(noisy_ground[None, :])[0]
+    noisy_ground[2] = ground_pass + 0.02
+    points = np.stack([blade, noisy_ground])
+    under = passes.under(points)
+    assert blade[2] - under[0] == pytest.approx(0.043, abs=0.006)
+    assert porous_points(points, under, PorousSettings()).tolist() == [True, False]
+    assert porous_points(points, under, PorousSettings(below=0.05)).tolist() == [False, False]
 
 
 def test_the_rays_tails_are_sampled_as_a_grid_as_wide_as_the_longest_tail_would_sample_them():

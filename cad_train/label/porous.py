@@ -21,7 +21,9 @@ STEP = 0.05  # m between samples along a ray
 class PorousSettings:
     column: float = 0.1  # m: the columns rays are followed through
     top: float = 0.3  # m above a column's lowest pass: the layer of blades (0 turns the test off)
-    below: float = 0.05  # m: a ray this far under a return passed beneath it (ground noise stays)
+    # m: a ray this far under a return passed beneath it (ground noise stays). 5 cm until stop 48: the
+    # trail's far blades, which the next sweep's ring crosses 4 cm beneath, stood as obstacles.
+    below: float = 0.03
     end_margin: float = 0.3  # m of a ray before its return that does not count
 
 
