@@ -249,11 +249,13 @@ def test_the_rays_tails_are_sampled_as_a_grid_as_wide_as_the_longest_tail_would_
 
 def test_a_beam_over_a_floor_no_return_reached_is_not_the_ground_where_rays_passed_beneath_it():
     """A rack's beam 1.3 m up over a 1 m strip of floor that returned nothing (the loading dock's
-    racks), the floor seen before and beyond it: rays to the floor beyond pass under the beam, so
-    its returns are no ground; the strip is filled from the floor around and the way ahead is free
-    (the UGV is 1 m tall). Without the rule the beam stood as ground 1.3 m up and blocked."""
+    racks), 8-9 m out, where a LiDAR 0.5 m up grazes the floor (under 4 degrees: no void), the
+    floor seen before and beyond it: rays to the floor beyond pass under the beam, so its returns
+    are no ground; the strip is filled from the floor around and the way ahead is free (the UGV is
+    1 m tall). Without the rule the beam stood as ground 1.3 m up and blocked. (Nearer, beams
+    that meet the floor steeply found the strip empty: a hole, whatever hangs above it.)"""
     xs, ys = np.meshgrid(np.arange(1.0, 12.0, 0.05), np.arange(-3.0, 3.0, 0.05))
-    strip = (xs >= 4.0) & (xs < 5.0)
+    strip = (xs >= 8.0) & (xs < 9.0)
     floor = np.column_stack([xs[~strip], ys[~strip], np.zeros((~strip).sum())])
     beam = np.column_stack([xs[strip], ys[strip], np.full(strip.sum(), 1.3)])
     poses, clouds = [], []
@@ -265,12 +267,14 @@ def test_a_beam_over_a_floor_no_return_reached_is_not_the_ground_where_rays_pass
     grid = GridSpec(radius=10.0, num_directions=384)
     ahead = int(np.argmin(np.abs(grid.direction_angles())))
 
+    robot = UGV.with_sensor_height(0.5)
+
     def border(settings: MapSettings) -> float:
-        static = build_static_map(poses, clouds, UGV, 10.0, settings)
-        return float(label_frame(static, poses[-1], grid, UGV, Mount(height=0.5)).depths[ahead])
+        static = build_static_map(poses, clouds, robot, 10.0, settings)
+        return float(label_frame(static, poses[-1], grid, robot, Mount(height=0.5)).depths[ahead])
 
     assert border(MapSettings()) == pytest.approx(10.0)
-    assert border(MapSettings(overhead_above=None)) == pytest.approx(4.0, abs=0.2)  # a step up at the beam
+    assert border(MapSettings(overhead_above=None)) == pytest.approx(8.0, abs=0.2)  # a step up at the beam
 
 
 def test_a_low_rock_on_bare_ground_keeps_its_step_where_grass_is_opened_away():
@@ -616,7 +620,8 @@ def test_a_wall_ends_a_grazing_ray_at_its_face_not_at_the_edge_of_the_cell_its_n
 
 def test_a_ray_passing_beside_a_walker_goes_on_and_one_through_it_stops_at_it():
     """synthetic_crossing's person, a column of points, in frame 7 at (6, 0.8): the rays 0.1-0.2 m
-    beside the column, through its 0.2 m cells, go on to the wall at x = 11; those through it stop."""
+    beside the column, through its 0.2 m cells, go on to the wall at x = 11; those through it (within
+    1.5 cm: 2.6 m away a ray meets a return within 2 cm) stop."""
     poses, clouds = synthetic_crossing()
     static = build_static_map(poses, clouds, UGV, 15.0, MapSettings())
     grid = GridSpec(radius=15.0, num_directions=1440)  # 0.25 degrees: several rays cross the cell
@@ -627,7 +632,7 @@ def test_a_ray_passing_beside_a_walker_goes_on_and_one_through_it_stops_at_it():
     dx, dy = 6.0 - pose[0, 3], -2.0 + 0.4 * k
     offset = np.abs(np.sin(angles) * dx - np.cos(angles) * dy)  # each ray's distance from the column
     ahead = np.cos(angles) > 0.9
-    through = ahead & (offset < 0.03)
+    through = ahead & (offset < 0.015)
     beside = ahead & (offset > 0.1) & (offset < 0.2)
     assert through.any() and beside.any()
     assert np.allclose(label.depths[through], np.hypot(dx, dy), atol=0.1)
@@ -676,6 +681,34 @@ def test_a_ray_beside_a_column_goes_on_and_one_between_a_walls_sparse_returns_st
     between = gap * np.sin(angles[crossing]) > autolabel_module.FACE_WIDTH + 0.005  # no return met
     assert between.any()
     assert (np.abs(label.depths[crossing][between] - ranges[between]) <= 0.5).all()  # stops at the wall
+
+
+@pytest.mark.parametrize("distance, goes_on", [(3.0, True), (10.0, False)])
+def test_a_ray_3_cm_beside_an_upright_goes_on_near_and_stops_far_where_returns_lie_further_apart(distance, goes_on):
+    """A rack's upright (8 cm across; its near half as returns 5 mm apart, up to 1.5 m) `distance` m
+    ahead of a LiDAR 0.8 m up, a wall 4 m behind it. A ray whose closest return is 2.5-4.5 cm off
+    passes beside an upright 3 m away (a return is met within 0.5% of its range, at least 2 cm),
+    as cad-sim's truth says. 10 m away the same ray meets it: there a LiDAR's returns lie 3-5 cm
+    apart and off across the beam, and a ray that close is within the edge as sampled (the
+    hand-labelled OS1-128 street's poles)."""
+    poses = driving_along_x(6, 0.05, 0.8)
+    wall_x, radius = distance + 4.0, 0.04
+    gx, gy = np.meshgrid(np.arange(-2.0, wall_x, 0.1), np.arange(-3.0, 3.0, 0.1))
+    ground = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], 1)
+    t, z = np.meshgrid(np.linspace(np.pi / 2, 3 * np.pi / 2, 26), np.arange(0.0, 1.5, 0.05))
+    upright = np.stack([distance + radius * np.cos(t.ravel()), radius * np.sin(t.ravel()), z.ravel()], 1)
+    wy, wz = np.meshgrid(np.arange(-3.0, 3.0, 0.05), np.arange(0.0, 2.0, 0.1))
+    wall = np.stack([np.full(wy.size, wall_x), wy.ravel(), wz.ravel()], 1)
+    cloud = np.concatenate([ground, upright, wall])
+    static = build_static_map(poses, [cloud] * len(poses), UGV, 15.0, MapSettings())
+    grid = GridSpec(radius=15.0, num_directions=2880)
+    angles = grid.direction_angles()
+    label = label_frame(static, poses[0], grid, UGV, Mount(height=0.8))
+    off = np.abs(np.sin(angles)) * distance - radius  # each ray's distance from the upright's edge
+    close = (np.cos(angles) > 0.99) & (off > 0.025) & (off < 0.045)
+    assert close.any()
+    expected = wall_x / np.cos(angles[close]) if goes_on else np.full(close.sum(), distance - radius)
+    assert np.allclose(label.depths[close], expected, atol=0.3)
 
 
 @pytest.mark.parametrize("lasting_share", [0.5, 0.0])

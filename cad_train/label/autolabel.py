@@ -54,7 +54,13 @@ MARCH_STEP = 0.05  # m between samples along each ray
 # laterally early, and a ray at 10 degrees to the wall 1.1 m early (the corridor's grazing rays,
 # docs/autolabel.md). A return within FACE_WIDTH of the ray is met; rays are followed through the
 # obstacle cells of the next FACE_REACH m; where no return is met the cell's edge stays the border.
+# Within FACE_SHARE of the range, FACE_TIGHT to FACE_WIDTH: a LiDAR's returns lie that far apart
+# and off across the beam (a VLP-16's 0.2 degree steps and 3 mrad beam: about 0.5% of the range).
+# A flat 5 cm closed the rays passing 2-4 cm beside a rack's 8 cm upright 3 m away (the loading
+# dock: one direction more each side of every upright); 2 cm at every range let the rays through
+# a real street's poles 10-12 m out (the hand-labelled OS1-128 frames).
 FACE_WIDTH = 0.05  # m
+FACE_SHARE = 0.005
 FACE_REACH = 2.0  # m
 # A ray at angle a to a face meets its returns FACE_WIDTH / tan(a) before it crosses it (0.28 m at 10
 # degrees): the border is the nearest return within FACE_TIGHT of the ray, where there is one. The
@@ -245,7 +251,8 @@ def _face_hits(
     static: StaticMap, rays: _Rays, blocked: np.ndarray, first: np.ndarray, ends: np.ndarray, movers: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For the rays `ends` (indices) that an obstacle cell ends at sample first[i] (`blocked`: the
-    samples in the frame's obstacle cells), the range where each meets a return (within FACE_WIDTH)
+    samples in the frame's obstacle cells), the range where each meets a return (within FACE_SHARE
+    of its range, FACE_TIGHT to FACE_WIDTH)
     of the static obstacles or of this frame's `movers` (xy) in the cells it crosses within
     FACE_REACH. A ray that meets none there passed beside the mover or the static obstacle whose
     cells it clips (`_beside`): its border is the next obstacle cell beyond (inf: none); else it
@@ -266,7 +273,8 @@ def _face_hits(
         fixed = static.obstacle_points_in(cells)
         along, side = _along_side(rays, i, np.concatenate([fixed, movers[np.isin(mover_flat, cells)]]))
         across = np.abs(side)
-        met = (across <= FACE_WIDTH) & (along >= r[first[i]] - static.cell)
+        width = np.clip(FACE_SHARE * along, FACE_TIGHT, FACE_WIDTH)
+        met = (across <= width) & (along >= r[first[i]] - static.cell)
         if met.any():  # the nearest return the ray passes within FACE_TIGHT of, else within FACE_WIDTH
             tight = met & (across <= FACE_TIGHT)
             pick = tight if tight.any() else met
