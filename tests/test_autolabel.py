@@ -711,6 +711,41 @@ def test_a_ray_3_cm_beside_an_upright_goes_on_near_and_stops_far_where_returns_l
     assert np.allclose(label.depths[close], expected, atol=0.3)
 
 
+def test_a_walker_keeping_pace_inside_the_blind_ring_is_an_obstacle_of_each_frame():
+    """A 16-ring LiDAR 0.8 m up (rings every 2 degrees from -15: the ground shows from 3 m) drives
+    0.1 m a frame behind a person who keeps 1.8 m ahead of it for 5 of its 12 frames, then steps
+    aside (the corridor VLP-16's frames 0-7). No ground was seen around the person's returns, so
+    they had no floor to stand on: neither obstacle nor mover, and the way ahead was free. They
+    stand on the ground below the sensor: each of those frames' labels ends at them."""
+    poses = driving_along_x(12, 0.1, 0.8)
+    elevations = np.radians(np.arange(-15.0, 16.0, 2.0))
+    azimuths = np.radians(np.arange(-180.0, 180.0, 0.4))
+    e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
+    beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    down = beams[beams[:, 2] < 0]
+    wy, wz = np.meshgrid(np.arange(-0.2, 0.21, 0.03), np.arange(0.3, 1.25, 0.05))
+    clouds = []
+    for k, pose in enumerate(poses):
+        ground = pose[:3, 3] + down * (0.8 / -down[:, 2])[:, None]
+        ground = ground[np.hypot(*(ground[:, :2] - pose[:2, 3]).T) < 14.0]
+        if k >= 5:
+            clouds.append(ground)
+            continue
+        ground = ground[~((ground[:, 0] > pose[0, 3] + 1.7) & (np.abs(ground[:, 1]) < 0.6))]  # its shadow
+        walker = np.stack([np.full(wy.size, pose[0, 3] + 1.8), wy.ravel(), wz.ravel()], 1)
+        clouds.append(np.concatenate([ground, walker]))
+    robot = UGV.with_sensor_height(0.8)
+    static = build_static_map(poses, clouds, robot, 15.0, MapSettings())
+    grid = GridSpec(radius=15.0, num_directions=384)
+    ahead = int(np.argmin(np.abs(grid.direction_angles())))
+    for k in (1, 3, 4):
+        label = label_frame(static, poses[k], grid, robot, Mount(height=0.8), k)
+        assert label.depths[ahead] == pytest.approx(1.8, abs=0.15), k
+    assert (
+        label_frame(static, poses[8], grid, robot, Mount(height=0.8), 8).depths[ahead] > 9.0
+    )  # gone: to the last ring
+
+
 @pytest.mark.parametrize("lasting_share", [0.5, 0.0])
 def test_a_person_who_stood_a_while_before_a_wall_leaves_the_map_and_a_bin_stays(lasting_share):
     """A robot drives 0.4 m a frame past a wall 4.3 m to its left; a person stands 0.1 m before the

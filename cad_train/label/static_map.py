@@ -188,7 +188,6 @@ def build_static_map(
     carve_floor = band_floor + 2 * vehicle.step_height
     dynamic = _carved(m, _Frames(poses, rays, frame_of), points, in_band, carve_floor, s)
     m.dynamic_points = int(dynamic.sum())
-    m.moving = [points[dynamic & (frame_of == k), :2] for k in range(len(clouds))]
     static = ~dynamic
     not_ground = (overhang_only | raised)[flat]
     near_floor = np.abs(points[:, 2] - first_ground[flat]) <= vehicle.step_height
@@ -206,6 +205,16 @@ def build_static_map(
     # person who stood a while before a wall, where no ray passed through them to carve them.
     lasting = m.obstacle_frames.reshape(-1) >= s.lasting_share * frames_seeing
     m.obstacle = (counts >= s.min_band_points) & lasting.reshape(ny, nx)
+    # Band points whose cells fail the lasting test stood there in their own frames only: a walker
+    # keeping pace ahead of the robot, whom the later rays end just behind and so never carve (the
+    # corridor VLP-16: 900 returns 1.6 m ahead in frames 0-7, neither static nor moving, and every
+    # direction through them free). They are their frames' obstacles, as carved movers are; in grass
+    # they are blades.
+    transient = obstacle_point & ~m.obstacle.reshape(-1)[flat]
+    if m.grass is not None:
+        transient &= ~m.grass.reshape(-1)[flat]
+    transient |= _standing_in_the_ring(points, frame_of, band_floor.reshape(-1)[flat], poses, vehicle, s)
+    m.moving = [points[(dynamic | transient) & (frame_of == k), :2] for k in range(len(clouds))]
     kept = obstacle_point & m.obstacle.reshape(-1)[flat]
     order = np.argsort(flat[kept], kind="stable")
     m.obstacle_xy = points[kept][order, :2]
@@ -216,6 +225,22 @@ def build_static_map(
     m.ground = _fill_blind_ring(m, poses, blind, void)
     m.ground = _fill_unseen(m.ground, void, s.fill_cells)
     return m
+
+
+RING_WALKER_FROM = 1.5  # m from the frame's sensor (the self filter's reach): nearer is the robot's own
+
+
+def _standing_in_the_ring(points, frame_of, floor, poses, vehicle: VehicleProfile, s: MapSettings) -> np.ndarray:
+    """Points in cells where no ground was seen in or around (`floor` NaN: inside the blind ring,
+    under whatever walks ahead of the robot) that stand in the vehicle's band above the ground below
+    their frame's sensor, beyond RING_WALKER_FROM of it: a walker keeping pace 1.5-3 m ahead of a
+    VLP-16, whose returns had no floor to stand on and were neither obstacle nor mover. They count
+    as their frame's movers only, never as the static map's: a robot's own stray returns stand there
+    in every frame."""
+    sensor = np.array([pose[:3, 3] for pose in poses])[frame_of]
+    height = points[:, 2] - (sensor[:, 2] - vehicle.sensor_height)
+    away = np.hypot(points[:, 0] - sensor[:, 0], points[:, 1] - sensor[:, 1]) >= RING_WALKER_FROM
+    return np.isnan(floor) & away & (height > vehicle.step_height) & (height < vehicle.vehicle_height)
 
 
 PATH_RING = (0.5, 4.0)  # m around a pose: the seen ground whose median is the ground it stood on
