@@ -67,6 +67,7 @@ start_pool: 32
 epoch_samples: 2400
 warmup_steps: 200
 ema_decay: 0.999
+soup_from: 753456
 checkpoint_minutes: 10.0
 val_worlds: 28
 val_stride: 6
@@ -210,3 +211,9 @@ amended:
     walkers_keep_clear:
     - false
     - true
+- samples: 754728
+  utc: '2026-12-24T22:18:57Z'
+  changes:
+    soup_from:
+    - null
+    - 753456
