@@ -41,8 +41,13 @@ class Run:
 def moving_average(average: torch.nn.Module, model: torch.nn.Module, decay: float) -> None:
     """average <- decay * average + (1 - decay) * model, parameters and buffers (BatchNorm's
     running statistics); integer buffers are copied."""
+    average_states(average.state_dict(), model.state_dict(), decay)
+
+
+def average_states(average: dict, current: dict, decay: float) -> None:
+    """moving_average on state dicts of the same keys, in place in `average`."""
     with torch.no_grad():
-        for ours, theirs in zip(average.state_dict().values(), model.state_dict().values(), strict=True):
+        for ours, theirs in zip(average.values(), current.values(), strict=True):
             if ours.dtype.is_floating_point:
                 ours.mul_(decay).add_(theirs.detach(), alpha=1 - decay)
             else:

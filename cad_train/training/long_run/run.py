@@ -43,7 +43,7 @@ from cad_train.training.long_run.stream import (
     WorldProducers,
     as_training_sample,
 )
-from cad_train.training.loop import moving_average, predict_depths
+from cad_train.training.loop import average_states, moving_average, predict_depths
 from cad_train.training.losses import semi_supervised_loss
 from cad_train.training.model import build_model, input_kind, run_model
 
@@ -284,14 +284,7 @@ class LongRun:
         if self.soup["count"] and weight <= 0:
             return
         weight = max(weight, 1)
-        share = weight / (self.soup["samples"] + weight)
-        with torch.no_grad():
-            for name, value in self.ema.state_dict().items():
-                mean = self.soup["weights"][name]
-                if mean.dtype.is_floating_point:
-                    mean.add_(value - mean, alpha=share)
-                else:  # BatchNorm's batch counter: the newest
-                    mean.copy_(value)
+        average_states(self.soup["weights"], self.ema.state_dict(), 1.0 - weight / (self.soup["samples"] + weight))
         self.soup.update(count=self.soup["count"] + 1, samples=self.soup["samples"] + weight, last=samples)
 
     def candidate(self, path: Path, weights: str = "average", extra: dict | None = None) -> Path:
