@@ -275,7 +275,7 @@ def _face_hits(
         across = np.abs(side)
         width = np.clip(FACE_SHARE * along, FACE_TIGHT, FACE_WIDTH)
         met = (across <= width) & (along >= r[first[i]] - static.cell)
-        if met.any():  # the nearest return the ray passes within FACE_TIGHT of, else within FACE_WIDTH
+        if met.any():  # the nearest return the ray passes within FACE_TIGHT of, else within `width`
             tight = met & (across <= FACE_TIGHT)
             pick = tight if tight.any() else met
             nearest = int(np.flatnonzero(pick)[np.argmin(along[pick])])

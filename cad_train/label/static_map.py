@@ -179,7 +179,8 @@ def build_static_map(
     raised = first_ground > around + vehicle.step_height
     floor = np.where(np.isfinite(around), around, lowest_near)
     band_floor = np.where(overhang_only | raised | np.isnan(first_ground), floor, first_ground).reshape(ny, nx)
-    above = points[:, 2] - band_floor.reshape(-1)[flat]
+    point_floor = band_floor.reshape(-1)[flat]
+    above = points[:, 2] - point_floor
     # Steep beams (a dome's) put hundreds of noisy ground returns in a cell near the sensor: their
     # tail would clear a step above the 10th percentile. The band starts above that noise.
     noise = _ground_noise(flat, points[:, 2], first_ground, 2 * vehicle.step_height, ny * nx)
@@ -213,7 +214,7 @@ def build_static_map(
     transient = obstacle_point & ~m.obstacle.reshape(-1)[flat]
     if m.grass is not None:
         transient &= ~m.grass.reshape(-1)[flat]
-    transient |= _standing_in_the_ring(points, frame_of, band_floor.reshape(-1)[flat], poses, vehicle, s)
+    transient |= _standing_in_the_ring(points, frame_of, point_floor, poses, vehicle)
     m.moving = [points[(dynamic | transient) & (frame_of == k), :2] for k in range(len(clouds))]
     kept = obstacle_point & m.obstacle.reshape(-1)[flat]
     order = np.argsort(flat[kept], kind="stable")
@@ -230,7 +231,7 @@ def build_static_map(
 RING_WALKER_FROM = 1.5  # m from the frame's sensor (the self filter's reach): nearer is the robot's own
 
 
-def _standing_in_the_ring(points, frame_of, floor, poses, vehicle: VehicleProfile, s: MapSettings) -> np.ndarray:
+def _standing_in_the_ring(points, frame_of, floor, poses, vehicle: VehicleProfile) -> np.ndarray:
     """Points in cells where no ground was seen in or around (`floor` NaN: inside the blind ring,
     under whatever walks ahead of the robot) that stand in the vehicle's band above the ground below
     their frame's sensor, beyond RING_WALKER_FROM of it: a walker keeping pace 1.5-3 m ahead of a

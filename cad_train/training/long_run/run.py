@@ -223,7 +223,7 @@ class LongRun:
             self.model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay
         )
         self.counters = {"steps": 0, "samples": 0, "cursor": 0, "seconds": 0.0}
-        self.soup: dict | None = None  # {"from", "count", "last", "weights"}: see add_to_soup
+        self.soup: dict | None = None  # {"from", "count", "samples", "last", "weights"}: see add_to_soup
 
     # -- state -------------------------------------------------------------------------------
     def load(self) -> None:
