@@ -492,6 +492,57 @@ def test_a_blend_is_the_weighted_mean_of_the_fine_tune_and_its_init(trained, tmp
     assert not (tmp_path / "c.pt").exists()
 
 
+def test_a_soup_is_the_weighted_mean_of_its_checkpoints(trained, tmp_path):
+    from cad_train.training.blend import soup_checkpoints
+
+    out, _ = trained
+    first_path = out / "checkpoints" / "last.pt"
+    first = torch.load(first_path, weights_only=False)
+    paths = [first_path]
+    for k in (1, 2):  # the same weights plus 1 and plus 2; counters plus 7 and 14
+        weights = {n: v + k if v.is_floating_point() else v + 7 * k for n, v in first["model"].items()}
+        shifted = dict(first, model=weights)
+        torch.save(shifted, tmp_path / f"s{k}.pt")
+        paths.append(tmp_path / f"s{k}.pt")
+
+    plain = torch.load(soup_checkpoints(paths, tmp_path / "plain.pt"), weights_only=False)
+    weighted = torch.load(soup_checkpoints(paths, tmp_path / "w.pt", [2.0, 1.0, 1.0]), weights_only=False)
+    for name, weight in first["model"].items():
+        if weight.is_floating_point():  # (w + w+1 + w+2) / 3 = w + 1; (2w + w+1 + w+2) / 4 = w + 0.75
+            assert torch.allclose(plain["model"][name], weight + 1.0, atol=1e-5), name
+            assert torch.allclose(weighted["model"][name], weight + 0.75, atol=1e-5), name
+        else:  # counters are the first checkpoint's
+            assert torch.equal(plain["model"][name], weight), name
+    assert "optimizer" not in plain
+    assert [entry["share"] for entry in weighted["data"]["soup"]] == [0.5, 0.25, 0.25]
+    model = CADModel.load(export(tmp_path / "plain.pt", tmp_path / "plain_model.pt"))
+    depths, _ = model.infer([np.zeros((0, 4), np.float32)], [np.eye(4)], Mount(0.8))
+    assert np.all(np.isfinite(depths))
+
+    with pytest.raises(ValueError, match="two checkpoints or more"):
+        soup_checkpoints(paths[:1], tmp_path / "c.pt")
+    with pytest.raises(ValueError, match="2 shares for 3 checkpoints"):
+        soup_checkpoints(paths, tmp_path / "c.pt", [1.0, 1.0])
+    other = dict(first, model={k: v for k, v in list(first["model"].items())[1:]})
+    torch.save(other, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match="do not fit its own configuration"):
+        soup_checkpoints([first_path, tmp_path / "other.pt"], tmp_path / "c.pt")
+    wider = dict(first, config=dict(first["config"], name="another"))
+    torch.save(wider, tmp_path / "another.pt")
+    with pytest.raises(ValueError, match="configuration"):
+        soup_checkpoints([first_path, tmp_path / "another.pt"], tmp_path / "c.pt")
+    result = subprocess.run([*CLI, "soup", str(first_path), str(tmp_path / "s1.pt"), "--share", "3", "--share", "1",
+                             "--out", str(tmp_path / "cli.pt")], capture_output=True, text=True)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    cli = torch.load(tmp_path / "cli.pt", weights_only=False)
+    name = next(n for n, v in first["model"].items() if v.is_floating_point())
+    assert torch.allclose(cli["model"][name], first["model"][name] + 0.25, atol=1e-5)
+    result = subprocess.run([*CLI, "soup", str(first_path), str(tmp_path / "none.pt"), "--out", str(tmp_path / "c.pt")],
+                            capture_output=True, text=True)  # fmt: skip
+    assert result.returncode != 0 and "no checkpoint at" in result.stderr + result.stdout
+    assert not (tmp_path / "c.pt").exists()
+
+
 def test_training_killed_mid_epoch_resumes_from_an_intact_checkpoint(data, tmp_path):
     """kill -9 while it trains: the checkpoint it left loads, --resume goes on from the next epoch."""
     import signal

@@ -279,6 +279,22 @@ def blend(
 
 
 @app.command()
+def soup(
+    checkpoints: Annotated[list[Path], typer.Argument(help="Two checkpoints or more of one configuration.")],
+    share: Annotated[
+        list[float] | None, typer.Option(help="Each checkpoint's share, in order (default: equal); normalised.")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="Checkpoint to write (then `cad-train export` it).")] = Path("soup.pt"),
+) -> None:
+    """Average several checkpoints' weights (a model soup): states of a long run kept apart."""
+    from cad_train.training.blend import soup_checkpoints
+
+    with reported_errors():
+        path = soup_checkpoints(checkpoints, out, share or None)
+    typer.echo(f"wrote {path} (the mean of {len(checkpoints)} checkpoints)")
+
+
+@app.command()
 def evaluate(
     checkpoint: Annotated[Path, typer.Argument(help="A checkpoint written by `cad-train fit`.")],
     data: Annotated[Path, typer.Option(help="Dataset root with a benchmark.yaml (cad-sim benchmark).")],

@@ -6,6 +6,9 @@ init`, parameter by parameter. It needs a fine-tune that started from `--init` (
 (docs/navigation.md): a fine-tune on navigation runs learnt drops inside the blind ring and
 blocked more of the real streets; kept at 0.7, it still sees most of those drops and blocks the
 real streets as the shipped model does.
+
+`cad-train soup` is the same mean over several checkpoints: states of one long run kept sessions
+apart (a model soup, Wortsman et al., ICML 2022).
 """
 
 from __future__ import annotations
@@ -16,23 +19,36 @@ from cad_train.training.checkpoint import initial_weights, write_checkpoint
 from cad_train.training.export import load_checkpoint
 
 
+def mean_weights(states: list[dict], shares: list[float]) -> dict:
+    """The weighted mean of state dicts, parameter by parameter (`shares` sum to 1); integer buffers
+    (batch-norm counters) are the first state's."""
+    if len(states) != len(shares) or not states:
+        raise ValueError(f"{len(states)} states and {len(shares)} shares")
+    if min(shares) < 0.0 or abs(sum(shares) - 1.0) > 1e-6:
+        raise ValueError(f"the shares must be >= 0 and sum to 1, got {list(shares)}")
+    first = states[0]
+    for other in states[1:]:
+        if other.keys() != first.keys():
+            raise ValueError(f"the models have different parameters: {sorted(first.keys() ^ other.keys())[:5]}")
+        for name, value in first.items():
+            if other[name].shape != value.shape:
+                raise ValueError(f"{name}: shape {tuple(other[name].shape)} against {tuple(value.shape)}")
+    mean = {}
+    for name, value in first.items():
+        if value.is_floating_point():
+            total = sum(share * state[name].float() for share, state in zip(shares, states, strict=True))
+            mean[name] = total.to(value.dtype)
+        else:
+            mean[name] = value.clone()
+    return mean
+
+
 def blend_weights(fine_tuned: dict, init: dict, keep: float) -> dict:
-    """`keep` of the fine-tuned weights and `1 - keep` of the init's; integer buffers (batch-norm
-    counters) are the fine-tuned ones."""
+    """`keep` of the fine-tuned weights and `1 - keep` of the init's; integer buffers are the
+    fine-tuned ones."""
     if not 0.0 <= keep <= 1.0:
         raise ValueError(f"keep must be within [0, 1], got {keep}")
-    if fine_tuned.keys() != init.keys():
-        raise ValueError(f"the two models have different parameters: {sorted(fine_tuned.keys() ^ init.keys())[:5]}")
-    blended = {}
-    for name, tuned in fine_tuned.items():
-        start = init[name]
-        if tuned.shape != start.shape:
-            raise ValueError(f"{name}: shape {tuple(tuned.shape)} against {tuple(start.shape)} in the init")
-        if tuned.is_floating_point():
-            blended[name] = (keep * tuned.float() + (1.0 - keep) * start.float()).to(tuned.dtype)
-        else:
-            blended[name] = tuned.clone()
-    return blended
+    return mean_weights([fine_tuned, init], [keep, 1.0 - keep])
 
 
 def blend_checkpoint(checkpoint: Path, init: Path, keep: float, out: Path) -> Path:
@@ -50,4 +66,36 @@ def blend_checkpoint(checkpoint: Path, init: Path, keep: float, out: Path) -> Pa
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_checkpoint(blended, out)
+    return out
+
+
+def soup_checkpoints(checkpoints: list[Path], out: Path, shares: list[float] | None = None) -> Path:
+    """A checkpoint that `cad-train export` takes: the weighted mean (default: the plain mean) of
+    several checkpoints' weights, states of one run kept sessions apart (docs/training.md, stop 48:
+    a soup of states far apart lands at the good end of the real gates). Its training data is the
+    first checkpoint's, with the soup recorded."""
+    if len(checkpoints) < 2:
+        raise ValueError(f"a soup needs two checkpoints or more, got {len(checkpoints)}")
+    shares = [1.0] * len(checkpoints) if shares is None else list(shares)
+    if len(shares) != len(checkpoints):
+        raise ValueError(f"{len(shares)} shares for {len(checkpoints)} checkpoints")
+    total = sum(shares)
+    if min(shares) < 0.0 or total <= 0.0:
+        raise ValueError(f"the shares must be >= 0 with a positive sum, got {shares}")
+    shares = [share / total for share in shares]
+    loaded = [load_checkpoint(path)[2] for path in checkpoints]
+    for path, state in zip(checkpoints[1:], loaded[1:], strict=True):
+        if state["config"] != loaded[0]["config"]:
+            raise ValueError(f"{path}: not of {Path(checkpoints[0]).name}'s configuration (grid, model or preset)")
+    souped = {k: v for k, v in loaded[0].items() if k not in ("optimizer", "scheduler")}  # not resumable
+    souped["model"] = mean_weights([state["model"] for state in loaded], shares)
+    souped["data"] = dict(loaded[0].get("data", {})) | {
+        "soup": [
+            {"checkpoint": Path(path).name, "share": round(share, 6)}
+            for path, share in zip(checkpoints, shares, strict=True)
+        ]
+    }
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_checkpoint(souped, out)
     return out

@@ -36,7 +36,11 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, CADConfig, dict]
         raise ValueError(f"{path} is not a cad-train checkpoint")
     cfg = CADConfig(**state["config"])
     net = build_model(cfg.grid, cfg.model)
-    net.load_state_dict(state["model"])
+    try:
+        net.load_state_dict(state["model"])
+    except RuntimeError as error:  # missing, unexpected or reshaped weights: a damaged or edited file
+        detail = str(error).splitlines()[-1].strip()
+        raise ValueError(f"{path}: its weights do not fit its own configuration: {detail}") from None
     return net.eval(), cfg, state
 
 
