@@ -36,7 +36,8 @@ def main() -> None:
     print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for family in FAMILIES:
-            effects = SensorEffects(grass_on_its_ground=True, walkers_keep_clear=True)  # as autolabel_check records
+            # as autolabel_check records
+            effects = SensorEffects(grass_on_its_ground=True, walkers_keep_clear=True, objects_on_the_ground=True)
             config = SequenceConfig(scenario=family, seed=3, frames=args.frames, sensor="vlp16", sequence="s",
                                     effects=effects)  # fmt: skip
             recording = Sequence(generate_sequence(config, Path(tmp) / family / "data"))

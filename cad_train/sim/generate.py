@@ -16,6 +16,7 @@ from cad_train.data.labels import CATEGORY_NAMES
 from cad_train.sim.bag import BagWriter
 from cad_train.sim.dataset import SequenceWriter
 from cad_train.sim.ground_truth import accessible_depth
+from cad_train.sim.grounded import stand_on_the_ground
 from cad_train.sim.lidar import SensorEffects, simulate_scan
 from cad_train.sim.scenarios import FAMILIES, build_world
 from cad_train.sim.sensors import SensorModel, sensor_model
@@ -96,6 +97,8 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
     """Yields (index, t, pose, scan, depths, categories) for each frame of the sequence."""
     world = world or build_world(config.scenario, config.seed, **config.params)
     sensor, vehicle = config.resolved_sensor(), config.resolved_vehicle()
+    if config.effects.objects_on_the_ground:  # walkers and walls of `world` kept off its voids
+        stand_on_the_ground(world)
     if config.effects.walkers_keep_clear:  # moves walkers of `world` along their lanes in time
         clearance = CLEARANCE.get(vehicle.name, CLEARANCE["ugv"])
         keep_clear_of_ego(world, np.array(config.frame_times()), vehicle.sensor_height, clearance)

@@ -70,6 +70,11 @@ class SensorEffects(Strict):
         "cross it earlier or later (cad_train.sim.walkers; off: as the benchmark sets were drawn, where a walker "
         "could stand inside the robot and the truth end every direction at 0 m)",
     )  # fmt: skip
+    objects_on_the_ground: bool = Field(
+        False, description="people and cyclists keep to the stretch of their lane that has ground under it, and "
+        "walls end where their ground does (cad_train.sim.grounded; off: as the benchmark sets were drawn, where a "
+        "person could walk on air beside the stair hall's stairs and its side walls hang over the gallery)",
+    )  # fmt: skip
 
 
 _MATERIAL_CLASS = np.array([cls for cls, _ in MATERIALS.values()], np.uint32)

@@ -150,6 +150,10 @@ class RunSettings(Strict):
         "training worlds' people and cyclists whose lane would take them through the ego cross "
         "it earlier or later (SensorEffects.walkers_keep_clear; off: 2% of the frames had a walker inside the ego)",
     )  # fmt: skip
+    objects_on_the_ground: bool = _flag(
+        "training worlds' people and cyclists keep off voids and walls end where their ground does "
+        "(SensorEffects.objects_on_the_ground; off: a person could walk on air beside the stair hall's stairs)",
+    )  # fmt: skip
     path_objects: float = _share(
         "share of training robot worlds with 1-3 barriers, tables, benches, chairs, "
         "bins, cones, bollards or signs dropped on the way ahead of where the sequence ends (sim.path_objects)",
@@ -178,6 +182,7 @@ class RunSettings(Strict):
             tall_mount_streets=self.tall_mount_streets, tall_mount_bodies_stay=self.tall_mount_bodies_stay,
             van_bodies=self.van_bodies, tilted_mounts=self.tilted_mounts, grass_on_its_ground=self.grass_on_its_ground,
             path_objects=self.path_objects, walkers_keep_clear=self.walkers_keep_clear,
+            objects_on_the_ground=self.objects_on_the_ground,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

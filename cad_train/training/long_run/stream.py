@@ -122,6 +122,7 @@ class StreamSpec:
     grass_on_its_ground: bool = False  # the training stream's grass blades stand on the ground below them
     path_objects: float = 0.0  # share of training robot worlds with barriers, tables, ... dropped on the way ahead
     walkers_keep_clear: bool = False  # the training stream's people and cyclists cross the ego's path, not the ego
+    objects_on_the_ground: bool = False  # the training stream's walkers and walls keep off voids (sim.grounded)
 
     def _picked(self, share: float, index: int, stream: int) -> np.random.Generator | None:
         """World `index`'s generator on its own `stream` when the world is among the `share` picked
@@ -219,7 +220,8 @@ class StreamSpec:
                 update["foliage_gaps"] = round(float(rng.uniform(0.0, self.foliage_gaps)), 3)
             config = config.model_copy(update={"effects": config.effects.model_copy(update=update)})
         # draw nothing: only grass returns over steep ground move, and walkers that would meet the ego
-        fixes = {"grass_on_its_ground": self.grass_on_its_ground, "walkers_keep_clear": self.walkers_keep_clear}
+        fixes = {"grass_on_its_ground": self.grass_on_its_ground, "walkers_keep_clear": self.walkers_keep_clear,
+                 "objects_on_the_ground": self.objects_on_the_ground}  # fmt: skip
         if stream == 0 and any(fixes.values()):
             fixes = {k: v for k, v in fixes.items() if v}
             config = config.model_copy(update={"effects": config.effects.model_copy(update=fixes)})
