@@ -144,3 +144,10 @@ path_objects: 0.25
 # 15 of the VLP-16 corridor's 40 frames). They now cross the ego's path before or after it
 # (SensorEffects.walkers_keep_clear, cad_train.sim.walkers; draws nothing).
 walkers_keep_clear: true
+# Amended at stop 49: cad-sim set an object over a void at height 0, so people whose lane crossed the
+# stair hall's open stairwell sides (or a park's pond) walked on air, and the hall's side walls hung
+# at floor level over the gallery. Found by the labeller's check (docs/autolabel.md: a walker's feet
+# read as ground beside the stairs). People now keep to the stretch of their lane with ground under
+# it, and a wall that runs on over a void goes down into it (SensorEffects.objects_on_the_ground,
+# cad_train.sim.grounded; draws nothing).
+objects_on_the_ground: true
