@@ -52,7 +52,7 @@ def _lane_on_the_ground(world: World, path: Path) -> Path | None:
     of the void by LANE_MARGIN (None: none as long as MIN_LANE)."""
     s = np.append(np.arange(0.0, path.length, STEP), path.length)
     xy = _along(path, s)
-    ground = np.isfinite(world.ground.height_at(xy[:, 0], xy[:, 1]))
+    ground = ~_over_a_void(world, xy)
     if ground.all():
         return path
     start, stop = _longest_run(ground)
@@ -78,10 +78,20 @@ def _down_into_the_void(world: World, obj: SceneObject) -> int:
     centre = np.array([obj.x + c * box.x - s * box.y, obj.y + s * box.x + c * box.y])
     t = np.arange(-half, half + STEP / 2, STEP)
     xy = centre + t[:, None] * np.array([math.cos(angle), math.sin(angle)])
-    if np.isfinite(world.ground.height_at(xy[:, 0], xy[:, 1])).all():
+    if not _over_a_void(world, xy).any():
         return 0
     obj.primitives = [replace(box, z0=box.z0 - WALL_BELOW)]
     return 1
+
+
+def _over_a_void(world: World, xy: np.ndarray) -> np.ndarray:
+    """Whether each (x, y) lies over a void of the ground's field (beyond the field is no void: a
+    street's buildings reach its edge)."""
+    g = world.ground
+    ny, nx = g.surface.shape
+    inside = (xy[:, 0] >= g.x0) & (xy[:, 0] < g.x0 + nx * g.resolution)
+    inside &= (xy[:, 1] >= g.y0) & (xy[:, 1] < g.y0 + ny * g.resolution)
+    return inside & np.isnan(g.height_at(xy[:, 0], xy[:, 1]))
 
 
 def _along(path: Path, s: np.ndarray) -> np.ndarray:
