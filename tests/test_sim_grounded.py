@@ -87,22 +87,3 @@ def test_the_stair_halls_walkers_keep_off_its_voids_and_its_walls_go_down_beside
         found[fixed] = walker_over_void, wall_over_void
     assert found[False][0] > 500 and found[True][0] == 0
     assert found[True][1] >= found[False][1] > 100  # more: no walker on air stands in front of them
-
-
-def test_the_training_stream_keeps_its_objects_on_the_ground_and_the_validation_stream_as_drawn(monkeypatch):
-    from cad_layer import GridSpec
-    from cad_train.training.long_run import stream as stream_module
-    from cad_train.training.long_run.run import RunSettings
-
-    seen = []
-
-    def capture(config, world=None):
-        seen.append(config.effects)
-        return iter(())
-
-    monkeypatch.setattr(stream_module, "frame_stream", capture)
-    spec = stream_module.StreamSpec(run_seed=0, grid=GridSpec(num_radial=16, num_directions=32), num_history=1,
-                                    objects_on_the_ground=True)  # fmt: skip
-    assert spec.world_samples(3, stream=0) == [] and spec.world_samples(3, stream=1) == []
-    assert seen[0].objects_on_the_ground and not seen[1].objects_on_the_ground
-    assert not RunSettings.model_fields["objects_on_the_ground"].default  # older runs keep their worlds

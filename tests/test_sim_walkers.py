@@ -4,6 +4,7 @@ the ego is known in closed form, and in a corridor recording where one did."""
 import math
 
 import numpy as np
+import pytest
 
 from cad_train.sim import objects as ob
 from cad_train.sim.generate import SequenceConfig, frame_stream
@@ -65,9 +66,14 @@ def test_no_frame_of_the_corridor_recording_has_a_person_inside_the_robot():
     assert inside["off"] >= 5 and inside["on"] == 0
 
 
-def test_the_training_stream_keeps_its_walkers_clear_and_the_validation_stream_as_drawn(monkeypatch):
+@pytest.mark.parametrize("fix", ["walkers_keep_clear", "objects_on_the_ground"])
+def test_the_training_stream_takes_a_walker_fix_and_the_validation_stream_stays_as_drawn(monkeypatch, fix):
+    """Each fix to the walkers (and, with objects on the ground, the walls) of cad_train.sim.walkers
+    and cad_train.sim.grounded: on in the run's training worlds, off in its validation worlds and in
+    a run that does not set it (older runs keep their worlds)."""
     from cad_layer import GridSpec
     from cad_train.training.long_run import stream as stream_module
+    from cad_train.training.long_run.run import RunSettings
 
     seen = []
 
@@ -76,9 +82,10 @@ def test_the_training_stream_keeps_its_walkers_clear_and_the_validation_stream_a
         return iter(())
 
     monkeypatch.setattr(stream_module, "frame_stream", capture)
-    spec = stream_module.StreamSpec(run_seed=0, grid=GridSpec(num_radial=16, num_directions=32), num_history=1,
-                                    walkers_keep_clear=True)  # fmt: skip
+    grid = GridSpec(num_radial=16, num_directions=32)
+    spec = stream_module.StreamSpec(run_seed=0, grid=grid, num_history=1, **{fix: True})
     assert spec.world_samples(3, stream=0) == [] and spec.world_samples(3, stream=1) == []
-    assert seen[0].walkers_keep_clear and not seen[1].walkers_keep_clear  # validation worlds stay as drawn
-    plain = stream_module.StreamSpec(run_seed=0, grid=spec.grid, num_history=1)
-    assert plain.world_samples(3, stream=0) == [] and not seen[2].walkers_keep_clear
+    assert getattr(seen[0], fix) and not getattr(seen[1], fix)  # validation worlds stay as drawn
+    plain = stream_module.StreamSpec(run_seed=0, grid=grid, num_history=1)
+    assert plain.world_samples(3, stream=0) == [] and not getattr(seen[2], fix)
+    assert RunSettings.model_fields[fix].default is False
