@@ -113,14 +113,3 @@ def _longest_run(mask: np.ndarray) -> tuple[int, int]:
     starts, stops = edges[::2], edges[1::2]
     k = int(np.argmax(stops - starts))
     return int(starts[k]), int(stops[k])
-
-
-def _run_around(mask: np.ndarray, index: int) -> tuple[int, int]:
-    """[start, stop) of the run of True in `mask` that holds `index`."""
-    start = index
-    while start > 0 and mask[start - 1]:
-        start -= 1
-    stop = index + 1
-    while stop < len(mask) and mask[stop]:
-        stop += 1
-    return start, stop

@@ -58,14 +58,19 @@ def blend_checkpoint(checkpoint: Path, init: Path, keep: float, out: Path) -> Pa
         start = initial_weights(Path(init), net)
     except KeyError as error:
         raise ValueError(f"{init}: not a model of this checkpoint's configuration (no {error})") from None
-    blended = {k: v for k, v in state.items() if k not in ("optimizer", "scheduler")}  # not resumable
-    blended["model"] = blend_weights(state["model"], start, keep)
-    blended["data"] = dict(state.get("data", {})) | {
-        "blend": {"fine_tuned": Path(checkpoint).name, "init": Path(init).name, "keep": keep}
-    }
+    record = {"fine_tuned": Path(checkpoint).name, "init": Path(init).name, "keep": keep}
+    return _write_model(state, blend_weights(state["model"], start, keep), {"blend": record}, out)
+
+
+def _write_model(state: dict, weights: dict, record: dict, out: Path) -> Path:
+    """`state` with `weights` and `record` joined to its training data, without its optimiser (a
+    model, not a run to resume), written to `out`."""
+    written = {k: v for k, v in state.items() if k not in ("optimizer", "scheduler")}
+    written["model"] = weights
+    written["data"] = dict(state.get("data", {})) | record
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    write_checkpoint(blended, out)
+    write_checkpoint(written, out)
     return out
 
 
@@ -87,15 +92,7 @@ def soup_checkpoints(checkpoints: list[Path], out: Path, shares: list[float] | N
     for path, state in zip(checkpoints[1:], loaded[1:], strict=True):
         if state["config"] != loaded[0]["config"]:
             raise ValueError(f"{path}: not of {Path(checkpoints[0]).name}'s configuration (grid, model or preset)")
-    souped = {k: v for k, v in loaded[0].items() if k not in ("optimizer", "scheduler")}  # not resumable
-    souped["model"] = mean_weights([state["model"] for state in loaded], shares)
-    souped["data"] = dict(loaded[0].get("data", {})) | {
-        "soup": [
-            {"checkpoint": Path(path).name, "share": round(share, 6)}
-            for path, share in zip(checkpoints, shares, strict=True)
-        ]
-    }
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_checkpoint(souped, out)
-    return out
+    weights = mean_weights([state["model"] for state in loaded], shares)
+    names = [Path(path).name for path in checkpoints]
+    record = [{"checkpoint": name, "share": round(share, 6)} for name, share in zip(names, shares, strict=True)]
+    return _write_model(loaded[0], weights, {"soup": record}, out)
