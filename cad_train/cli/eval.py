@@ -190,6 +190,42 @@ if __name__ == "__main__":
 
 
 @app.command()
+def screen(
+    models: Annotated[list[Path], typer.Argument(help="Exported candidates (.pt).")],
+    against: Annotated[Path | None, typer.Option(help="The reference; default the shipped model.")] = None,
+    data: Annotated[
+        Path, typer.Option(help="Where benchmark v1's test split is generated once and kept (as the scorecard's).")
+    ] = Path("data/scorecard"),
+) -> None:
+    """The scorecard's quick gates (v1, the stairwell from 5 m, real streets, labelled real frames,
+    SemanticKITTI) for several candidates beside the reference, about 20 s each: what to score in full."""
+    from cad_layer.model import SHIPPED_MODEL
+    from cad_train.reports import screen as quick
+
+    with reported_errors():
+        reference = against or SHIPPED_MODEL
+        paths = list(dict.fromkeys([reference, *models]))
+        for path in paths:
+            if not path.is_file():
+                raise FileNotFoundError(f"no model at {path}")
+        v1 = quick.v1_split(data)
+        rows = {}
+        shown = {path: _relative(path) for path in paths}
+        for k, path in enumerate(paths, 1):
+            typer.echo(f"[{k}/{len(paths)}] {shown[path]}", err=True)
+            rows[shown[path]] = quick.screen_scores(path, v1)
+        typer.echo(quick.screen_table(rows, shown[reference]))
+
+
+def _relative(path: Path) -> str:
+    """The path as seen from here where it lies below, else as given."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+@app.command()
 def scorecard(
     model: Annotated[Path, typer.Argument(help="The candidate: an exported model (.pt).")],
     against: Annotated[Path | None, typer.Option(help="The model it would replace; default the shipped one.")] = None,

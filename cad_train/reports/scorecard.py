@@ -139,12 +139,16 @@ def _v2_rows(method: CADMethod, folder: Path, prefix: str) -> dict[str, float]:
     }
 
 
+def v1_gate(method: CADMethod, v1: Path) -> dict[str, float]:
+    """Benchmark v1's test split (generated into `v1`), all directions."""
+    return {"v1_total": _pct(evaluate(method, dataset_selection(v1, "test", None, 1)).scores["total_accuracy"])}
+
+
 def benchmark_gates(method: CADMethod, splits: TestSplits) -> dict[str, float]:
-    v1_result = evaluate(method, dataset_selection(splits.v1, "test", None, 1))
     return {
         **_v2_rows(method, splits.v2, "v2"),
         **{k: v for k, v in _v2_rows(method, splits.v2_as_drawn, "v2_as_drawn").items() if k in REPORTED},
-        "v1_total": _pct(v1_result.scores["total_accuracy"]),
+        **v1_gate(method, splits.v1),
     }
 
 
@@ -212,15 +216,16 @@ def robot_gates(model: CADModel, seeds: tuple[int, ...] = MOUNT_SEEDS) -> dict[s
     the stairwell faced head-on by a still robot (cad_train.nav.blind_zone): what
     tests/test_shipped_model.py asks of a shipped model; and thin objects a robot drives at
     (cad_train.evaluation.facing), the mean of their rows."""
-    far, near = blind_zone_rows(model, distances=(5.0, 3.0), seeds=STAIRWELL_SEEDS)
     rows = [np.mean([mount_accuracy(model, row, seed=seed) for seed in seeds]) for row in MOUNT_ROWS]
     facing = np.mean([row.within for row in facing_rows(model)])
-    return {
-        "mount_worst": _pct(min(rows)),
-        "stairwell_5m": _pct(far.within),
-        "stairwell_3m": _pct(near.within),
-        "facing": _pct(facing),
-    }
+    return {"mount_worst": _pct(min(rows)), **stairwell_gates(model), "facing": _pct(facing)}
+
+
+def stairwell_gates(model: CADModel, distances: tuple[float, ...] = (5.0, 3.0)) -> dict[str, float]:
+    """The stairwell faced head-on by a still robot from each of `distances` (5 and 3 m), the means
+    over STAIRWELL_SEEDS."""
+    rows = blind_zone_rows(model, distances=distances, seeds=STAIRWELL_SEEDS)
+    return {f"stairwell_{distance:g}m": _pct(row.within) for distance, row in zip(distances, rows, strict=True)}
 
 
 def speed_gates(models: dict[str, CADModel], v2: Path, repeats: int = 15) -> dict[str, dict[str, float]]:
@@ -336,7 +341,7 @@ def ship_verdict(candidate: dict, reference: dict, grid: tuple[int, int, float])
     return {"changes": changes, "total": total, "ship": not reasons, "reasons": reasons}
 
 
-def _cell(value: float | None, unit: str) -> str:
+def format_cell(value: float | None, unit: str) -> str:
     if value is None:
         return "-"
     return f"{value:.0f}" if unit == "runs" else f"{value:.1f}{'%' if unit == '%' else ''}"
@@ -351,11 +356,12 @@ def table(candidate: dict, reference: dict, names: tuple[str, str]) -> str:
             change = f"{((a - b) if gate.higher_is_better else (b - a)) / gate.noise:+.1f}"
         arrow = "higher" if gate.higher_is_better else "lower"
         lines.append(
-            f"| {gate.title} ({arrow} is better) | {_cell(a, gate.unit)} | {_cell(b, gate.unit)} | {gate.noise:g} "
-            f"| {change} |"
+            f"| {gate.title} ({arrow} is better) | {format_cell(a, gate.unit)} | {format_cell(b, gate.unit)} "
+            f"| {gate.noise:g} | {change} |"
         )
     for key in REPORTED:
         a, b = candidate.get(key), reference.get(key)
         if a is not None or b is not None:
-            lines.append(f"| {key.replace('_', ' ')} (reported only) | {_cell(a, '%')} | {_cell(b, '%')} | | |")
+            title = key.replace("_", " ")
+            lines.append(f"| {title} (reported only) | {format_cell(a, '%')} | {format_cell(b, '%')} | | |")
     return "\n".join(lines)
