@@ -515,6 +515,8 @@ def test_a_soup_is_the_weighted_mean_of_its_checkpoints(trained, tmp_path):
             assert torch.equal(plain["model"][name], weight), name
     assert "optimizer" not in plain
     assert [entry["share"] for entry in weighted["data"]["soup"]] == [0.5, 0.25, 0.25]
+    assert [entry["checkpoint"] for entry in weighted["data"]["soup"]] == ["last.pt", "s1.pt", "s2.pt"]
+    assert weighted["data"]["soup"][0]["samples"] == first.get("data", {}).get("samples")
     model = CADModel.load(export(tmp_path / "plain.pt", tmp_path / "plain_model.pt"))
     depths, _ = model.infer([np.zeros((0, 4), np.float32)], [np.eye(4)], Mount(0.8))
     assert np.all(np.isfinite(depths))

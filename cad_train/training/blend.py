@@ -78,7 +78,7 @@ def soup_checkpoints(checkpoints: list[Path], out: Path, shares: list[float] | N
     """A checkpoint that `cad-train export` takes: the weighted mean (default: the plain mean) of
     several checkpoints' weights, states of one run kept sessions apart (docs/training.md, stop 48:
     a soup of states far apart lands at the good end of the real gates). Its training data is the
-    first checkpoint's, with the soup recorded."""
+    first checkpoint's, with the soup recorded: each checkpoint's name, share and samples seen."""
     if len(checkpoints) < 2:
         raise ValueError(f"a soup needs two checkpoints or more, got {len(checkpoints)}")
     shares = [1.0] * len(checkpoints) if shares is None else list(shares)
@@ -93,6 +93,8 @@ def soup_checkpoints(checkpoints: list[Path], out: Path, shares: list[float] | N
         if state["config"] != loaded[0]["config"]:
             raise ValueError(f"{path}: not of {Path(checkpoints[0]).name}'s configuration (grid, model or preset)")
     weights = mean_weights([state["model"] for state in loaded], shares)
-    names = [Path(path).name for path in checkpoints]
-    record = [{"checkpoint": name, "share": round(share, 6)} for name, share in zip(names, shares, strict=True)]
+    record = [
+        {"checkpoint": Path(path).name, "share": round(share, 6), "samples": state.get("data", {}).get("samples")}
+        for path, share, state in zip(checkpoints, shares, loaded, strict=True)
+    ]
     return _write_model(loaded[0], weights, {"soup": record}, out)
