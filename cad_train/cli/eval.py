@@ -185,10 +185,6 @@ def report(
     typer.echo(f"wrote {path}")
 
 
-if __name__ == "__main__":
-    app()
-
-
 @app.command()
 def screen(
     models: Annotated[list[Path], typer.Argument(help="Exported candidates (.pt).")],
@@ -269,3 +265,7 @@ def scorecard(
             payload = {"candidate": str(model), "reference": str(reference), "verdict": verdict,
                        "scores": {str(k): v for k, v in scores.items()}}  # fmt: skip
             json_out.write_text(json.dumps(payload, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    app()
