@@ -92,6 +92,7 @@ van_bodies: 0.3
 tilted_mounts: 0.15
 grass_on_its_ground: true
 walkers_keep_clear: true
+objects_on_the_ground: true
 path_objects: 0.25
 warm_start: cpu_rt_worlds
 warm_started:
@@ -217,3 +218,9 @@ amended:
     soup_from:
     - null
     - 753456
+- samples: 855176
+  utc: '2026-12-25T01:47:58Z'
+  changes:
+    objects_on_the_ground:
+    - false
+    - true
