@@ -72,8 +72,9 @@ class SensorEffects(Strict):
     )  # fmt: skip
     objects_on_the_ground: bool = Field(
         False, description="people and cyclists keep to the stretch of their lane that has ground under it, and "
-        "walls end where their ground does (cad_train.sim.grounded; off: as the benchmark sets were drawn, where a "
-        "person could walk on air beside the stair hall's stairs and its side walls hang over the gallery)",
+        "a wall that runs on over a void goes down into it (cad_train.sim.grounded; off: as the benchmark sets were "
+        "drawn, where a person could walk on air beside the stair hall's stairs and its side walls hang over the "
+        "gallery)",
     )  # fmt: skip
 
 

@@ -151,7 +151,7 @@ class RunSettings(Strict):
         "it earlier or later (SensorEffects.walkers_keep_clear; off: 2% of the frames had a walker inside the ego)",
     )  # fmt: skip
     objects_on_the_ground: bool = _flag(
-        "training worlds' people and cyclists keep off voids and walls end where their ground does "
+        "training worlds' people and cyclists keep off voids and walls over a void go down into it "
         "(SensorEffects.objects_on_the_ground; off: a person could walk on air beside the stair hall's stairs)",
     )  # fmt: skip
     path_objects: float = _share(
