@@ -19,6 +19,8 @@ from cad_train.data.observability import observable_directions
 from cad_train.sim.draw import STILL_SPEED, WORLD_SEED_BASE, car_body, drawn_world
 from cad_train.sim.generate import frame_stream
 from cad_train.sim.lidar import _ego_body_returns
+from cad_train.training.export import export
+from cad_train.training.long_run import run as run_module
 from cad_train.training.long_run.run import LongRun, RunSettings, SessionLimits, open_run, train
 from cad_train.training.long_run.stream import (
     MOUNT_ERROR_STREAM,
@@ -396,6 +398,51 @@ def test_a_new_run_starts_from_another_runs_matching_tensors_and_says_which(tmp_
         open_run("new", config, root)
     with pytest.raises(FileNotFoundError, match="holds no run state"):
         held.warm_start(root / "missing")
+
+
+def test_a_branch_starts_from_a_model_files_weights_on_unseen_worlds_and_goes_on_with_its_schedule(
+    tmp_path, monkeypatch
+):
+    """warm_start may name a model file (a checkpoint or an export): every weight comes from it; the
+    branch draws worlds from first_world on, reports the worlds it saw itself, and its loss
+    schedule counts schedule_from samples before its first."""
+    root = tmp_path / "training"
+    source_config = _settings(tmp_path, _grid_dict(GRID))
+    train("source", source_config, SessionLimits(hours=3 / 3600, threads=1), root)
+    folder, settings, _ = open_run("source", None, root)
+    source = LongRun(folder, settings, torch.device("cpu"))
+    source.load()
+    checkpoint = source.candidate(tmp_path / "source.pt")
+    exported = export(checkpoint, tmp_path / "source_model.pt")
+    for name, path in (("from_checkpoint", checkpoint), ("from_export", exported)):
+        config = _settings(tmp_path, _grid_dict(GRID), warm_start=str(path), first_world=500, schedule_from=24000)
+        folder, settings, _ = open_run(name, config, root)
+        held = LongRun(folder, settings, torch.device("cpu"))
+        record = held.warm_start(path)
+        mine, theirs = held.model.state_dict(), source.ema.state_dict()
+        assert record["model"] == str(path) and record["tensors"] == f"{len(mine)} of {len(mine)}"
+        assert all(torch.allclose(mine[k].float(), theirs[k].float()) for k in mine)
+    epochs = []
+    real_loss = run_module.semi_supervised_loss
+    monkeypatch.setattr(run_module, "semi_supervised_loss",
+                        lambda output, labels, labeled, epoch, *a, **k: epochs.append(epoch) or real_loss(
+                            output, labels, labeled, epoch, *a, **k))  # fmt: skip
+    row = train("from_export", config, SessionLimits(hours=3 / 3600, threads=1), root)
+    state = torch.load(root / "from_export" / "state.pt", weights_only=False)
+    assert state["counters"]["cursor"] > 500 and row["worlds"] == state["counters"]["cursor"] - 500
+    assert epochs[:2] == pytest.approx([24000 / 2400, (24000 + 2) / 2400])  # 24,000 before, then a batch of 2
+    stored = RunSettings(**yaml.safe_load((root / "from_export" / "run.yaml").read_text()))
+    assert stored.warm_started["model"] == str(exported)
+    values = yaml.safe_load(config.read_text()) | {"first_world": 0}
+    config.write_text(yaml.safe_dump(values))
+    with pytest.raises(ValueError, match="started with first_world 500; the config asks for 0"):
+        open_run("from_export", config, root)
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"not a model")
+    with pytest.raises(ValueError, match="neither a cad-train checkpoint nor an exported model"):
+        held.warm_start(junk)
+    with pytest.raises(FileNotFoundError, match="no checkpoint or model"):
+        held.warm_start(tmp_path / "missing.pt")
 
 
 def test_a_mount_error_moves_the_training_statistics_and_nothing_else():

@@ -32,7 +32,7 @@ from cad_train.common.strict import Strict
 from cad_train.data.labels import write_atomic
 from cad_train.data.metrics import MetricAccumulator
 from cad_train.sim.draw import VALIDATION_STREAM
-from cad_train.training.checkpoint import write_checkpoint
+from cad_train.training.checkpoint import initial_weights, write_checkpoint
 from cad_train.training.config import CADConfig
 from cad_train.training.devices import place, resolve_device, to_device
 from cad_train.training.long_run.stream import (
@@ -160,7 +160,15 @@ class RunSettings(Strict):
     )  # fmt: skip
     warm_start: str | None = Field(
         None, description="a run under models/training whose running average seeds the tensors of the same name "
-        "and shape when this run starts",
+        "and shape when this run starts, or a model file (*.pt: a cad-train checkpoint or an export) whose weights do",
+    )  # fmt: skip
+    first_world: int = Field(
+        0, ge=0, description="the world index the training stream begins at: a branch of a run draws worlds its "
+        "source never saw (validation worlds stay the source's)",
+    )  # fmt: skip
+    schedule_from: int = Field(
+        0, ge=0, description="samples the loss schedule counts before this run's first: a branch of a trained "
+        "model goes on with its schedule (the cross-entropy ramp) instead of starting it again",
     )  # fmt: skip
     warm_started: dict | None = Field(None, description="what the warm start took, written when the run started")
     amended: list[dict] = Field(default_factory=list, description="settings changed on a resume (--amend), and when")
@@ -206,6 +214,8 @@ def refusal(stored: RunSettings, given: RunSettings) -> str | None:
         ("frame_stride", stored.frame_stride, given.frame_stride),
         ("distinct_worlds", stored.distinct_worlds, given.distinct_worlds),
         ("still_share", stored.still_share, given.still_share),
+        ("first_world", stored.first_world, given.first_world),
+        ("schedule_from", stored.schedule_from, given.schedule_from),
     ):
         if a != b:
             return f"this run was started with {name} {a}; the config asks for {b}. Start a new run under another name"
@@ -227,7 +237,7 @@ class LongRun:
         self.optimizer = torch.optim.AdamW(
             self.model.parameters(), lr=cfg.train.lr, weight_decay=cfg.train.weight_decay
         )
-        self.counters = {"steps": 0, "samples": 0, "cursor": 0, "seconds": 0.0}
+        self.counters = {"steps": 0, "samples": 0, "cursor": settings.first_world, "seconds": 0.0}
         self.soup: dict | None = None  # {"from", "count", "samples", "last", "weights"}: see add_to_soup
 
     # -- state -------------------------------------------------------------------------------
@@ -240,20 +250,20 @@ class LongRun:
         self.soup = state.get("soup")  # states saved before soups existed have none
 
     def warm_start(self, source: Path) -> dict:
-        """Seeds every tensor that `source`'s running average has under the same name and shape
-        (for a new network that keeps an older one's stages); what it took, for run.yaml."""
-        if not (source / "state.pt").exists():
-            raise FileNotFoundError(f"warm_start: {source} holds no run state (state.pt)")
-        state = torch.load(source / "state.pt", map_location=self.device, weights_only=False)
+        """Seeds every tensor that `source` has under the same name and shape: a run folder's
+        running average (for a new network that keeps an older one's stages) or a model file's
+        weights (a branch of a model); what it took, for run.yaml."""
+        weights, record = source_weights(source, self.model, self.device)
         mine = self.model.state_dict()
-        taken = {k: v for k, v in state["ema"].items() if k in mine and mine[k].shape == v.shape}
+        taken = {k: v for k, v in weights.items() if k in mine and mine[k].shape == v.shape}
+        if not taken:
+            raise ValueError(f"warm_start: no tensor of {source} fits this run's network")
         self.model.load_state_dict(taken, strict=False)
         self.ema.load_state_dict(self.model.state_dict())
         parameters = dict(self.model.named_parameters())
         seeded = sum(p.numel() for k, p in parameters.items() if k in taken)
         return {
-            "run": source.name,
-            "samples": int(state["counters"]["samples"]),
+            **record,
             "tensors": f"{len(taken)} of {len(mine)}",
             "parameters": f"{seeded:,} of {sum(p.numel() for p in parameters.values()):,}",
         }
@@ -315,7 +325,7 @@ class LongRun:
                 "data": {
                     "run": self.folder.name,
                     "samples": c["samples"],
-                    "worlds": c["cursor"],
+                    "worlds": c["cursor"] - self.settings.first_world,
                     "hours": round(c["seconds"] / 3600, 2),
                     "weights": weights,
                     **(extra or {}),
@@ -337,7 +347,7 @@ class LongRun:
         self.model.train()
         batch = to_device(batch, self.device)
         output = run_model(self.model, batch)
-        epoch = self.counters["samples"] / s.epoch_samples
+        epoch = (s.schedule_from + self.counters["samples"]) / s.epoch_samples
         weight = None  # every direction alike, unless unobservable ones are to count less
         if s.unobservable_weight < 1.0:
             weight = torch.where(batch["observable"], 1.0, s.unobservable_weight)
@@ -381,6 +391,23 @@ class LongRun:
         return metrics.summary() | {"start_accuracy": starts.summary()["total_accuracy"]}
 
 
+def source_weights(source: Path, model: torch.nn.Module, device: torch.device) -> tuple[dict, dict]:
+    """(weights, record) of a warm start's source: a run folder's running average, or the weights
+    of a model file (a cad-train checkpoint or an export, `initial_weights`)."""
+    if source.suffix != ".pt":
+        if not (source / "state.pt").exists():
+            raise FileNotFoundError(f"warm_start: {source} holds no run state (state.pt)")
+        state = torch.load(source / "state.pt", map_location=device, weights_only=False)
+        return state["ema"], {"run": source.name, "samples": int(state["counters"]["samples"])}
+    return initial_weights(source, model), {"model": str(source)}
+
+
+def warm_start_source(settings: RunSettings, root: Path) -> Path:
+    """A run's name lives under the runs' root; a model file (*.pt) is a path from the repository."""
+    name = settings.warm_start
+    return Path(name) if name.endswith(".pt") else root / name
+
+
 def validation_samples(settings: RunSettings) -> list:
     """The held-out worlds (the validation stream), every val_stride-th frame of each."""
     spec, samples = settings.spec(), []
@@ -406,7 +433,7 @@ def _append_metrics(path: Path, row: dict) -> None:
 # What an amended resume leaves as it was: the preset (grid, network, loss, optimiser; refusal()
 # refuses another grid or network) and the stream of worlds.
 IDENTITY = ("preset", "run_seed", "frames", "frame_stride", "distinct_worlds", "still_share", "warm_start",
-            "warm_started")  # fmt: skip
+            "warm_started", "first_world", "schedule_from")  # fmt: skip
 
 
 def amend(stored: RunSettings, given: RunSettings, samples: int) -> RunSettings:
@@ -486,7 +513,7 @@ def train(
         run.load()
         log.info("resumed %s: %s", name, run.counters)
     elif settings.warm_start:  # again if the first start ended before its first checkpoint
-        settings = settings.model_copy(update={"warm_started": run.warm_start(root / settings.warm_start)})
+        settings = settings.model_copy(update={"warm_started": run.warm_start(warm_start_source(settings, root))})
         run.settings = settings
         write_atomic(folder / "run.yaml", yaml.safe_dump(settings.model_dump(mode="json"), sort_keys=False).encode())
         log.info("%s warm-started: %s", name, settings.warm_started)
@@ -566,7 +593,7 @@ def _metrics_row(run: LongRun, settings: RunSettings, scores: dict, losses: list
         "hours": round(c["seconds"] / 3600, 3),
         "steps": c["steps"],
         "samples": c["samples"],
-        "worlds": min(c["cursor"], settings.distinct_worlds or c["cursor"]),
+        "worlds": min(c["cursor"] - settings.first_world, settings.distinct_worlds or c["cursor"]),
         "train_loss": round(float(np.mean(losses)), 5) if losses else "",
         "samples_per_s": round(rate, 2),
         "device": device,
