@@ -37,7 +37,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for family in FAMILIES:
             # as autolabel_check records
-            effects = SensorEffects(grass_on_its_ground=True, walkers_keep_clear=True, objects_on_the_ground=True)
+            effects = SensorEffects(
+                grass_on_its_ground=True, walkers_keep_clear=True, objects_on_the_ground=True, objects_off_the_path=True
+            )
             config = SequenceConfig(scenario=family, seed=3, frames=args.frames, sensor="vlp16", sequence="s",
                                     effects=effects)  # fmt: skip
             recording = Sequence(generate_sequence(config, Path(tmp) / family / "data"))

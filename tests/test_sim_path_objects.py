@@ -8,12 +8,14 @@ import numpy as np
 from cad_train.common.profiles import UGV
 from cad_train.sim import objects as ob
 from cad_train.sim.draw import drawn_world
+from cad_train.sim.generate import SequenceConfig, frame_stream
 from cad_train.sim.ground import Ground
 from cad_train.sim.ground_truth import accessible_depth
+from cad_train.sim.lidar import SensorEffects
 from cad_train.sim.objects import SceneObject
-from cad_train.sim.path_objects import AHEAD, CLEARANCE, drop_on_path, footprint_distance
+from cad_train.sim.path_objects import AHEAD, CLEARANCE, INSIDE, clear_the_way, drop_on_path, footprint_distance
 from cad_train.training.long_run.stream import StreamSpec
-from tests.sim_scenes import GRID, box, empty_world, shape
+from tests.sim_scenes import GRID, box, cylinder, empty_world, shape
 
 
 def _poses(world, steps=6):
@@ -66,6 +68,31 @@ def test_nothing_is_dropped_behind_a_wall_or_over_a_drop():
     for seed in range(6):
         cliff = empty_world(ground)
         assert drop_on_path(cliff, _poses(cliff), 0.5, UGV, 15.0, np.random.default_rng(seed)) == 0
+
+
+def test_an_object_the_ego_drives_through_leaves_and_one_beside_or_above_it_stays():
+    """The ego drives from the origin to 0.5 m along +x: a bollard on the way leaves; one 0.3 m
+    beside the way, a canopy above the vehicle and a walker on the way stay."""
+    world, rng = empty_world(), np.random.default_rng(0)
+    on_the_way = world.add(shape(cylinder(0.1, 0.0, 0.8)), rng, 0.4, 0.05)
+    beside = world.add(shape(cylinder(0.1, 0.0, 0.8)), rng, 0.3, INSIDE + 0.15)  # its edge 0.3 m from the way
+    canopy = world.add(shape(box(2.0, 2.0, UGV.vehicle_height + 0.2, UGV.vehicle_height + 0.3)), rng, 0.0, 0.0)
+    walker = world.add(ob.pedestrian, rng, 0.2, 0.0)
+    walker.path = ob.Path(np.array([[0.2, -3.0], [0.2, 3.0]]), 1.0)
+    assert clear_the_way(world, _poses(world), UGV.vehicle_height) == 1
+    assert on_the_way not in world.objects and {id(o) for o in world.objects} == {id(beside), id(canopy), id(walker)}
+
+
+def test_the_canal_recordings_ego_no_longer_drives_through_its_bollard():
+    """Seed 3's canal (the labeller's check): a bollard on the ego's path; the truth reads 0 m in
+    nearly every direction at one frame, and nowhere with objects off the path."""
+    config = SequenceConfig(scenario="canal", seed=3, frames=40, sensor="vlp16", sequence="s")
+    blocked = {}
+    for fixed in (False, True):
+        effects = SensorEffects(objects_off_the_path=fixed)
+        frames = frame_stream(config.model_copy(update={"effects": effects}))
+        blocked[fixed] = max(float(np.mean(depths < 0.5)) for *_, depths, _ in frames)
+    assert blocked[False] > 0.9 and blocked[True] == 0.0
 
 
 def test_the_stream_drops_them_only_in_picked_robot_worlds():

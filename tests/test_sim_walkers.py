@@ -66,11 +66,12 @@ def test_no_frame_of_the_corridor_recording_has_a_person_inside_the_robot():
     assert inside["off"] >= 5 and inside["on"] == 0
 
 
-@pytest.mark.parametrize("fix", ["walkers_keep_clear", "objects_on_the_ground"])
+@pytest.mark.parametrize("fix", ["walkers_keep_clear", "objects_on_the_ground", "objects_off_the_path"])
 def test_the_training_stream_takes_a_walker_fix_and_the_validation_stream_stays_as_drawn(monkeypatch, fix):
     """Each fix to the walkers (and, with objects on the ground, the walls) of cad_train.sim.walkers
-    and cad_train.sim.grounded: on in the run's training worlds, off in its validation worlds and in
-    a run that does not set it (older runs keep their worlds)."""
+    and cad_train.sim.grounded, and to the objects on the ego's path (cad_train.sim.path_objects):
+    on in the run's training worlds, off in its validation worlds and in a run that does not set it
+    (older runs keep their worlds)."""
     from cad_layer import GridSpec
     from cad_train.training.long_run import stream as stream_module
     from cad_train.training.long_run.run import RunSettings

@@ -54,10 +54,11 @@ def main() -> None:
         # grass on its ground (stop 44): before, the trail's ditches held 'blades' floating over them;
         # walkers that keep clear of the robot (stop 45): before, a person stood inside it in 6 of the
         # corridor recording's 40 frames, and the truth ended every direction at 0 m; objects on the
-        # ground (stop 49): before, a person walked on air beside the stair hall's stairs
+        # ground (stop 49): before, a person walked on air beside the stair hall's stairs; objects off the
+        # path (stop 50): before, the canal's robot drove through a bollard
         effects = SensorEffects(
             foliage_depth_m=args.foliage_depth, foliage_gaps=args.foliage_gaps, grass_on_its_ground=True,
-            walkers_keep_clear=not args.walkers_through, objects_on_the_ground=True,
+            walkers_keep_clear=not args.walkers_through, objects_on_the_ground=True, objects_off_the_path=True,
         )  # fmt: skip
         settings = AutolabelSettings(
             map=MapSettings(

@@ -18,6 +18,7 @@ from cad_train.sim.dataset import SequenceWriter
 from cad_train.sim.ground_truth import accessible_depth
 from cad_train.sim.grounded import stand_on_the_ground
 from cad_train.sim.lidar import SensorEffects, simulate_scan
+from cad_train.sim.path_objects import clear_the_way
 from cad_train.sim.scenarios import FAMILIES, build_world
 from cad_train.sim.sensors import SensorModel, sensor_model
 from cad_train.sim.walkers import CLEARANCE, keep_clear_of_ego
@@ -99,6 +100,9 @@ def frame_stream(config: SequenceConfig, world: World | None = None):
     sensor, vehicle = config.resolved_sensor(), config.resolved_vehicle()
     if config.effects.objects_on_the_ground:  # walkers and walls of `world` kept off its voids
         stand_on_the_ground(world)
+    if config.effects.objects_off_the_path:  # static objects the ego would drive through leave `world`
+        poses = [world.ego_pose(float(t), vehicle.sensor_height) for t in config.frame_times()]
+        clear_the_way(world, poses, vehicle.vehicle_height)
     if config.effects.walkers_keep_clear:  # moves walkers of `world` along their lanes in time
         clearance = CLEARANCE.get(vehicle.name, CLEARANCE["ugv"])
         keep_clear_of_ego(world, np.array(config.frame_times()), vehicle.sensor_height, clearance)

@@ -76,6 +76,11 @@ class SensorEffects(Strict):
         "drawn, where a person could walk on air beside the stair hall's stairs and its side walls hang over the "
         "gallery)",
     )  # fmt: skip
+    objects_off_the_path: bool = Field(
+        False, description="a static object that stands where the ego drives (its footprint within 0.25 m of the "
+        "sensor at a frame) leaves the world (cad_train.sim.path_objects.clear_the_way; off: as the benchmark sets "
+        "were drawn, where the canal's ego drove through a bollard and the truth ended every direction at 0 m)",
+    )  # fmt: skip
 
 
 _MATERIAL_CLASS = np.array([cls for cls, _ in MATERIALS.values()], np.uint32)

@@ -1,5 +1,6 @@
 """Objects dropped on the ego's way ahead: a boom barrier across it, a table, a bench, a chair, a
-bin, a cone, a bollard, a sign, as cad-nav drops them on a robot's route.
+bin, a cone, a bollard, a sign, as cad-nav drops them on a robot's route; and none standing where
+the ego drives (`clear_the_way`).
 
 The scene families place such things beside the ego's path, and a street's barriers stand across
 its sidewalks, where only tall-mount robots drive. A VLP-16 0.8 m up met a barrier's 7 cm bar
@@ -12,6 +13,7 @@ the exact truth finds the way there drivable, none within reach of the ego durin
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -27,6 +29,10 @@ FURTHER = (1.5, 4.0)  # m between one object's near side and the next one's
 ACROSS = 0.8  # m: objects sit up to this far to either side of the heading
 CLEARANCE = 0.6  # m between every sensor position of the sequence and an object (a UGV's half diagonal)
 COUNT = (1, 3)
+# m: a static object's footprint this near the sensor's axis stands inside the ego (a UGV's body
+# reaches further from its LiDAR; the labeller's footprint, MapSettings.footprint). A head-on world
+# ends 0.3 m or more before its border, so this takes none of those borders away.
+INSIDE = 0.25
 # Drawn by weight: the bar and the table top are what the models lose (docs/navigation.md, stop 45)
 FACTORIES = ((ob.barrier, 3), (ob.table, 2), (ob.bench, 1), (ob.chair, 1), (ob.trash_can, 1),
              (ob.traffic_cone, 1), (ob.bollard, 1), (ob.sign, 1))  # fmt: skip
@@ -46,6 +52,25 @@ def footprint_distance(obj: SceneObject, x: float, y: float) -> float:
             a, b = cp * du + sp * dv, -sp * du + cp * dv
             best = min(best, math.hypot(max(abs(a) - p.hx, 0.0), max(abs(b) - p.hy, 0.0)))
     return best
+
+
+def clear_the_way(world: World, poses: list[np.ndarray], vehicle_height: float) -> int:
+    """Removes the static objects of `world` whose footprint in the vehicle's band (a primitive
+    starting below `vehicle_height`: not a ceiling, a crown or a lamp's arm above the ego) comes
+    within INSIDE of the sensor at any of `poses`; returns how many. cad-sim's canal stands its
+    bollards, poles and signs anywhere across the path, so its ego drove through one, and the
+    exact truth ended every direction at 0 m for a dozen frames (docs/autolabel.md, stop 50)."""
+    kept = []
+    for obj in world.objects:
+        low = [p for p in obj.primitives if p.z0 < vehicle_height]
+        if obj.path is None and low:
+            body = replace(obj, primitives=low)
+            if any(footprint_distance(body, p[0, 3], p[1, 3]) < INSIDE for p in poses):
+                continue
+        kept.append(obj)
+    removed = len(world.objects) - len(kept)
+    world.objects[:] = kept
+    return removed
 
 
 def _depth_at(world: World, t: float, pose: np.ndarray, angle: float, vehicle: VehicleProfile, radius: float) -> float:

@@ -53,3 +53,8 @@ grass_on_its_ground: true
 walkers_keep_clear: true
 objects_on_the_ground: true
 path_objects: 0.25
+# And from its start (stop 50): no static object stands where the ego drives. cad-sim's stair hall
+# put a bench, a column or a shelf on the ego's path in 7 of 300 drawn training worlds, and the canal
+# a bollard in the labeller's check; the truth ended every direction at 0 m there
+# (SensorEffects.objects_off_the_path, cad_train.sim.path_objects.clear_the_way; draws nothing).
+objects_off_the_path: true

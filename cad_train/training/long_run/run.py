@@ -154,6 +154,10 @@ class RunSettings(Strict):
         "training worlds' people and cyclists keep off voids and walls over a void go down into it "
         "(SensorEffects.objects_on_the_ground; off: a person could walk on air beside the stair hall's stairs)",
     )  # fmt: skip
+    objects_off_the_path: bool = _flag(
+        "no static object of the training worlds stands where the ego drives (SensorEffects.objects_off_the_path; "
+        "off: the canal's ego could drive through a bollard)",
+    )  # fmt: skip
     path_objects: float = _share(
         "share of training robot worlds with 1-3 barriers, tables, benches, chairs, "
         "bins, cones, bollards or signs dropped on the way ahead of where the sequence ends (sim.path_objects)",
@@ -190,7 +194,7 @@ class RunSettings(Strict):
             tall_mount_streets=self.tall_mount_streets, tall_mount_bodies_stay=self.tall_mount_bodies_stay,
             van_bodies=self.van_bodies, tilted_mounts=self.tilted_mounts, grass_on_its_ground=self.grass_on_its_ground,
             path_objects=self.path_objects, walkers_keep_clear=self.walkers_keep_clear,
-            objects_on_the_ground=self.objects_on_the_ground,
+            objects_on_the_ground=self.objects_on_the_ground, objects_off_the_path=self.objects_off_the_path,
         )  # fmt: skip
 
     def streets(self) -> StreetVariety | None:

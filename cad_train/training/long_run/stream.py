@@ -123,6 +123,7 @@ class StreamSpec:
     path_objects: float = 0.0  # share of training robot worlds with barriers, tables, ... dropped on the way ahead
     walkers_keep_clear: bool = False  # the training stream's people and cyclists cross the ego's path, not the ego
     objects_on_the_ground: bool = False  # the training stream's walkers and walls keep off voids (sim.grounded)
+    objects_off_the_path: bool = False  # no static object of the training stream stands where its ego drives
 
     def _picked(self, share: float, index: int, stream: int) -> np.random.Generator | None:
         """World `index`'s generator on its own `stream` when the world is among the `share` picked
@@ -221,7 +222,8 @@ class StreamSpec:
             config = config.model_copy(update={"effects": config.effects.model_copy(update=update)})
         # draw nothing: only grass returns over steep ground move, and walkers that would meet the ego
         fixes = {"grass_on_its_ground": self.grass_on_its_ground, "walkers_keep_clear": self.walkers_keep_clear,
-                 "objects_on_the_ground": self.objects_on_the_ground}  # fmt: skip
+                 "objects_on_the_ground": self.objects_on_the_ground,
+                 "objects_off_the_path": self.objects_off_the_path}  # fmt: skip
         if stream == 0 and any(fixes.values()):
             fixes = {k: v for k, v in fixes.items() if v}
             config = config.model_copy(update={"effects": config.effects.model_copy(update=fixes)})
