@@ -274,7 +274,41 @@ def test_a_beam_over_a_floor_no_return_reached_is_not_the_ground_where_rays_pass
         return float(label_frame(static, poses[-1], grid, robot, Mount(height=0.5)).depths[ahead])
 
     assert border(MapSettings()) == pytest.approx(10.0)
-    assert border(MapSettings(overhead_above=None)) == pytest.approx(8.0, abs=0.2)  # a step up at the beam
+    # a step up at the beam with this rule off and the undersides' rule too (below: it frees the beam alone)
+    assert border(MapSettings(overhead_above=None, underside_reach=0.0)) == pytest.approx(8.0, abs=0.2)
+
+
+def test_a_racks_loads_seen_from_below_are_not_the_ground_and_a_ramp_above_the_sensor_is():
+    """A rack's loads 1.6 m up over a 1.1 m strip of floor 8-9.1 m out that no return reached, and
+    no ray passing beneath them (overhead_above off): every cell of the strip holds only the loads'
+    undersides, seen from a LiDAR 0.5 m up, so each one's neighbours were loads too. They are no
+    ground: the way ahead runs under them (the UGV is 1 m tall); with the rule off it ends at the
+    strip. A ramp rising 20% to 1.6 m, above the sensor too, keeps its ground."""
+    xs, ys = np.meshgrid(np.arange(1.0, 12.0, 0.05), np.arange(-3.0, 3.0, 0.05))
+    strip = (xs >= 8.0) & (xs < 9.1)
+    floor = np.column_stack([xs[~strip], ys[~strip], np.zeros((~strip).sum())])
+    loads = np.column_stack([xs[strip], ys[strip], np.full(strip.sum(), 1.6)])
+    ramp = np.column_stack([xs.ravel(), ys.ravel() - 8.0, np.clip(0.2 * (xs.ravel() - 4.0), 0.0, None)])
+    poses, clouds = [], []
+    for x in np.linspace(-1.0, 0.0, 6):
+        pose = np.eye(4)
+        pose[:3, 3] = (x, 0.0, 0.5)
+        poses.append(pose)
+        clouds.append(np.concatenate([floor, loads, ramp]))
+    grid = GridSpec(radius=10.0, num_directions=384)
+    ahead = int(np.argmin(np.abs(grid.direction_angles())))
+    robot = UGV.with_sensor_height(0.5)
+
+    def mapped(settings: MapSettings):
+        static = build_static_map(poses, clouds, robot, 10.0, settings)
+        return static, float(label_frame(static, poses[-1], grid, robot, Mount(height=0.5)).depths[ahead])
+
+    static, border = mapped(MapSettings(overhead_above=None))
+    assert border == pytest.approx(10.0)
+    np.testing.assert_allclose(static.height_at(np.array([8.3, 8.55, 8.9]), np.zeros(3)), 0.0, atol=0.02)
+    along = np.arange(5.1, 10.0, 0.4)
+    np.testing.assert_allclose(static.height_at(along, np.full(len(along), -8.0)), 0.2 * (along - 4.0), atol=0.06)
+    assert mapped(MapSettings(overhead_above=None, underside_reach=0.0))[1] == pytest.approx(8.0, abs=0.2)
 
 
 def test_a_low_rock_on_bare_ground_keeps_its_step_where_grass_is_opened_away():

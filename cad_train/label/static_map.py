@@ -57,6 +57,7 @@ class MapSettings:
     footprint: float = 0.25  # m around each pose's sensor: ground the vehicle stood on (_path_ground); 0: off
     grass_step_margin: float = 0.04  # m: in grass a step must clear the step height by this much (blades' noise)
     overhead_above: float | None = 0.3  # m: a return this far above a ray that passed beneath it is no ground
+    underside_reach: float = 0.6  # m: a surface seen from below, over ground this near, is none (_undersides); 0: off
 
 
 @dataclass
@@ -176,6 +177,9 @@ def build_static_map(
     # step above the ground around it (legs, a bin: not ground) or hang more than the vehicle's
     # height over it (a canopy, a sign): those measure from the ground around.
     overhang_only = first_ground > lowest_near + vehicle.vehicle_height
+    if s.underside_reach > 0:
+        overhang_only |= _undersides(points, frame_of, flat, seen_ground, first_ground, origins, (ny, nx),
+                                     vehicle.vehicle_height, round(s.underside_reach / s.cell))  # fmt: skip
     raised = first_ground > around + vehicle.step_height
     floor = np.where(np.isfinite(around), around, lowest_near)
     band_floor = np.where(overhang_only | raised | np.isnan(first_ground), floor, first_ground).reshape(ny, nx)
@@ -306,6 +310,26 @@ def _fill_blind_ring(m: StaticMap, poses: list[np.ndarray], blind: np.ndarray, v
 AROUND = np.ones((5, 5))  # the cells around a cell that say whether it lies in grass
 TEXTURE = np.ones((9, 9))
 TEXTURE_SHARE = 0.15  # of the seen cells in TEXTURE that the opening lowers: grass, not one rock
+
+
+def _undersides(points, frame_of, flat, seen_ground, first_ground, origins, shape, clearance: float,
+                reach: int) -> np.ndarray:  # fmt: skip
+    """Cells whose every candidate ground return lay above the sensor that saw it (a surface seen
+    from below: a rack's load, a table top, a beam) and more than `clearance` above the lowest
+    ground within `reach` cells. Under a 1.1 m deep rack every cell holds the loads' undersides
+    1.6 m up and no floor return (a VLP-16's rings leave that floor unseen), so each cell's
+    neighbours were loads too and their 1.6 m stood as ground, a wall across the free aisle. A
+    surface seen from below is never one a vehicle stands on; a hillside rising above the sensor
+    does not rise a vehicle's height within a few cells."""
+    size = shape[0] * shape[1]
+    sensor_z = np.array([o[2] for o in origins])
+    from_below = seen_ground & (points[:, 2] > sensor_z[frame_of])
+    candidates = np.bincount(flat[seen_ground], minlength=size)
+    only_below = (candidates > 0) & (np.bincount(flat[from_below], minlength=size) == candidates)
+    lowest = first_ground.reshape(shape)
+    for _ in range(reach):  # the minimum within `reach` cells, a 3 x 3 minimum at a time
+        lowest = _neighbour_min(lowest)
+    return only_below & (first_ground > lowest.reshape(-1) + clearance)
 
 
 def _porous_around(porous: np.ndarray, points: np.ndarray, s: MapSettings) -> np.ndarray:
