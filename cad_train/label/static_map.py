@@ -57,7 +57,7 @@ class MapSettings:
     footprint: float = 0.25  # m around each pose's sensor: ground the vehicle stood on (_path_ground); 0: off
     grass_step_margin: float = 0.04  # m: in grass a step must clear the step height by this much (blades' noise)
     overhead_above: float | None = 0.3  # m: a return this far above a ray that passed beneath it is no ground
-    underside_reach: float = 0.6  # m: a surface seen from below, over ground this near, is none (_undersides); 0: off
+    underside_reach: float = 1.0  # m: a surface seen from below, over ground this near, is none (_undersides); 0: off
 
 
 @dataclass
