@@ -76,7 +76,6 @@ class AutolabelSettings:
     margin: int = 60  # frames before and after a window that its map also holds
     map: MapSettings = MapSettings()
     ego_box: tuple[float, float, float, float] | None = None  # the vehicle's own returns, cropped
-    self_reach: float = 1.5  # m around the sensor where returns that move with it are looked for
     self_share: float = 0.2  # of a window's frames: a voxel filled this often moves with the sensor
 
 
@@ -156,7 +155,7 @@ def _label_all(sequence: Sequence, poses: np.ndarray, folder: Path, vehicle, mou
     for start in range(0, n, s.window):
         span = range(max(0, start - s.margin), min(n, start + s.window + s.margin))
         scans = [crop_ego_body(sequence.scan(k), s.ego_box) for k in span]
-        attached = _moving_with_the_sensor(scans, s.self_reach, s.self_share, -mount.height + SELF_FLOOR)
+        attached = _moving_with_the_sensor(scans, s.map.self_reach, s.self_share, -mount.height + SELF_FLOOR)
         clouds = [_placed(scan[~own], poses[k]) for scan, own, k in zip(scans, attached, span, strict=True)]
         static = build_static_map([poses[k] for k in span], clouds, vehicle, s.grid.radius, s.map)
         dynamic += static.dynamic_points

@@ -57,6 +57,7 @@ class MapSettings:
     footprint: float = 0.25  # m around each pose's sensor: ground the vehicle stood on (_path_ground); 0: off
     grass_step_margin: float = 0.04  # m: in grass a step must clear the step height by this much (blades' noise)
     overhead_above: float | None = 0.3  # m: a return this far above a ray that passed beneath it is no ground
+    self_reach: float = 1.5  # m around the sensor where returns that move with it are the robot's own
     underside_reach: float = 1.0  # m: a surface seen from below, over ground this near, is none (_undersides); 0: off
 
 
@@ -218,7 +219,7 @@ def build_static_map(
     transient = obstacle_point & ~m.obstacle.reshape(-1)[flat]
     if m.grass is not None:
         transient &= ~m.grass.reshape(-1)[flat]
-    transient |= _standing_in_the_ring(points, frame_of, point_floor, poses, vehicle)
+    transient |= _standing_in_the_ring(points, frame_of, point_floor, poses, vehicle, s.self_reach)
     m.moving = [points[(dynamic | transient) & (frame_of == k), :2] for k in range(len(clouds))]
     kept = obstacle_point & m.obstacle.reshape(-1)[flat]
     order = np.argsort(flat[kept], kind="stable")
@@ -232,19 +233,16 @@ def build_static_map(
     return m
 
 
-RING_WALKER_FROM = 1.5  # m from the frame's sensor (the self filter's reach): nearer is the robot's own
-
-
-def _standing_in_the_ring(points, frame_of, floor, poses, vehicle: VehicleProfile) -> np.ndarray:
+def _standing_in_the_ring(points, frame_of, floor, poses, vehicle: VehicleProfile, reach: float) -> np.ndarray:
     """Points in cells where no ground was seen in or around (`floor` NaN: inside the blind ring,
     under whatever walks ahead of the robot) that stand in the vehicle's band above the ground below
-    their frame's sensor, beyond RING_WALKER_FROM of it: a walker keeping pace 1.5-3 m ahead of a
-    VLP-16, whose returns had no floor to stand on and were neither obstacle nor mover. They count
-    as their frame's movers only, never as the static map's: a robot's own stray returns stand there
-    in every frame."""
+    their frame's sensor, beyond the self filter's `reach` of it (nearer is the robot's own): a
+    walker keeping pace 1.5-3 m ahead of a VLP-16, whose returns had no floor to stand on and were
+    neither obstacle nor mover. They count as their frame's movers only, never as the static map's:
+    a robot's own stray returns stand there in every frame."""
     sensor = np.array([pose[:3, 3] for pose in poses])[frame_of]
     height = points[:, 2] - (sensor[:, 2] - vehicle.sensor_height)
-    away = np.hypot(points[:, 0] - sensor[:, 0], points[:, 1] - sensor[:, 1]) >= RING_WALKER_FROM
+    away = np.hypot(points[:, 0] - sensor[:, 0], points[:, 1] - sensor[:, 1]) >= reach
     return np.isnan(floor) & away & (height > vehicle.step_height) & (height < vehicle.vehicle_height)
 
 
