@@ -232,6 +232,33 @@ def test_a_far_blade_that_a_later_sweeps_ring_passed_4_cm_beneath_is_grass_and_g
     assert porous_points(points, under, PorousSettings(below=0.05)).tolist() == [False, False]
 
 
+def test_blades_that_only_rays_longer_than_the_reliable_range_passed_beneath_are_grass():
+    """A strip of blade returns 0.13 m up 11 m out, the ground seen before it and 1.3 m beyond it,
+    from a LiDAR 0.8 m up: the rays to the ground beyond, 12.4 m long, cross the strip 4 cm beneath
+    the blades. Followed only up to the reliable range (12 m, as until stop 50) they did not count,
+    and the blades stood as ground 0.13 m up, a step up the label ended at 10.85 m (the trail's far
+    grass); the map follows rays as far as it reaches, and the label runs on past the strip."""
+    from cad_train.label.porous import RayPasses
+
+    rng = np.random.default_rng(0)
+    ground_x = np.concatenate([rng.uniform(1.0, 10.8, 6000), rng.uniform(12.3, 12.5, 600)])
+    ground = np.column_stack([ground_x, rng.uniform(-2.0, 2.0, len(ground_x)), np.zeros(len(ground_x))])
+    blades = np.column_stack([rng.uniform(11.0, 11.2, 400), rng.uniform(-1.0, 1.0, 400), np.full(400, 0.13)])
+    poses = driving_along_x(3, 0.05, 0.8)
+    clouds = [np.concatenate([ground, blades]) + pose[:3, 3] * [1, 1, 0] for pose in poses]
+    static = build_static_map(poses, clouds, UGV, 15.0, MapSettings())
+    grid = GridSpec(radius=15.0, num_directions=384)
+    ahead = int(np.argmin(np.abs(grid.direction_angles())))
+    label = label_frame(static, poses[-1], grid, UGV, Mount(height=0.8))
+    assert label.depths[ahead] > 12.0  # on past the strip (its blades stood as a 0.13 m step up at 11 m)
+    ys = np.arange(-0.9, 1.0, 0.2)
+    strip = np.column_stack([np.full(len(ys), 11.1), ys, np.zeros(len(ys))])
+    origins = [pose[:3, 3] for pose in poses]
+    short = RayPasses(-6.0, -6.0, (24.0, 12.0), origins, clouds, PorousSettings(), 20_000, 12.0)
+    long = RayPasses(-6.0, -6.0, (24.0, 12.0), origins, clouds, PorousSettings(), 20_000, 17.0)
+    assert np.isinf(short.under(strip)).all() and (long.under(strip) < 0.13 - 0.03).all()
+
+
 def test_the_rays_tails_are_sampled_as_a_grid_as_wide_as_the_longest_tail_would_sample_them():
     """The ragged samples of porous.lowest_passes against the dense grid they replaced: the same
     (ray, distance) pairs in the same order, bit for bit."""

@@ -149,9 +149,11 @@ def build_static_map(
     row, col, _ = m.cells(points[:, 0], points[:, 1])
     flat = row * nx + col
     # Grass: blades that other beams passed beneath are neither ground nor obstacle. Every cell keeps
-    # how many frames saw anything there, for the lasting test of obstacles below.
+    # how many frames saw anything there, for the lasting test of obstacles below. Rays are followed
+    # as far as the map reaches: until stop 50 only those up to the reliable range (12 m), so the
+    # beams that went on past a trail's far blades to the grass beyond never passed beneath them.
     passes = RayPasses(m.x0, m.y0, (nx * s.cell, ny * s.cell), origins, clouds, s.porous, s.carve_rays,
-                       s.reliable_range)  # fmt: skip
+                       radius + s.margin)  # fmt: skip
     under = passes.under(points)  # the lowest height a ray crossed each point's column at
     porous = porous_points(points, under, s.porous)
     m.porous_points = int(porous.sum())
