@@ -95,6 +95,65 @@ def test_filled_in_ground_makes_no_step_of_its_own_and_a_drop_past_it_starts_whe
     assert unseen_too[0] == pytest.approx(2.9)
 
 
+def test_a_hill_seen_ring_by_ring_makes_no_step_across_its_gaps_but_a_kerb_and_a_drop_do():
+    """Ground seen in 0.2 m patches 1.5 m apart (a VLP-16's far rings), filled in between: a 10%
+    hillside rises 0.135 m from one patch to the next, more than the 8 cm step, though no step is
+    there (MapSettings.gap_slope). A kerb across a short gap, a tall one across a long gap and a
+    drop across a gap still block."""
+    r = np.arange(0.0, 15.05, 0.05)
+    steps = autolabel_module._ground_steps
+    rings = np.zeros((1, len(r)), bool)
+    rings[0, (r % 1.5) < 0.2 - 1e-9] = True
+    hill = 0.1 * r[None, :]
+    assert steps(hill, 0.0, r, 0.08, 0.2, rings)[0][0] == pytest.approx(1.4)  # without the slope: a step
+    assert steps(hill, 0.0, r, 0.08, 0.2, rings, gap_slope=0.1)[0][0] == np.inf
+    seen = np.ones((3, len(r)), bool)
+    h = np.zeros((3, len(r)))
+    seen[0, (r >= 4.9) & (r < 5.2)] = False  # a 12 cm kerb at 5 m, its foot unseen
+    h[0, r >= 5.0] = 0.12
+    seen[1, (r >= 3.0) & (r < 5.0)] = False  # a 25 cm kerb seen 2 m past the last seen ground
+    h[1, r >= 4.5] = 0.25
+    seen[2, (r >= 3.0) & (r < 4.5)] = False  # 15 cm down, seen 1.5 m on
+    h[2, r >= 4.0] = -0.15
+    depth, down = steps(h, 0.0, r, 0.08, 0.2, seen, gap_slope=0.1)
+    assert depth[0] == pytest.approx(5.1) and not down[0]
+    assert depth[1] == pytest.approx(4.9) and not down[1]
+    assert depth[2] == pytest.approx(3.0) and down[2]  # where the seen ground ended
+
+
+def test_the_cells_at_the_edge_of_grass_are_opened_with_it_and_a_bump_further_out_stays():
+    """Blades spill into the cells along a meadow's edge, which the meadow test leaves out: their
+    bumps are opened away with the grass (MapSettings.grass_edge); a bump two cells out stays."""
+    from cad_train.label.static_map import _without_blades
+
+    ground = np.zeros((20, 20))
+    meadow = np.zeros((20, 20), bool)
+    meadow[:, :8] = True
+    ground[10, 8] = 0.12  # the first bare column
+    ground[10, 12] = 0.12  # four cells out
+    opened, grass = _without_blades(ground, meadow, 3, edge=1)
+    assert opened[10, 8] == pytest.approx(0.0) and opened[10, 12] == pytest.approx(0.12)
+    assert not grass[10, 8]  # the mask itself stays the meadow's: walkers beside it stay walkers
+    assert _without_blades(ground, meadow, 3, edge=0)[0][10, 8] == pytest.approx(0.12)
+
+
+def test_a_far_grass_cell_takes_its_neighbours_noise_and_a_bare_cell_keeps_its_own():
+    """Ground noise (m) per cell: a meadow whose cells spread 6 cm, one far cell in it with three
+    returns that spread 5 mm, and a bare cell beside the meadow that spreads 5 mm too."""
+    from cad_train.label.static_map import _meadow_noise
+
+    noise = np.full((9, 9), 0.06)
+    meadow = np.zeros((9, 9), bool)
+    meadow[:, :6] = True
+    noise[4, 2] = noise[4, 7] = 0.005
+    noise[:, 6:] = 0.005
+    out = _meadow_noise(noise, meadow)
+    assert out[4, 2] == pytest.approx(0.06)  # the far blades' cell: its band starts with the meadow's
+    assert out[4, 7] == pytest.approx(0.005) and out[0, 0] == pytest.approx(0.06)
+    noise[0, 0] = 0.0  # a cell with no returns near its floor borrows nothing it would use
+    assert _meadow_noise(noise, meadow)[1, 1] == pytest.approx(0.06)
+
+
 def test_a_person_crossing_leaves_the_static_map_and_stays_in_its_own_frame():
     poses, clouds = synthetic_crossing()
     static = build_static_map(poses, clouds, UGV, 15.0, MapSettings())

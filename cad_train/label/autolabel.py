@@ -222,7 +222,7 @@ def label_frame(
     step = vehicle.step_height
     if static.grass is not None and static.grass_step_margin > 0:  # blades leave the ground's height uncertain
         step = step + static.grass_step_margin * static.value_at(static.grass, xs, ys, False)
-    ground_depth, down = _ground_steps(static.height_at(xs, ys), base, r, step, static.cell, seen)
+    ground_depth, down = _ground_steps(static.height_at(xs, ys), base, r, step, static.cell, seen, static.gap_slope)
     obstacles = static.obstacle | static.moving_cells(index) if index >= 0 else static.obstacle
     blocked = static.value_at(obstacles, xs, ys, False)
     first = np.argmax(blocked, axis=1)
@@ -306,7 +306,9 @@ def _along_side(rays: _Rays, i: int, points: np.ndarray) -> tuple[np.ndarray, np
     return px * rays.dx[i] + py * rays.dy[i], py * rays.dx[i] - px * rays.dy[i]
 
 
-def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float, seen=None):
+def _ground_steps(
+    h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float, seen=None, gap_slope: float = 0.0
+):
     """cad-sim's ground rule on a map of `cell` m: the first void (NaN) or change of height beyond
     `step_height` along each ray (rows of h, sampled at ranges r). A curb inside a cell leaves that
     cell half way up (two, where the ray crosses the curb's line at a slant), so heights are compared
@@ -314,7 +316,9 @@ def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float,
     placed half a cell before where the difference first shows. With `seen` (rows like h: ground
     that some frame saw), ground filled in from its neighbours carries the last seen height along
     the ray, so only seen ground makes a step, and a step down seen past a filled stretch begins
-    where the seen ground ended (a robot must stop there). Returns (distance, is_down)."""
+    where the seen ground ended (a robot must stop there). With `gap_slope`, a rise across such a
+    stretch may be that slope over its length besides a step: a hill seen ring by ring rises a step
+    between two far rings of a VLP-16. A drop across it stays a drop. Returns (distance, is_down)."""
     h = h.copy()
     h[:, 0] = base
     gap_from = None
@@ -326,11 +330,15 @@ def _ground_steps(h: np.ndarray, base: float, r: np.ndarray, step_height: float,
         gap_from = np.concatenate([np.zeros((len(h), 1), np.int64), last[:, :-1] + 1], axis=1)
     lag = max(1, int(round(2 * cell / (r[1] - r[0]))))
     behind = np.concatenate([np.repeat(h[:, :1], lag, axis=1), h[:, :-lag]], axis=1)
+    allowed = np.full(h.shape, step_height)
+    if seen is not None and gap_slope > 0:  # a rise across unseen ground may be a slope, not a step
+        source = np.concatenate([np.zeros((len(h), lag), np.int64), last[:, :-lag]], axis=1)
+        allowed = allowed + gap_slope * np.maximum(r[None, :] - r[source] - lag * (r[1] - r[0]), 0.0)
     with np.errstate(invalid="ignore"):
         void = np.isnan(h)
         rise = h - behind
         down = void | (rise < -step_height)
-        blocked = down | (rise > step_height)
+        blocked = down | (rise > allowed)
     first = np.argmax(blocked, axis=1)
     rows = np.arange(len(h))
     hit = blocked[rows, first]

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from scipy.ndimage import convolve, maximum_filter, minimum_filter
+from scipy.ndimage import binary_dilation, binary_opening, convolve, maximum_filter, minimum_filter
 
 from cad_train.common.profiles import VehicleProfile
 from cad_train.label.beams import (
@@ -59,6 +59,9 @@ class MapSettings:
     overhead_above: float | None = 0.3  # m: a return this far above a ray that passed beneath it is no ground
     self_reach: float = 1.5  # m around the sensor where returns that move with it are the robot's own
     underside_reach: float = 1.0  # m: a surface seen from below, over ground this near, is none (_undersides); 0: off
+    grass_edge: int = 1  # cells beyond the grass whose ground is opened too: grass edge cells hold its blades
+    meadow_noise: bool = True  # in grass a cell's ground noise is at least its grass neighbours' (_meadow_noise)
+    gap_slope: float = 0.1  # a change of ground height across unseen ground may be this slope, beside a step
 
 
 @dataclass
@@ -77,6 +80,7 @@ class StaticMap:
     min_points: int = 1  # points of a frame's movers in a cell before it blocks (MapSettings.min_band_points)
     grass: np.ndarray | None = None  # (ny, nx) bool: cells whose ground was opened as grass (_without_blades)
     grass_step_margin: float = 0.0  # MapSettings.grass_step_margin
+    gap_slope: float = 0.0  # MapSettings.gap_slope
     # the static band points of the obstacle cells, xy, by cell: those of flat cell c (row * nx + col)
     # are obstacle_xy[obstacle_starts[c]:obstacle_starts[c + 1]] (where a ray meets them, not the cell)
     obstacle_xy: np.ndarray | None = None
@@ -138,7 +142,7 @@ def build_static_map(
     empty = np.zeros((ny, nx))
     counts = empty.astype(np.int32)
     m = StaticMap(lo[0], lo[1], s.cell, empty + np.nan, empty.astype(bool), counts, counts, counts)
-    m.min_points, m.grass_step_margin = s.min_band_points, s.grass_step_margin
+    m.min_points, m.grass_step_margin, m.gap_slope = s.min_band_points, s.grass_step_margin, s.gap_slope
     # Rays to returns beyond the map still carve what they passed on the way (a walker who left,
     # before a wall 20 m off); only the map's points are mapped.
     rays = [c[np.isfinite(c).all(axis=1)] for c in clouds]
@@ -191,6 +195,10 @@ def build_static_map(
     # Steep beams (a dome's) put hundreds of noisy ground returns in a cell near the sensor: their
     # tail would clear a step above the 10th percentile. The band starts above that noise.
     noise = _ground_noise(flat, points[:, 2], first_ground, 2 * vehicle.step_height, ny * nx)
+    # Far grass cells hold a few returns whose spread says little: blades 0.1-0.16 m up stood as
+    # obstacles there (the VLP-16 trail's free directions: 298 of 766 that ended short).
+    if s.meadow_noise:
+        noise = _meadow_noise(noise.reshape(ny, nx), meadow).reshape(-1)
     in_band = (above > vehicle.step_height + s.noise_sigmas * noise[flat]) & (above < vehicle.vehicle_height)
     # ray samples carve only clearly above the band's floor: rays skim the ground they end on
     carve_floor = band_floor + 2 * vehicle.step_height
@@ -203,7 +211,7 @@ def build_static_map(
     ground = _percentile_per_cell(flat[ground_point], points[ground_point, 2], s.ground_percentile, ny * nx)
     # In grass, blades no beam passed beneath still stand as narrow bumps of ground: opened away.
     # Elsewhere a narrow bump is a rock or a box whose top was taken for ground: it stays a step.
-    m.ground, m.grass = _without_blades(ground.reshape(ny, nx), meadow, s.opening_cells)
+    m.ground, m.grass = _without_blades(ground.reshape(ny, nx), meadow, s.opening_cells, s.grass_edge)
     m.ground_frames = _frames_per_cell(flat[ground_point], frame_of[ground_point], ny * nx).reshape(ny, nx)
     obstacle_point = static & in_band
     counts = np.bincount(flat[obstacle_point], minlength=ny * nx).reshape(ny, nx)
@@ -340,7 +348,7 @@ def _porous_around(porous: np.ndarray, points: np.ndarray, s: MapSettings) -> np
     return convolve(porous.astype(float), AROUND, mode="constant") >= s.meadow_share * total
 
 
-def _without_blades(ground: np.ndarray, meadow: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+def _without_blades(ground: np.ndarray, meadow: np.ndarray, size: int, edge: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The ground opened (`_opened`) in grass: cells near porous returns (`meadow`), and cells where
     the opening lowers a TEXTURE_SHARE of the seen cells around by more than 3 cm. Far grass has
     few rays passing beneath its blades, but its bumps are everywhere; a lone rock's are one patch
@@ -350,7 +358,11 @@ def _without_blades(ground: np.ndarray, meadow: np.ndarray, size: int) -> tuple[
     lowered = convolve((ground - opened > 0.03).astype(float), TEXTURE, mode="constant")
     seen = np.maximum(convolve(np.isfinite(ground).astype(float), TEXTURE, mode="constant"), 1.0)
     grass = meadow | (lowered >= TEXTURE_SHARE * seen)
-    return np.where(grass, opened, ground), grass
+    lowered_in = grass
+    if edge > 0:  # from the meadow's body: a few grass cells at a rock's edges do not spread over its top
+        body = binary_opening(grass, np.ones((3, 3), bool))
+        lowered_in = grass | binary_dilation(body, np.ones((2 * edge + 1,) * 2, bool))
+    return np.where(lowered_in, opened, ground), grass
 
 
 def _opened(ground: np.ndarray, size: int) -> np.ndarray:
@@ -412,6 +424,15 @@ def _ground_noise(flat: np.ndarray, z: np.ndarray, floor: np.ndarray, window: fl
     return np.nan_to_num(np.maximum(middle - low, 0.0) / 1.28)
 
 
+def _meadow_noise(noise: np.ndarray, meadow: np.ndarray) -> np.ndarray:
+    """In grass, a cell's ground noise is at least the median of the grass cells' within 2 cells:
+    its blades spread its returns as theirs, though a far cell has too few returns to show it."""
+    values = np.where(meadow & (noise > 0), noise, np.nan)
+    with _quiet_nan():
+        around = np.nanmedian(_neighbours(values, np.nan, centre=True, reach=2), axis=0)
+    return np.where(meadow, np.fmax(noise, np.nan_to_num(around)), noise)
+
+
 def _frames_per_cell(flat: np.ndarray, frame: np.ndarray, size: int) -> np.ndarray:
     """How many distinct frames put a point in each cell."""
     if not len(flat):
@@ -428,13 +449,14 @@ def _voids(ground: np.ndarray, looked: np.ndarray) -> np.ndarray:
     return candidate & _neighbours(core, False, centre=True).any(axis=0)
 
 
-def _neighbours(grid: np.ndarray, fill, centre: bool = False) -> np.ndarray:
-    """The 8 neighbours of every cell (9 with the cell itself when `centre`), stacked on a first
-    axis; `fill` beyond the map's edges."""
-    padded = np.pad(grid, 1, constant_values=fill)
+def _neighbours(grid: np.ndarray, fill, centre: bool = False, reach: int = 1) -> np.ndarray:
+    """The cells within `reach` of every cell (8 for 1; with the cell itself when `centre`), stacked
+    on a first axis; `fill` beyond the map's edges."""
+    padded = np.pad(grid, reach, constant_values=fill)
     ny, nx = grid.shape
-    return np.stack([padded[1 + dy : 1 + dy + ny, 1 + dx : 1 + dx + nx]
-                     for dy in (-1, 0, 1) for dx in (-1, 0, 1) if centre or (dy, dx) != (0, 0)])  # fmt: skip
+    near = range(-reach, reach + 1)
+    return np.stack([padded[reach + dy : reach + dy + ny, reach + dx : reach + dx + nx]
+                     for dy in near for dx in near if centre or (dy, dx) != (0, 0)])  # fmt: skip
 
 
 def _neighbour_min(grid: np.ndarray) -> np.ndarray:
