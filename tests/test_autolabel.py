@@ -525,6 +525,56 @@ def test_the_gap_between_two_rings_on_ground_falling_away_is_unseen_ground_not_a
     assert label.depths[192] > 10.5  # straight ahead: past the gap, to the last seen ground
 
 
+def test_beams_that_cross_a_stairwells_edge_go_on_past_it_and_a_rings_outer_edge_returns_before_it(monkeypatch):
+    """A 16-beam LiDAR 0.8 m up (rings every 2 degrees from -15 to -1) drives 1 m towards a
+    stairwell 9.95 m ahead whose stairs descend away faster than any beam: no return comes from it.
+    The -5 degree ring (9.1 m) crosses the top step by a strip a cell or two wide; its beams there
+    went on with no return, so they passed the strip. Behind the robot the same ring's outer edge
+    was looked at too (the elevations' tolerance), but the ring's own returns lie just before it."""
+    height, edge = 0.8, 9.95
+    poses = driving_along_x(21, 0.05, height)
+    elevations = np.radians(np.arange(-15.0, 0.0, 2.0))
+    azimuths = np.radians(np.arange(-180.0, 180.0, 0.4))
+    e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
+    beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    clouds = []
+    for pose in poses:
+        hits = pose[:3, 3] + beams * (height / -beams[:, 2])[:, None]
+        over_the_stairs = (hits[:, 0] >= edge) & (hits[:, 0] <= edge + 3.4) & (np.abs(hits[:, 1]) <= 1.2)
+        clouds.append(hits[(np.hypot(*(hits[:, :2] - pose[:2, 3]).T) < 30.0) & ~over_the_stairs])
+    seen = {}
+    voids = static_map_module._voids
+
+    def keep(ground, looked, passed=None):
+        seen.update(looked=looked, passed=passed)
+        return voids(ground, looked, passed)
+
+    monkeypatch.setattr(static_map_module, "_voids", keep)
+    static = build_static_map(poses, clouds, UGV.with_sensor_height(height), 15.0, MapSettings())
+    row, col, _ = static.cells(np.array([10.1, 10.3, -9.3]), np.zeros(3))
+    looked, passed = seen["looked"][row, col], seen["passed"][row, col]
+    assert (passed[:2] >= static_map_module.VOID_LOOKS).all()  # the strip past the top step
+    assert looked[2] >= static_map_module.VOID_LOOKS and passed[2] == 0  # the ring's outer edge behind
+    assert np.isnan(static.height_at(np.array([10.1]), np.zeros(1))).all()  # a void: not filled in
+
+
+def test_a_strip_that_beams_went_on_past_beside_unseen_ground_is_a_void_a_dropout_among_seen_ground_is_not():
+    """_voids on a map of seen floor (columns 0-3) and ground no frame saw (columns 5 on): column
+    4, looked at in five frames, is a void when the beams went on past it, and not when they
+    returned just before it (a ring's edge) or without `passed` (the 3 x 3 rule alone). A single
+    cell among seen floor that beams passed stays a dropout."""
+    ground = np.full((12, 12), np.nan)
+    ground[:, :4] = 0.0
+    ground[6, 2] = np.nan  # a dropout
+    looked = np.zeros((12, 12), np.int32)
+    looked[:, 4] = looked[6, 2] = 5
+    strip = np.zeros((12, 12), bool)
+    strip[:, 4] = True
+    assert (static_map_module._voids(ground, looked, looked) == strip).all()
+    assert not static_map_module._voids(ground, looked, np.zeros_like(looked)).any()
+    assert not static_map_module._voids(ground, looked).any()
+
+
 def test_returns_that_move_with_the_sensor_are_its_own():
     """Points fixed in the sensor's frame (a bracket, mixed returns at the body's edge) while the
     world and the flat ground below go by: the first are the robot's, the others are not."""
@@ -842,18 +892,17 @@ def test_a_walker_keeping_pace_inside_the_blind_ring_is_an_obstacle_of_each_fram
     azimuths = np.radians(np.arange(-180.0, 180.0, 0.4))
     e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
     beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
-    down = beams[beams[:, 2] < 0]
-    wy, wz = np.meshgrid(np.arange(-0.2, 0.21, 0.03), np.arange(0.3, 1.25, 0.05))
+    forward = beams[:, 0] > 0.0
+    at_walker = 1.8 / np.where(forward, beams[:, 0], 1.0)  # each beam's range to the person's plane
     clouds = []
     for k, pose in enumerate(poses):
-        ground = pose[:3, 3] + down * (0.8 / -down[:, 2])[:, None]
+        # the person: a 0.4 m wide, 0.3-1.25 m high sheet 1.8 m ahead, where the beams meet it
+        walker = pose[:3, 3] + beams * at_walker[:, None]
+        met = forward & (np.abs(walker[:, 1]) <= 0.2) & (walker[:, 2] >= 0.3) & (walker[:, 2] <= 1.25) & (k < 5)
+        down = (beams[:, 2] < 0) & ~met  # the beams the person stopped leave its shadow
+        ground = pose[:3, 3] + beams[down] * (0.8 / -beams[down, 2])[:, None]
         ground = ground[np.hypot(*(ground[:, :2] - pose[:2, 3]).T) < 14.0]
-        if k >= 5:
-            clouds.append(ground)
-            continue
-        ground = ground[~((ground[:, 0] > pose[0, 3] + 1.7) & (np.abs(ground[:, 1]) < 0.6))]  # its shadow
-        walker = np.stack([np.full(wy.size, pose[0, 3] + 1.8), wy.ravel(), wz.ravel()], 1)
-        clouds.append(np.concatenate([ground, walker]))
+        clouds.append(np.concatenate([ground, walker[met]]))
     robot = UGV.with_sensor_height(0.8)
     static = build_static_map(poses, clouds, robot, 15.0, MapSettings())
     grid = GridSpec(radius=15.0, num_directions=384)

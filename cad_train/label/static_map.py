@@ -62,6 +62,7 @@ class MapSettings:
     grass_edge: int = 1  # cells beyond the grass whose ground is opened too: grass edge cells hold its blades
     meadow_noise: bool = True  # in grass a cell's ground noise is at least its grass neighbours' (_meadow_noise)
     gap_slope: float = 0.1  # a change of ground height across unseen ground may be this slope, beside a step
+    void_edges: bool = True  # a cell beams went on past, beside a patch no frame saw, is a void too (_voids)
 
 
 @dataclass
@@ -152,6 +153,7 @@ def build_static_map(
     frame_of = np.concatenate([np.full(len(c), k) for k, c in enumerate(clouds)])
     row, col, _ = m.cells(points[:, 0], points[:, 1])
     flat = row * nx + col
+    flat_all = flat  # every return of the map, grass and the excluded ones too
     # Grass: blades that other beams passed beneath are neither ground nor obstacle. Every cell keeps
     # how many frames saw anything there, for the lasting test of obstacles below. Rays are followed
     # as far as the map reaches: until stop 50 only those up to the reliable range (12 m), so the
@@ -236,8 +238,11 @@ def build_static_map(
     m.obstacle_xy = points[kept][order, :2]
     m.obstacle_starts = np.concatenate([[0], np.cumsum(np.bincount(flat[kept], minlength=ny * nx))])
     _path_ground(m, poses, vehicle, s.footprint)
-    m.looked = _looked(m, poses, clouds, s, vehicle.sensor_height, blind)
-    void = _voids(m.ground, m.looked)
+    m.looked, passed = _looked(m, poses, clouds, s, vehicle, blind)
+    # the edge rule asks for cells no return at all fell in: grass and floor a ray passed a few cm
+    # under (a tilted frame's) are out of the map but were seen
+    returned = np.bincount(flat_all, minlength=ny * nx).reshape(ny, nx) > 0
+    void = _voids(m.ground, m.looked, np.where(returned, 0, passed) if s.void_edges else None)
     m.ground = _fill_blind_ring(m, poses, blind, void)
     m.ground = _fill_unseen(m.ground, void, s.fill_cells)
     return m
@@ -441,12 +446,22 @@ def _frames_per_cell(flat: np.ndarray, frame: np.ndarray, size: int) -> np.ndarr
     return np.bincount(pairs // 1_000_003, minlength=size).astype(np.int32)
 
 
-def _voids(ground: np.ndarray, looked: np.ndarray) -> np.ndarray:
+def _voids(ground: np.ndarray, looked: np.ndarray, passed: np.ndarray | None = None) -> np.ndarray:
     """Cells without ground that rings crossed in several frames, in patches of at least 3 x 3:
-    single missing cells among seen ground are dropouts or occlusion, not water or a drop."""
-    candidate = np.isnan(ground) & (looked >= VOID_LOOKS)
+    single missing cells among seen ground are dropouts or occlusion, not water or a drop. With
+    `passed` (frames whose beams went on past each cell, _looked), a cell beams passed in several
+    frames is a void beside any patch that no frame saw ground in: a far ring crosses a drop's edge
+    in a strip one or two cells wide, and the stairs beyond, which descend away from every beam, are
+    no looked-at patch (the stair hall's VLP-16 from 10 m: the strip past the top step stood filled
+    in with the floor's height, and the stairs were free)."""
+    unseen = np.isnan(ground)
+    candidate = unseen & (looked >= VOID_LOOKS)
     core = _neighbours(candidate, False, centre=True).all(axis=0)
-    return candidate & _neighbours(core, False, centre=True).any(axis=0)
+    void = candidate & _neighbours(core, False, centre=True).any(axis=0)
+    if passed is None:
+        return void
+    beside_unseen = _neighbours(_neighbours(unseen, False, centre=True).all(axis=0), False, centre=True).any(axis=0)
+    return void | (unseen & (passed >= VOID_LOOKS) & beside_unseen)
 
 
 def _neighbours(grid: np.ndarray, fill, centre: bool = False, reach: int = 1) -> np.ndarray:
@@ -607,19 +622,28 @@ def _blind_ring(poses, clouds) -> np.ndarray:
     return np.median(nearest, axis=0)
 
 
+PASSED_BEYOND = 1.0  # m a beam must go on past a cell's ground before it says the ground is not there
 ELEVATION_BIN = 0.25  # degrees, from ELEVATION_MIN to ELEVATION_MAX: every beam of a tilted LiDAR too
 
 
-def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, blind: np.ndarray) -> np.ndarray:
+def _looked(
+    m: StaticMap, poses, clouds, s: MapSettings, vehicle: VehicleProfile, blind: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Frames per cell that should have seen its ground: a beam of the sensor points at it (an
     elevation, in the sensor's own tilted frame, at which the frame has many returns), nothing
     nearer stopped that beam in its 1-degree sector, the cell lies beyond the blind ring of its
     sector, within `reliable_range` and at least `void_depression` below the sensor (a grazing beam
     on dark ground returns nothing). A cell beams reached and that returned nothing is a void
-    (water, a drop), not a gap between rings or a patch behind a bush."""
+    (water, a drop), not a gap between rings or a patch behind a bush. Also the frames per cell
+    whose beams there went on past it, so far that they passed a step below its level (no return of
+    theirs, nor of the neighbouring elevations, within that reach): over a drop's edge they do; at a
+    ring's outer edge, which the elevations' tolerance counts as looked at too, the ring's own
+    returns lie just before it, and before a wall the wall's foot stops them."""
+    sensor_height, step_height = vehicle.sensor_height, vehicle.step_height
     ny, nx = m.ground.shape
     gx, gy = m.centres()
     looked = np.zeros((ny, nx), np.int32)
+    passed = np.zeros((ny, nx), np.int32)
     # Where a beam would meet unseen ground: at the height of the seen ground around it, not at the
     # foot of the pose. On a slope the foot's level lies a beam-gap off at grazing angles: the park
     # VLP-16's gap between its -7 and -5 degree rings, 0.1 m below the robot, was "looked at" by the
@@ -641,17 +665,29 @@ def _looked(m: StaticMap, poses, clouds, s: MapSettings, sensor_height: float, b
         aimed = _aimed_at(local, cells, distance, m.cell)
         cell_bin = _elevation_bin(cells[:, 2], distance, bins)
         cell_sector = _azimuth_bin(cells, 360)
+        # a beam at the cell's elevation that went on this far beyond it passed a step below its level,
+        # and more than PASSED_BEYOND: a ring's inner and outer edges lie that near its returns
+        grazing = np.degrees(np.arctan2(-offsets[:, 2], np.hypot(offsets[:, 0], offsets[:, 1])))
+        beyond = 2 * m.cell + np.maximum(PASSED_BEYOND, step_height / np.tan(np.radians(np.maximum(grazing, 0.1))))
         stopped = np.zeros(len(distance), bool)
         for shift in (-1, 0, 1):  # the beam's own bin and its neighbours
             stopped |= nearest[cell_sector, np.clip(cell_bin + shift, 0, bins + 1)] < distance - 2 * m.cell
+        # the returns of its bin and its neighbours, and of every beam _aimed_at counts as pointing at it
+        low, high = _aimed_span(cells, distance, m.cell)
+        short = np.zeros(len(distance), bool)
+        for shift in range(-AIMED_BINS, AIMED_BINS + 1):
+            b = np.clip(cell_bin + shift, 0, bins + 1)
+            start = ELEVATION_MIN + (b - 1) * ELEVATION_BIN
+            spans = ((start < high) & (start + ELEVATION_BIN > low)) | (abs(shift) <= 1)
+            short |= spans & (nearest[cell_sector, b] <= distance + beyond)
         seen_from_here = aimed & ~stopped & (distance >= blind[_azimuth_bin(cells, SECTORS)])
         seen_from_here &= distance <= s.reliable_range
         # a beam that grazes the ground (dark asphalt, a low sensor's far rings) often returns nothing;
         # the angle it meets the ground at is the map's, whatever the sensor's own pitch
-        grazing = np.degrees(np.arctan2(-offsets[:, 2], np.hypot(offsets[:, 0], offsets[:, 1])))
         seen_from_here &= grazing >= s.void_depression
         looked += seen_from_here.reshape(ny, nx)
-    return looked
+        passed += (seen_from_here & ~short).reshape(ny, nx)
+    return looked, passed
 
 
 def _aimed_at(local: np.ndarray, cells: np.ndarray, distance: np.ndarray, cell: float) -> np.ndarray:
@@ -660,12 +696,22 @@ def _aimed_at(local: np.ndarray, cells: np.ndarray, distance: np.ndarray, cell: 
     jitter. Between two beams' rings lies ground no beam of this frame aims at."""
     beam = beam_bins(elevation_deg(local))
     cumulative = np.concatenate([[0], np.cumsum(beam)])
+    low, high = _aimed_span(cells, distance, cell)
+    lo = np.clip(((low - ELEVATION_MIN) / FINE_BIN).astype(np.int64), 0, len(beam))
+    hi = np.clip(((high - ELEVATION_MIN) / FINE_BIN).astype(np.int64) + 1, 0, len(beam))
+    return cumulative[hi] - cumulative[lo] > 0
+
+
+AIMED_BINS = 12  # ELEVATION_BINs either side of a cell's own whose returns may be those of a beam aimed at it
+
+
+def _aimed_span(cells: np.ndarray, distance: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The elevations (degrees, low and high) a beam may have to point at each cell's ground: those
+    the cell spans, plus the beams' jitter."""
     e_cell = np.degrees(np.arctan2(cells[:, 2], np.maximum(distance, 1e-6)))
     height = np.maximum(-cells[:, 2], 0.05)
     half = np.degrees(cell * height / (distance**2 + height**2)) / 2 + FINE_BIN
-    lo = np.clip(((e_cell - half - ELEVATION_MIN) / FINE_BIN).astype(np.int64), 0, len(beam))
-    hi = np.clip(((e_cell + half - ELEVATION_MIN) / FINE_BIN).astype(np.int64) + 1, 0, len(beam))
-    return cumulative[hi] - cumulative[lo] > 0
+    return e_cell - half, e_cell + half
 
 
 def _azimuth_bin(local: np.ndarray, sectors: int) -> np.ndarray:
