@@ -95,6 +95,22 @@ def test_filled_in_ground_makes_no_step_of_its_own_and_a_drop_past_it_starts_whe
     assert unseen_too[0] == pytest.approx(2.9)
 
 
+def test_a_void_of_the_edge_rule_past_filled_ground_starts_where_the_seen_ground_ends_and_another_where_met():
+    """Ground seen to 3 m, filled in to 3.4 m, then a void (NaN) from 3.4 m: a void of the edge rule
+    (the strip of a drop's edge a far ring crossed) begins where the seen ground ended, as the step
+    down it stands for would; a void past a gap between rings begins where it is met."""
+    r = np.arange(0.0, 15.05, 0.05)
+    seen = np.ones((2, len(r)), bool)
+    seen[:, r >= 3.0] = False
+    h = np.zeros((2, len(r)))
+    h[:, r >= 3.4] = np.nan
+    edge = np.zeros((2, len(r)), bool)
+    edge[0, r >= 3.4] = True
+    depth, down = autolabel_module._ground_steps(h, 0.0, r, 0.08, 0.2, seen, 0.1, edge)
+    assert depth[0] == pytest.approx(3.0) and down[0]
+    assert depth[1] == pytest.approx(3.4) and down[1]
+
+
 def test_a_hill_seen_ring_by_ring_makes_no_step_across_its_gaps_but_a_kerb_and_a_drop_do():
     """Ground seen in 0.2 m patches 1.5 m apart (a VLP-16's far rings), filled in between: a 10%
     hillside rises 0.135 m from one patch to the next, more than the 8 cm step, though no step is
@@ -546,7 +562,8 @@ def test_beams_that_cross_a_stairwells_edge_go_on_past_it_and_a_rings_outer_edge
     voids = static_map_module._voids
 
     def keep(ground, looked, passed=None):
-        seen.update(looked=looked, passed=passed)
+        if passed is not None:  # the map also asks for the voids without the edge rule
+            seen.update(looked=looked, passed=passed)
         return voids(ground, looked, passed)
 
     monkeypatch.setattr(static_map_module, "_voids", keep)

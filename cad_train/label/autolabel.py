@@ -222,7 +222,9 @@ def label_frame(
     step = vehicle.step_height
     if static.grass is not None and static.grass_step_margin > 0:  # blades leave the ground's height uncertain
         step = step + static.grass_step_margin * static.value_at(static.grass, xs, ys, False)
-    ground_depth, down = _ground_steps(static.height_at(xs, ys), base, r, step, static.cell, seen, static.gap_slope)
+    edge = None if static.edge_void is None else static.value_at(static.edge_void, xs, ys, False)
+    heights = static.height_at(xs, ys)
+    ground_depth, down = _ground_steps(heights, base, r, step, static.cell, seen, static.gap_slope, edge)
     obstacles = static.obstacle | static.moving_cells(index) if index >= 0 else static.obstacle
     blocked = static.value_at(obstacles, xs, ys, False)
     first = np.argmax(blocked, axis=1)
@@ -307,7 +309,14 @@ def _along_side(rays: _Rays, i: int, points: np.ndarray) -> tuple[np.ndarray, np
 
 
 def _ground_steps(
-    h: np.ndarray, base: float, r: np.ndarray, step_height: float, cell: float, seen=None, gap_slope: float = 0.0
+    h: np.ndarray,
+    base: float,
+    r: np.ndarray,
+    step_height: float,
+    cell: float,
+    seen=None,
+    gap_slope: float = 0.0,
+    edge_void=None,
 ):
     """cad-sim's ground rule on a map of `cell` m: the first void (NaN) or change of height beyond
     `step_height` along each ray (rows of h, sampled at ranges r). A curb inside a cell leaves that
@@ -318,7 +327,11 @@ def _ground_steps(
     the ray, so only seen ground makes a step, and a step down seen past a filled stretch begins
     where the seen ground ended (a robot must stop there). With `gap_slope`, a rise across such a
     stretch may be that slope over its length besides a step: a hill seen ring by ring rises a step
-    between two far rings of a VLP-16. A drop across it stays a drop. Returns (distance, is_down)."""
+    between two far rings of a VLP-16. A drop across it stays a drop. A void of the edge rule
+    (`edge_void`, rows like h) past such a stretch begins where the seen ground ended too, as the
+    step down it replaced did (the trail VLP-16's ditch: 0.5 m late without); any other void begins
+    where it is met (past a gap between rings: the park VLP-16's free directions 98 -> 92% with
+    every void so). Returns (distance, is_down)."""
     h = h.copy()
     h[:, 0] = base
     gap_from = None
@@ -345,7 +358,8 @@ def _ground_steps(
     distance = np.where(void[rows, first], r[first], r[first] - cell / 2)
     if gap_from is not None:  # a drop seen past filled-in ground begins where the seen ground ended
         start = gap_from[rows, first]
-        step_down = down[rows, first] & ~void[rows, first]
+        edge = np.zeros(len(h), bool) if edge_void is None else edge_void[rows, first]
+        step_down = down[rows, first] & (~void[rows, first] | edge)
         distance = np.where(step_down & (start < first), np.minimum(distance, r[start]), distance)
     return np.where(hit, np.maximum(distance, 0.0), np.inf), down[rows, first] & hit
 

@@ -82,6 +82,7 @@ class StaticMap:
     grass: np.ndarray | None = None  # (ny, nx) bool: cells whose ground was opened as grass (_without_blades)
     grass_step_margin: float = 0.0  # MapSettings.grass_step_margin
     gap_slope: float = 0.0  # MapSettings.gap_slope
+    edge_void: np.ndarray | None = None  # (ny, nx) bool: the voids of the edge rule alone (_voids with passed)
     # the static band points of the obstacle cells, xy, by cell: those of flat cell c (row * nx + col)
     # are obstacle_xy[obstacle_starts[c]:obstacle_starts[c + 1]] (where a ray meets them, not the cell)
     obstacle_xy: np.ndarray | None = None
@@ -243,6 +244,7 @@ def build_static_map(
     # under (a tilted frame's) are out of the map but were seen
     returned = np.bincount(flat_all, minlength=ny * nx).reshape(ny, nx) > 0
     void = _voids(m.ground, m.looked, np.where(returned, 0, passed) if s.void_edges else None)
+    m.edge_void = void & ~_voids(m.ground, m.looked)
     m.ground = _fill_blind_ring(m, poses, blind, void)
     m.ground = _fill_unseen(m.ground, void, s.fill_cells)
     return m
