@@ -471,6 +471,15 @@ def test_a_roof_sensors_blind_ring_around_where_the_vehicle_stood_is_ground_not_
     assert np.isnan(static.height_at(np.array([13.0]), np.array([0.0]))).all()  # beyond the last return
 
 
+def sixteen_beams(top: float = 0.0) -> np.ndarray:
+    """Unit vectors of a 16-ring LiDAR's beams in its own axes: rings every 2 degrees from -15 up
+    to `top`, every 0.4 degrees of azimuth."""
+    elevations = np.radians(np.arange(-15.0, top, 2.0))
+    azimuths = np.radians(np.arange(-180.0, 180.0, 0.4))
+    e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
+    return np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+
+
 def ringed_ground(poses: list[np.ndarray], hole) -> list[np.ndarray]:
     """Flat ground returns (z = 0) of a spinning LiDAR at each pose: beams in its own axes every
     degree from -30 to -12 degrees and every 0.1 degree up to +15 (rings 0.3 m apart at 10 m from a
@@ -522,10 +531,7 @@ def test_the_gap_between_two_rings_on_ground_falling_away_is_unseen_ground_not_a
     looked at, found empty and called a void (the park VLP-16: free directions ending at 6-9 m)."""
     slope, height = 0.015, 0.8
     poses = driving_along_x(5, 0.05, height)
-    elevations = np.radians(np.arange(-15.0, 0.0, 2.0))
-    azimuths = np.radians(np.arange(-180.0, 180.0, 0.4))
-    e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
-    beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    beams = sixteen_beams()
     clouds = []
     for pose in poses:  # ground z = -slope * max(x, 0) - height of the level beneath the sensor
         o = pose[:3, 3] - [0.0, 0.0, height]
@@ -549,10 +555,7 @@ def test_beams_that_cross_a_stairwells_edge_go_on_past_it_and_a_rings_outer_edge
     was looked at too (the elevations' tolerance), but the ring's own returns lie just before it."""
     height, edge = 0.8, 9.95
     poses = driving_along_x(21, 0.05, height)
-    elevations = np.radians(np.arange(-15.0, 0.0, 2.0))
-    azimuths = np.radians(np.arange(-180.0, 180.0, 0.4))
-    e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
-    beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    beams = sixteen_beams()
     clouds = []
     for pose in poses:
         hits = pose[:3, 3] + beams * (height / -beams[:, 2])[:, None]
@@ -905,10 +908,7 @@ def test_a_walker_keeping_pace_inside_the_blind_ring_is_an_obstacle_of_each_fram
     they had no floor to stand on: neither obstacle nor mover, and the way ahead was free. They
     stand on the ground below the sensor: each of those frames' labels ends at them."""
     poses = driving_along_x(12, 0.1, 0.8)
-    elevations = np.radians(np.arange(-15.0, 16.0, 2.0))
-    azimuths = np.radians(np.arange(-180.0, 180.0, 0.4))
-    e, a = (grid.ravel() for grid in np.meshgrid(elevations, azimuths))
-    beams = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    beams = sixteen_beams(top=16.0)
     forward = beams[:, 0] > 0.0
     at_walker = 1.8 / np.where(forward, beams[:, 0], 1.0)  # each beam's range to the person's plane
     clouds = []
