@@ -562,27 +562,26 @@ def test_beams_that_cross_a_stairwells_edge_go_on_past_it_and_a_rings_outer_edge
         over_the_stairs = (hits[:, 0] >= edge) & (hits[:, 0] <= edge + 3.4) & (np.abs(hits[:, 1]) <= 1.2)
         clouds.append(hits[(np.hypot(*(hits[:, :2] - pose[:2, 3]).T) < 30.0) & ~over_the_stairs])
     seen = {}
-    voids = static_map_module._voids
+    edge_voids = static_map_module._edge_voids
 
-    def keep(ground, looked, passed=None):
-        if passed is not None:  # the map also asks for the voids without the edge rule
-            seen.update(looked=looked, passed=passed)
-        return voids(ground, looked, passed)
+    def keep(ground, passed):
+        seen["passed"] = passed
+        return edge_voids(ground, passed)
 
-    monkeypatch.setattr(static_map_module, "_voids", keep)
+    monkeypatch.setattr(static_map_module, "_edge_voids", keep)
     static = build_static_map(poses, clouds, UGV.with_sensor_height(height), 15.0, MapSettings())
     row, col, _ = static.cells(np.array([10.1, 10.3, -9.3]), np.zeros(3))
-    looked, passed = seen["looked"][row, col], seen["passed"][row, col]
+    looked, passed = static.looked[row, col], seen["passed"][row, col]
     assert (passed[:2] >= static_map_module.VOID_LOOKS).all()  # the strip past the top step
     assert looked[2] >= static_map_module.VOID_LOOKS and passed[2] == 0  # the ring's outer edge behind
     assert np.isnan(static.height_at(np.array([10.1]), np.zeros(1))).all()  # a void: not filled in
 
 
 def test_a_strip_that_beams_went_on_past_beside_unseen_ground_is_a_void_a_dropout_among_seen_ground_is_not():
-    """_voids on a map of seen floor (columns 0-3) and ground no frame saw (columns 5 on): column
-    4, looked at in five frames, is a void when the beams went on past it, and not when they
-    returned just before it (a ring's edge) or without `passed` (the 3 x 3 rule alone). A single
-    cell among seen floor that beams passed stays a dropout."""
+    """A map of seen floor (columns 0-3) and ground no frame saw (columns 5 on): column 4, looked at
+    in five frames, is a void of the edge rule when the beams went on past it, and not when they
+    returned just before it (a ring's edge), nor for the 3 x 3 rule alone. A single cell among seen
+    floor that beams passed stays a dropout."""
     ground = np.full((12, 12), np.nan)
     ground[:, :4] = 0.0
     ground[6, 2] = np.nan  # a dropout
@@ -590,8 +589,8 @@ def test_a_strip_that_beams_went_on_past_beside_unseen_ground_is_a_void_a_dropou
     looked[:, 4] = looked[6, 2] = 5
     strip = np.zeros((12, 12), bool)
     strip[:, 4] = True
-    assert (static_map_module._voids(ground, looked, looked) == strip).all()
-    assert not static_map_module._voids(ground, looked, np.zeros_like(looked)).any()
+    assert (static_map_module._edge_voids(ground, looked) == strip).all()
+    assert not static_map_module._edge_voids(ground, np.zeros_like(looked)).any()
     assert not static_map_module._voids(ground, looked).any()
 
 

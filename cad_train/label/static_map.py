@@ -62,7 +62,7 @@ class MapSettings:
     grass_edge: int = 1  # cells beyond the grass whose ground is opened too: grass edge cells hold its blades
     meadow_noise: bool = True  # in grass a cell's ground noise is at least its grass neighbours' (_meadow_noise)
     gap_slope: float = 0.1  # a change of ground height across unseen ground may be this slope, beside a step
-    void_edges: bool = True  # a cell beams went on past, beside a patch no frame saw, is a void too (_voids)
+    void_edges: bool = True  # a cell beams went on past, beside a patch no frame saw, is a void too (_edge_voids)
 
 
 @dataclass
@@ -82,7 +82,7 @@ class StaticMap:
     grass: np.ndarray | None = None  # (ny, nx) bool: cells whose ground was opened as grass (_without_blades)
     grass_step_margin: float = 0.0  # MapSettings.grass_step_margin
     gap_slope: float = 0.0  # MapSettings.gap_slope
-    edge_void: np.ndarray | None = None  # (ny, nx) bool: the voids of the edge rule alone (_voids with passed)
+    edge_void: np.ndarray | None = None  # (ny, nx) bool: the voids of the edge rule alone (_edge_voids)
     # the static band points of the obstacle cells, xy, by cell: those of flat cell c (row * nx + col)
     # are obstacle_xy[obstacle_starts[c]:obstacle_starts[c + 1]] (where a ray meets them, not the cell)
     obstacle_xy: np.ndarray | None = None
@@ -240,11 +240,13 @@ def build_static_map(
     m.obstacle_starts = np.concatenate([[0], np.cumsum(np.bincount(flat[kept], minlength=ny * nx))])
     _path_ground(m, poses, vehicle, s.footprint)
     m.looked, passed = _looked(m, poses, clouds, s, vehicle, blind)
-    # the edge rule asks for cells no return at all fell in: grass and floor a ray passed a few cm
-    # under (a tilted frame's) are out of the map but were seen
-    returned = np.bincount(flat_all, minlength=ny * nx).reshape(ny, nx) > 0
-    void = _voids(m.ground, m.looked, np.where(returned, 0, passed) if s.void_edges else None)
-    m.edge_void = void & ~_voids(m.ground, m.looked)
+    void = _voids(m.ground, m.looked)
+    if s.void_edges:
+        # cells no return at all fell in: grass and floor a ray passed a few cm under are out of the
+        # map but were seen
+        returned = np.bincount(flat_all, minlength=ny * nx).reshape(ny, nx) > 0
+        m.edge_void = _edge_voids(m.ground, np.where(returned, 0, passed)) & ~void
+        void |= m.edge_void
     m.ground = _fill_blind_ring(m, poses, blind, void)
     m.ground = _fill_unseen(m.ground, void, s.fill_cells)
     return m
@@ -448,22 +450,23 @@ def _frames_per_cell(flat: np.ndarray, frame: np.ndarray, size: int) -> np.ndarr
     return np.bincount(pairs // 1_000_003, minlength=size).astype(np.int32)
 
 
-def _voids(ground: np.ndarray, looked: np.ndarray, passed: np.ndarray | None = None) -> np.ndarray:
+def _voids(ground: np.ndarray, looked: np.ndarray) -> np.ndarray:
     """Cells without ground that rings crossed in several frames, in patches of at least 3 x 3:
-    single missing cells among seen ground are dropouts or occlusion, not water or a drop. With
-    `passed` (frames whose beams went on past each cell, _looked), a cell beams passed in several
-    frames is a void beside any patch that no frame saw ground in: a far ring crosses a drop's edge
-    in a strip one or two cells wide, and the stairs beyond, which descend away from every beam, are
-    no looked-at patch (the stair hall's VLP-16 from 10 m: the strip past the top step stood filled
-    in with the floor's height, and the stairs were free)."""
-    unseen = np.isnan(ground)
-    candidate = unseen & (looked >= VOID_LOOKS)
+    single missing cells among seen ground are dropouts or occlusion, not water or a drop."""
+    candidate = np.isnan(ground) & (looked >= VOID_LOOKS)
     core = _neighbours(candidate, False, centre=True).all(axis=0)
-    void = candidate & _neighbours(core, False, centre=True).any(axis=0)
-    if passed is None:
-        return void
+    return candidate & _neighbours(core, False, centre=True).any(axis=0)
+
+
+def _edge_voids(ground: np.ndarray, passed: np.ndarray) -> np.ndarray:
+    """Cells without ground that beams went on past in several frames (`passed`, _looked), beside a
+    3 x 3 patch that no frame saw ground in: a far ring crosses a drop's edge in a strip one or two
+    cells wide, too narrow for _voids, and the stairs beyond, which descend away from every beam,
+    were looked at by none (the stair hall's VLP-16 from 10 m: the strip past the top step stood
+    filled in with the floor's height, and the stairs were free)."""
+    unseen = np.isnan(ground)
     beside_unseen = _neighbours(_neighbours(unseen, False, centre=True).all(axis=0), False, centre=True).any(axis=0)
-    return void | (unseen & (passed >= VOID_LOOKS) & beside_unseen)
+    return unseen & (passed >= VOID_LOOKS) & beside_unseen
 
 
 def _neighbours(grid: np.ndarray, fill, centre: bool = False, reach: int = 1) -> np.ndarray:
