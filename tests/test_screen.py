@@ -49,6 +49,17 @@ def test_a_models_screen_is_the_scorecards_gates_on_it(monkeypatch, tmp_path):
     assert scores == {"v1_total": 89.0, "stairwell_5m": 80.0, "real_blocked": 1.0, "real_labelled": 88.0,
                       "kitti_beyond": 4.0}  # fmt: skip
     assert calls == [("load", "m.pt"), ("v1", "v1_test"), ("stair", "the loaded model", (5.0,))]
+    monkeypatch.setattr(screen, "vls128_gate", lambda method, folder: {"v2_vls128": 41.0, "other": 1.0})
+    scores = screen.screen_scores(tmp_path / "m.pt", tmp_path / "v1_test", vls128=tmp_path / "v2_vls128")
+    assert list(scores) == ["v1_total", "v2_vls128", "stairwell_5m", "real_blocked", "real_labelled", "kitti_beyond"]
+    assert scores["v2_vls128"] == 41.0
+
+
+def test_the_vls128_street_is_scored_against_its_noise_of_2_points():
+    rows = {"cand.pt": {"v1_total": 90.0, "v2_vls128": 42.0}, "shipped.pt": {"v1_total": 90.0, "v2_vls128": 46.5}}
+    lines = screen.screen_table(rows, "shipped.pt").splitlines()
+    assert lines[0].startswith("| model | v1 | v2 VLS-128 street, observable |")
+    assert lines[3] == "| cand.pt | 90.0% | **42.0%** | -2.2 |"  # -4.5 points at a noise of 2
 
 
 def test_the_cli_names_a_missing_model_in_one_line(tmp_path):

@@ -190,11 +190,12 @@ def screen(
     models: Annotated[list[Path], typer.Argument(help="Exported candidates (.pt).")],
     against: Annotated[Path | None, typer.Option(help="The reference; default the shipped model.")] = None,
     data: Annotated[
-        Path, typer.Option(help="Where benchmark v1's test split is generated once and kept (as the scorecard's).")
+        Path, typer.Option(help="Where v1's test split and v2's VLS-128 street are generated once and kept.")
     ] = Path("data/scorecard"),
 ) -> None:
-    """The scorecard's quick gates (v1, the stairwell from 5 m, real streets, labelled real frames,
-    SemanticKITTI) for several candidates beside the reference, about 20 s each: what to score in full."""
+    """The scorecard's quick gates (v1, v2's VLS-128 street, the stairwell from 5 m, real streets,
+    labelled real frames, SemanticKITTI) for several candidates beside the reference, about 30 s
+    each: what to score in full."""
     from cad_layer.model import SHIPPED_MODEL
     from cad_train.reports import screen as quick
 
@@ -204,12 +205,12 @@ def screen(
         for path in paths:
             if not path.is_file():
                 raise FileNotFoundError(f"no model at {path}")
-        v1 = quick.v1_split(data)
+        v1, vls128 = quick.v1_split(data), quick.vls128_split(data)
         rows = {}
         shown = {path: _relative(path) for path in paths}
         for k, path in enumerate(paths, 1):
             typer.echo(f"[{k}/{len(paths)}] {shown[path]}", err=True)
-            rows[shown[path]] = quick.screen_scores(path, v1)
+            rows[shown[path]] = quick.screen_scores(path, v1, vls128=vls128)
         typer.echo(quick.screen_table(rows, shown[reference]))
 
 
