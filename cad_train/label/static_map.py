@@ -154,7 +154,6 @@ def build_static_map(
     frame_of = np.concatenate([np.full(len(c), k) for k, c in enumerate(clouds)])
     row, col, _ = m.cells(points[:, 0], points[:, 1])
     flat = row * nx + col
-    flat_all = flat  # every return of the map, grass and the excluded ones too
     # Grass: blades that other beams passed beneath are neither ground nor obstacle. Every cell keeps
     # how many frames saw anything there, for the lasting test of obstacles below. Rays are followed
     # as far as the map reaches: until stop 50 only those up to the reliable range (12 m), so the
@@ -242,9 +241,9 @@ def build_static_map(
     m.looked, passed = _looked(m, poses, clouds, s, vehicle, blind)
     void = _voids(m.ground, m.looked)
     if s.void_edges:
-        # cells no return at all fell in: grass and floor a ray passed a few cm under are out of the
-        # map but were seen
-        returned = np.bincount(flat_all, minlength=ny * nx).reshape(ny, nx) > 0
+        # cells no return at all fell in (frames_seeing counts grass and every other return): floor
+        # a ray passed a few cm under is out of the map but was seen
+        returned = frames_seeing.reshape(ny, nx) > 0
         m.edge_void = _edge_voids(m.ground, np.where(returned, 0, passed)) & ~void
         void |= m.edge_void
     m.ground = _fill_blind_ring(m, poses, blind, void)
@@ -667,7 +666,8 @@ def _looked(
         offsets = np.stack([gx.ravel(), gy.ravel(), ground], 1) - origin  # the map's axes, z up
         cells = offsets @ rotation
         distance = np.hypot(cells[:, 0], cells[:, 1])
-        aimed = _aimed_at(local, cells, distance, m.cell)
+        low, high = _aimed_span(cells, distance, m.cell)
+        aimed = _aimed_at(local, low, high)
         cell_bin = _elevation_bin(cells[:, 2], distance, bins)
         cell_sector = _azimuth_bin(cells, 360)
         # a beam at the cell's elevation that went on this far beyond it passed a step below its level,
@@ -678,7 +678,6 @@ def _looked(
         for shift in (-1, 0, 1):  # the beam's own bin and its neighbours
             stopped |= nearest[cell_sector, np.clip(cell_bin + shift, 0, bins + 1)] < distance - 2 * m.cell
         # the returns of its bin and its neighbours, and of every beam _aimed_at counts as pointing at it
-        low, high = _aimed_span(cells, distance, m.cell)
         short = np.zeros(len(distance), bool)
         for shift in range(-AIMED_BINS, AIMED_BINS + 1):
             b = np.clip(cell_bin + shift, 0, bins + 1)
@@ -695,13 +694,12 @@ def _looked(
     return looked, passed
 
 
-def _aimed_at(local: np.ndarray, cells: np.ndarray, distance: np.ndarray, cell: float) -> np.ndarray:
+def _aimed_at(local: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     """Whether one of the frame's beams (an elevation at which many of its returns lie, in its own
-    frame) points at each cell's ground: within the elevations the cell spans, plus the beams'
-    jitter. Between two beams' rings lies ground no beam of this frame aims at."""
+    frame) points at each cell's ground: within the elevations from `low` to `high` (degrees,
+    _aimed_span). Between two beams' rings lies ground no beam of this frame aims at."""
     beam = beam_bins(elevation_deg(local))
     cumulative = np.concatenate([[0], np.cumsum(beam)])
-    low, high = _aimed_span(cells, distance, cell)
     lo = np.clip(((low - ELEVATION_MIN) / FINE_BIN).astype(np.int64), 0, len(beam))
     hi = np.clip(((high - ELEVATION_MIN) / FINE_BIN).astype(np.int64) + 1, 0, len(beam))
     return cumulative[hi] - cumulative[lo] > 0
