@@ -547,6 +547,60 @@ def test_the_gap_between_two_rings_on_ground_falling_away_is_unseen_ground_not_a
     assert label.depths[192] > 10.5  # straight ahead: past the gap, to the last seen ground
 
 
+def level_rings(poses: list[np.ndarray], beams: np.ndarray, height: float, empty=None) -> list[np.ndarray]:
+    """Returns of `beams` (sensor axes) on level ground `height` below each pose, out to 30 m; none
+    from where `empty(x, y)` (water)."""
+    clouds = []
+    for pose in poses:
+        down = beams[beams[:, 2] < 0]
+        hits = pose[:3, 3] + down * (height / -down[:, 2])[:, None]
+        keep = np.hypot(*(hits[:, :2] - pose[:2, 3]).T) < 30.0
+        if empty is not None:
+            keep &= ~empty(hits[:, 0], hits[:, 1])
+        clouds.append(hits[keep])
+    return clouds
+
+
+@pytest.mark.parametrize("unpassed_fill_cells, free_ahead", [(MapSettings().unpassed_fill_cells, True), (0, False)])
+def test_ground_between_two_far_rings_that_no_beam_pointed_at_is_filled_in(unpassed_fill_cells, free_ahead):
+    """A 16-beam LiDAR 0.8 m up drives 0.5 m over level ground: its -5 and -3 degree rings meet the
+    ground 9.1-9.6 and 15.3-15.8 m ahead, and no beam points between them. Seen ground encloses that
+    5.6 m gap, wider than fill_cells (4 m) reaches from each side: the cells near the -5 degree
+    ring had stayed a void, and every direction ended there (the park VLP-16, where the grass fell
+    away and the -3 degree ring met it at 19 m). The way over that ground is a guess, not trusted:
+    a drop in the gap would look the same (the loading dock's edge)."""
+    height = 0.8
+    poses = driving_along_x(11, 0.05, height)
+    clouds = level_rings(poses, sixteen_beams(), height)
+    robot = UGV.with_sensor_height(height)
+    settings = MapSettings(unpassed_fill_cells=unpassed_fill_cells)
+    static = build_static_map(poses, clouds, robot, 15.0, settings)
+    near_the_ring = (np.array([10.1, 10.7]), np.zeros(2))
+    assert np.isfinite(static.height_at(*near_the_ring)).all() == free_ahead
+    label = label_frame(static, poses[0], GridSpec(radius=15.0, num_directions=384), robot, Mount(height))
+    ahead = label.depths[192]
+    assert ahead == 15.0 if free_ahead else ahead < 10.5
+    assert label.confidence[192] <= autolabel_module.GUESSED_CONFIDENCE < TRUSTED
+
+
+def test_water_that_a_beam_pointed_at_is_not_filled_in_with_the_unseen_ground_around_it():
+    """The same drive with a ring at -4 degrees too (11.4-11.9 m ahead), over a pool 11-13 m ahead
+    that returns nothing: the ring pointed at the pool and found it empty, so the pool stays
+    without ground, and the way ahead ends at it, though the unseen ground before it is filled in."""
+    height = 0.8
+    poses = driving_along_x(11, 0.05, height)
+    e, a = np.radians(-4.0), np.radians(np.arange(-180.0, 180.0, 0.4))
+    ring = np.column_stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.full(len(a), np.sin(e))])
+    clouds = level_rings(
+        poses, np.vstack([sixteen_beams(), ring]), height, lambda x, y: (x >= 11.0) & (x <= 13.0) & (np.abs(y) <= 3.0)
+    )
+    robot = UGV.with_sensor_height(height)
+    static = build_static_map(poses, clouds, robot, 15.0, MapSettings())
+    assert np.isnan(static.height_at(np.array([11.7]), np.zeros(1))).all()
+    label = label_frame(static, poses[0], GridSpec(radius=15.0, num_directions=384), robot, Mount(height))
+    assert 10.5 <= label.depths[192] <= 11.9
+
+
 def test_beams_that_cross_a_stairwells_edge_go_on_past_it_and_a_rings_outer_edge_returns_before_it(monkeypatch):
     """A 16-beam LiDAR 0.8 m up (rings every 2 degrees from -15 to -1) drives 1 m towards a
     stairwell 9.95 m ahead whose stairs descend away faster than any beam: no return comes from it.

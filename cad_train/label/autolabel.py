@@ -67,6 +67,10 @@ FACE_REACH = 2.0  # m
 # nearest, not the one nearest the ray: a car's overhang 0.15 m before its side is what blocks.
 FACE_TIGHT = 0.02  # m
 SEEN_ENOUGH = 3  # frames that saw what ends a direction before it is trusted fully
+# The most a direction is trusted whose way crosses ground filled in farther from seen ground than
+# fill_cells reaches (StaticMap.guessed): the loading dock's edge lay in the VLP-16's ring gap, and
+# the ground filled in over it made 16 trusted labels run on, free, over a 1 m drop.
+GUESSED_CONFIDENCE = 0.25
 
 
 @dataclass(frozen=True)
@@ -405,9 +409,13 @@ def _confidence(
         np.where((ends == "down") & void, void_seen, ground_seen),
     )
     confidence = np.minimum(seen / SEEN_ENOUGH, 1.0)
-    path = static.value_at(static.ground_frames, ox + dx[:, None] * r[None, ::10], oy + dy[:, None] * r[None, ::10])
-    observed = (path > 0).mean(axis=1)
-    return np.where(beside_mover, 0.0, np.where(ends == "free", observed, confidence))
+    px, py = ox + dx[:, None] * r[None, ::10], oy + dy[:, None] * r[None, ::10]
+    observed = (static.value_at(static.ground_frames, px, py) > 0).mean(axis=1)
+    confidence = np.where(ends == "free", observed, confidence)
+    if static.guessed is not None:
+        guessed = static.value_at(static.guessed, px, py, False) & (r[None, ::10] < depth[:, None])
+        confidence = np.where(guessed.any(axis=1), np.minimum(confidence, GUESSED_CONFIDENCE), confidence)
+    return np.where(beside_mover, 0.0, confidence)
 
 
 def _near_max(static: StaticMap, grid: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:

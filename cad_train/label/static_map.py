@@ -50,6 +50,9 @@ class MapSettings:
     carve_missing: bool = True  # upward beams that returned nothing carve too (beams.missing_rays)
     margin: float = 2.0  # m of map beyond the labelled circle
     fill_cells: int = 20  # how far unseen ground is filled in from seen ground (cells)
+    # how far ground that no beam went on past is filled in (cells): where the ground falls away past
+    # a low sensor's last ring, its next ring lands metres further out (_fill_unseen); 0: fill_cells
+    unpassed_fill_cells: int = 35
     porous: PorousSettings = PorousSettings()  # returns that rays passed beneath (grass) leave the map
     lasting_share: float = 0.5  # an obstacle shows in this share of the frames that see its cell
     opening_cells: int = 3  # the ground map's opening in grass (cells): bumps narrower than this are blades
@@ -83,6 +86,8 @@ class StaticMap:
     grass_step_margin: float = 0.0  # MapSettings.grass_step_margin
     gap_slope: float = 0.0  # MapSettings.gap_slope
     edge_void: np.ndarray | None = None  # (ny, nx) bool: the voids of the edge rule alone (_edge_voids)
+    # (ny, nx) bool: ground filled in only as ground no beam went on past (MapSettings.unpassed_fill_cells)
+    guessed: np.ndarray | None = None
     # the static band points of the obstacle cells, xy, by cell: those of flat cell c (row * nx + col)
     # are obstacle_xy[obstacle_starts[c]:obstacle_starts[c + 1]] (where a ray meets them, not the cell)
     obstacle_xy: np.ndarray | None = None
@@ -238,7 +243,7 @@ def build_static_map(
     m.obstacle_xy = points[kept][order, :2]
     m.obstacle_starts = np.concatenate([[0], np.cumsum(np.bincount(flat[kept], minlength=ny * nx))])
     _path_ground(m, poses, vehicle, s.footprint)
-    m.looked, passed = _looked(m, poses, clouds, s, vehicle, blind)
+    m.looked, passed, went_past = _looked(m, poses, clouds, s, vehicle, blind)
     void = _voids(m.ground, m.looked)
     if s.void_edges:
         # cells no return at all fell in (frames_seeing counts grass and every other return): floor
@@ -247,7 +252,9 @@ def build_static_map(
         m.edge_void = _edge_voids(m.ground, np.where(returned, 0, passed)) & ~void
         void |= m.edge_void
     m.ground = _fill_blind_ring(m, poses, blind, void)
-    m.ground = _fill_unseen(m.ground, void, s.fill_cells)
+    nearer = _fill_unseen(m.ground, void, s.fill_cells)
+    m.ground = _fill_unseen(m.ground, void, s.fill_cells, went_past == 0, s.unpassed_fill_cells)
+    m.guessed = np.isnan(nearer) & np.isfinite(m.ground)
     return m
 
 
@@ -488,14 +495,25 @@ def _neighbour_median(grid: np.ndarray) -> np.ndarray:
         return np.nanmedian(_neighbours(grid, np.nan), axis=0)
 
 
-def _fill_unseen(ground: np.ndarray, void: np.ndarray, iterations: int) -> np.ndarray:
+def _fill_unseen(
+    ground: np.ndarray, void: np.ndarray, iterations: int, unpassed: np.ndarray | None = None, unpassed_reach: int = 0
+) -> np.ndarray:
     """Ground nobody could have seen but that seen ground encloses (the blind ring around the path,
     gaps between rings) takes the median of its seen neighbours, growing inward. Cells beams should
     have hit that returned nothing (`void`), and unseen ground that is not enclosed (beyond the last
-    return, as past a canal's edge), stay voids: a region that returns nothing is not drivable."""
+    return, as past a canal's edge), stay voids: a region that returns nothing is not drivable.
+    Cells that no beam went on past (`unpassed`: none pointed at them, or the ones that did returned
+    just before them, at a ring's edge) are filled where seen ground encloses them within
+    `unpassed_reach`: two far rings of a 16-beam LiDAR meet level ground 6 m apart (the park
+    VLP-16's 9 and 15 m, where the grass fell away and the second met it at 19 m), and the cells
+    near the first had stood as a void that no beam had looked at. A canal's water, which beams
+    pointed at and went on past, stays a void."""
     out = ground.copy()
-    fillable = np.isnan(ground) & ~void & _enclosed(np.isfinite(ground), iterations)
-    for _ in range(iterations):
+    fillable = _enclosed(np.isfinite(ground), iterations)
+    if unpassed is not None and unpassed_reach > iterations:
+        fillable |= unpassed & _enclosed(np.isfinite(ground), unpassed_reach)
+    fillable &= np.isnan(ground) & ~void
+    for _ in range(max(iterations, unpassed_reach if unpassed is not None else 0)):
         stack = _neighbours(out, np.nan)
         grow = np.isnan(out) & fillable & (np.isfinite(stack).sum(axis=0) >= 3)
         if not grow.any():
@@ -632,7 +650,7 @@ ELEVATION_BIN = 0.25  # degrees, from ELEVATION_MIN to ELEVATION_MAX: every beam
 
 def _looked(
     m: StaticMap, poses, clouds, s: MapSettings, vehicle: VehicleProfile, blind: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Frames per cell that should have seen its ground: a beam of the sensor points at it (an
     elevation, in the sensor's own tilted frame, at which the frame has many returns), nothing
     nearer stopped that beam in its 1-degree sector, the cell lies beyond the blind ring of its
@@ -642,12 +660,14 @@ def _looked(
     whose beams there went on past it, so far that they passed a step below its level (no return of
     theirs, nor of the neighbouring elevations, within that reach): over a drop's edge they do; at a
     ring's outer edge, which the elevations' tolerance counts as looked at too, the ring's own
-    returns lie just before it, and before a wall the wall's foot stops them."""
+    returns lie just before it, and before a wall the wall's foot stops them. And, at any range and
+    depression, the frames whose beams pointed at it and went on past it so."""
     sensor_height, step_height = vehicle.sensor_height, vehicle.step_height
     ny, nx = m.ground.shape
     gx, gy = m.centres()
     looked = np.zeros((ny, nx), np.int32)
     passed = np.zeros((ny, nx), np.int32)
+    went_past = np.zeros((ny, nx), np.int32)
     # Where a beam would meet unseen ground: at the height of the seen ground around it, not at the
     # foot of the pose. On a slope the foot's level lies a beam-gap off at grazing angles: the park
     # VLP-16's gap between its -7 and -5 degree rings, 0.1 m below the robot, was "looked at" by the
@@ -685,13 +705,14 @@ def _looked(
             spans = ((start < high) & (start + ELEVATION_BIN > low)) | (abs(shift) <= 1)
             short |= spans & (nearest[cell_sector, b] <= distance + beyond)
         seen_from_here = aimed & ~stopped & (distance >= blind[_azimuth_bin(cells, SECTORS)])
+        went_past += (seen_from_here & ~short).reshape(ny, nx)
         seen_from_here &= distance <= s.reliable_range
         # a beam that grazes the ground (dark asphalt, a low sensor's far rings) often returns nothing;
         # the angle it meets the ground at is the map's, whatever the sensor's own pitch
         seen_from_here &= grazing >= s.void_depression
         looked += seen_from_here.reshape(ny, nx)
         passed += (seen_from_here & ~short).reshape(ny, nx)
-    return looked, passed
+    return looked, passed, went_past
 
 
 def _aimed_at(local: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
