@@ -583,6 +583,21 @@ def test_ground_between_two_far_rings_that_no_beam_pointed_at_is_filled_in(unpas
     assert label.confidence[192] <= autolabel_module.GUESSED_CONFIDENCE < TRUSTED
 
 
+@pytest.mark.parametrize("far_ground, free_ahead", [(MapSettings().far_ground, True), (0.0, False)])
+def test_ground_returns_beyond_the_map_enclose_the_gap_before_them(far_ground, free_ahead):
+    """The same drive labelled out to 10 m: the map reaches 12.5 m, and the -3 degree ring's returns
+    15.3-15.8 m ahead lie beyond it. They still enclose the gap after the -5 degree ring (9.6 m), so
+    the way ahead is free to 10 m; without them the gap is a void the way ends at."""
+    height = 0.8
+    poses = driving_along_x(11, 0.05, height)
+    clouds = level_rings(poses, sixteen_beams(), height)
+    robot = UGV.with_sensor_height(height)
+    static = build_static_map(poses, clouds, robot, 10.0, MapSettings(far_ground=far_ground))
+    label = label_frame(static, poses[0], GridSpec(radius=10.0, num_directions=384), robot, Mount(height))
+    assert (label.depths[192] == 10.0) == free_ahead
+    assert label.depths[192] > 9.4
+
+
 def test_water_that_a_beam_pointed_at_is_not_filled_in_with_the_unseen_ground_around_it():
     """The same drive with a ring at -4 degrees too (11.4-11.9 m ahead), over a pool 11-13 m ahead
     that returns nothing: the ring pointed at the pool and found it empty, so the pool stays

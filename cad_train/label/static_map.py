@@ -53,6 +53,9 @@ class MapSettings:
     # how far ground that no beam went on past is filled in (cells): where the ground falls away past
     # a low sensor's last ring, its next ring lands metres further out (_fill_unseen); 0: fill_cells
     unpassed_fill_cells: int = 35
+    # m beyond the map whose ground returns enclose that ground too (_far_ground): the park VLP-16's
+    # -3 degree ring met the falling grass 19 m out, beyond the map's 17 m; only the fill reads them
+    far_ground: float = 5.0
     porous: PorousSettings = PorousSettings()  # returns that rays passed beneath (grass) leave the map
     lasting_share: float = 0.5  # an obstacle shows in this share of the frames that see its cell
     opening_cells: int = 3  # the ground map's opening in grass (cells): bumps narrower than this are blades
@@ -253,7 +256,12 @@ def build_static_map(
         void |= m.edge_void
     m.ground = _fill_blind_ring(m, poses, blind, void)
     nearer = _fill_unseen(m.ground, void, s.fill_cells)
-    m.ground = _fill_unseen(m.ground, void, s.fill_cells, went_past == 0, s.unpassed_fill_cells)
+    pad = round(s.far_ground / s.cell)
+    far = _far_ground(m, rays, origins, vehicle.sensor_height / 2, pad, s.ground_percentile)
+    ground = np.where(np.isnan(far), np.pad(m.ground, pad, constant_values=np.nan), far)
+    padded = _fill_unseen(ground, np.pad(void, pad, constant_values=True), s.fill_cells,
+                          np.pad(went_past == 0, pad, constant_values=False), s.unpassed_fill_cells)  # fmt: skip
+    m.ground = padded[pad : pad + ny, pad : pad + nx]
     m.guessed = np.isnan(nearer) & np.isfinite(m.ground)
     return m
 
@@ -521,6 +529,24 @@ def _fill_unseen(
         with _quiet_nan():
             out[grow] = np.nanmedian(stack[:, grow], axis=0)
     return out
+
+
+def _far_ground(m: StaticMap, rays, origins, below: float, pad: int, percentile: float) -> np.ndarray:
+    """The map's grid grown by `pad` cells on every side, NaN inside the map and, in the border, the
+    ground of the returns that fell there (a cell's `percentile` of those more than `below` under
+    the sensor that saw them). Only _fill_unseen reads it: the carving, the grass and the rays'
+    other tests keep to the map, where a wider map moved the hand-labelled OS1-128 frames' labels
+    5 m out (docs/autolabel.md, stop 53)."""
+    ny, nx = m.ground.shape
+    big = StaticMap(m.x0 - pad * m.cell, m.y0 - pad * m.cell, m.cell, np.full((ny + 2 * pad, nx + 2 * pad), np.nan),
+                    None, None, None, None)  # fmt: skip
+    if pad <= 0:
+        return big.ground
+    far = [r[~_inside(m, r) & _inside(big, r) & (r[:, 2] < o[2] - below)] for r, o in zip(rays, origins, strict=True)]
+    far = np.concatenate(far)
+    row, col, _ = big.cells(far[:, 0], far[:, 1])
+    shape = big.ground.shape
+    return _percentile_per_cell(row * shape[1] + col, far[:, 2], percentile, shape[0] * shape[1]).reshape(shape)
 
 
 def _enclosed(seen: np.ndarray, reach: int) -> np.ndarray:
