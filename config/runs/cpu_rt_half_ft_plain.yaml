@@ -54,7 +54,7 @@ tall_mounts: 0.4
 tall_mounts_mast: true
 tall_mount_streets: 0.25
 tall_mount_bodies_stay: true
-van_bodies: 0.3
+van_bodies: 0.6
 tilted_mounts: 0.15
 grass_on_its_ground: true
 walkers_keep_clear: true
@@ -65,3 +65,9 @@ path_objects: 0.25
 # a bollard in the labeller's check; the truth ended every direction at 0 m there
 # (SensorEffects.objects_off_the_path, cad_train.sim.path_objects.clear_the_way; draws nothing).
 objects_off_the_path: true
+# Amended at stop 53 (56,992 samples): twice the van roofs (van_bodies 0.3 -> 0.6: 6 in 10 car worlds
+# with a body). Of every gate, this branch's blend lost only v2's VLS-128 street (40.6% against the
+# shipped model's 46.5%), where the van's flat roof hides the road and the kerb is what stops the
+# border; the low kerbs that held it better (43.9% in cpu_rt_half_ft_nofoliage) pulled the border
+# beyond the first object on SemanticKITTI (cpu_rt_half_ft_kerbs: 8.7% at 24,624 samples, this
+# branch 1.2% at 22,384). More roofs that hide the road ask for the kerb without the low ones.

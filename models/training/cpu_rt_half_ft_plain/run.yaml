@@ -88,7 +88,7 @@ tall_mounts: 0.4
 tall_mounts_mast: true
 tall_mount_streets: 0.25
 tall_mount_bodies_stay: true
-van_bodies: 0.3
+van_bodies: 0.6
 tilted_mounts: 0.15
 grass_on_its_ground: true
 walkers_keep_clear: true
@@ -102,4 +102,10 @@ warm_started:
   model: models/cad_cpu_sim.pt
   tensors: 195 of 195
   parameters: 204,345 of 204,345
-amended: []
+amended:
+- samples: 56992
+  utc: '2026-12-25T11:32:01Z'
+  changes:
+    van_bodies:
+    - 0.3
+    - 0.6
