@@ -15,7 +15,7 @@ import numpy as np
 from cad_layer import GridSpec
 from cad_layer.outputs import polar
 from cad_train.common.profiles import CAR
-from cad_train.data.semantickitti import DRIVABLE, PHYSICAL, _local_ground, first_objects
+from cad_train.data.semantickitti import DRIVABLE, PHYSICAL, first_objects, local_ground
 from cad_train.evaluation.real import read_scan, score_scan
 from cad_train.methods.registry import CADMethod
 from cad_train.reports.real_section import KITTI
@@ -44,7 +44,7 @@ def main() -> None:
         points = scan.frames[0][:, :3].astype(np.float64)
         grid = GridSpec(radius=method.radius, num_radial=8, num_directions=len(depths))
         first, _ = first_objects(points, classes, grid, vehicle)
-        height = points[:, 2] - _local_ground(points, np.isin(classes, DRIVABLE), -vehicle.sensor_height)
+        height = points[:, 2] - local_ground(points, np.isin(classes, DRIVABLE), -vehicle.sensor_height)
         index, ranges = polar(points, len(depths))
         physical = np.isin(classes, PHYSICAL) | (classes >= 252)
         ahead = first < method.radius

@@ -42,7 +42,7 @@ def frame_labels(
     keep = (r < grid.radius) & ~np.isin(classes, IGNORED)
     points, classes, moving, r = points[keep], classes[keep], moving[keep], r[keep]
     drivable = np.isin(classes, DRIVABLE)
-    ground_z = _local_ground(points, drivable, -vehicle.sensor_height)
+    ground_z = local_ground(points, drivable, -vehicle.sensor_height)
     height = points[:, 2] - ground_z
     obstacle = ~drivable & ~np.isin(classes, BORDER)
     in_band = (height > vehicle.step_height) & (height < vehicle.vehicle_height)
@@ -60,7 +60,7 @@ def frame_labels(
     return depths, categories
 
 
-def _local_ground(points: np.ndarray, drivable: np.ndarray, default: float) -> np.ndarray:
+def local_ground(points: np.ndarray, drivable: np.ndarray, default: float) -> np.ndarray:
     """Median z of drivable points within GROUND_RADIUS of each point (xy), on a 1 m grid."""
     cells = np.floor(points[:, :2] / GROUND_RADIUS).astype(np.int64)
     ground = {}
@@ -134,7 +134,7 @@ def first_objects(
     keep = (r < grid.radius) & ~np.isin(classes, IGNORED)
     points, classes, r = points[keep], classes[keep], r[keep]
     drivable = np.isin(classes, DRIVABLE)
-    height = points[:, 2] - _local_ground(points, drivable, -vehicle.sensor_height)
+    height = points[:, 2] - local_ground(points, drivable, -vehicle.sensor_height)
     physical = (np.isin(classes, PHYSICAL) | (classes >= 252)) & (height > vehicle.step_height)
     physical &= height < vehicle.vehicle_height
     j, _ = polar(points, grid.num_directions)
