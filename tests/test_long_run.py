@@ -520,6 +520,20 @@ def test_kerb_variety_lowers_curbs_and_slopes_sidewalks_of_curbed_worlds_only():
     )
 
 
+def test_low_curb_heights_are_drawn_within_the_runs_range_and_a_bad_range_is_refused():
+    street = drawn_world(0, 15, (4, 4))
+    for seed in range(20):  # every draw lands in the range; the same draws decide which worlds are low
+        default = StreetVariety(1.0, 0.0).apply(street, np.random.default_rng(seed)).params["curb_height"]
+        blocking = StreetVariety(1.0, 0.0, low_heights=(0.085, 0.11)).apply(street, np.random.default_rng(seed))
+        low, high = blocking.params["curb_height"]
+        assert low == high and 0.085 <= low <= 0.11
+        assert 0.04 <= default[0] <= 0.11
+    stored = yaml.safe_load((ROOT / "config/runs/cpu_rt_half_ft_kerbs.yaml").read_text())
+    assert RunSettings(**stored).streets().low_heights == (0.04, 0.11)  # an older run keeps its kerbs
+    with pytest.raises(ValueError, match="low_curb_heights_m"):
+        RunSettings(**(stored | {"low_curb_heights_m": [0.11, 0.085]}))
+
+
 def test_head_on_worlds_drive_at_a_border_and_tall_mounts_lift_robots_only():
     plain = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5)
     amended = StreamSpec(run_seed=0, grid=GRID, num_history=1, frames=(6, 6), frame_stride=5, head_on=1.0,

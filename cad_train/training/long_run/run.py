@@ -36,6 +36,7 @@ from cad_train.training.checkpoint import initial_weights, write_checkpoint
 from cad_train.training.config import CADConfig
 from cad_train.training.devices import place, resolve_device, to_device
 from cad_train.training.long_run.stream import (
+    LOW_CURBS,
     MountError,
     SamplePool,
     StreamSpec,
@@ -105,7 +106,10 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=0.9,
         description="training worlds' foliage lets a share of the beams through to what lies behind, drawn up to this",
     )  # fmt: skip
-    low_curb_share: float = _share("share of training streets and parking lots whose curbs are 0.04-0.11 m")
+    low_curb_share: float = _share("share of training streets and parking lots whose curbs are low (low_curb_heights_m)")
+    low_curb_heights_m: tuple[float, float] = Field(
+        LOW_CURBS, description="the low curbs' heights (m), uniform per world within this range"
+    )
     sidewalk_cross_slope: float = Field(
         0.0, ge=0.0, le=0.08, description="training streets' sidewalks rise away from the road by up to this"
     )
@@ -184,6 +188,13 @@ class RunSettings(Strict):
                              "full history, not from the repeated one")  # fmt: skip
         return self
 
+    @model_validator(mode="after")
+    def _low_curbs_are_a_range(self) -> RunSettings:
+        low, high = self.low_curb_heights_m
+        if not 0.0 < low < high <= 0.3:
+            raise ValueError(f"low_curb_heights_m must be 0 < low < high <= 0.3 m, not {self.low_curb_heights_m}")
+        return self
+
     def spec(self) -> StreamSpec:
         model = self.preset.model
         return StreamSpec(
@@ -200,7 +211,7 @@ class RunSettings(Strict):
     def streets(self) -> StreetVariety | None:
         if self.low_curb_share == 0 and self.sidewalk_cross_slope == 0 and self.hedges == 0:
             return None
-        return StreetVariety(self.low_curb_share, self.sidewalk_cross_slope, self.hedges)
+        return StreetVariety(self.low_curb_share, self.sidewalk_cross_slope, self.hedges, self.low_curb_heights_m)
 
     def mount_error(self) -> MountError | None:
         if self.mount_error_tilt_deg == 0 and self.mount_error_height_m == 0:

@@ -68,9 +68,10 @@ class StreetVariety:
     street: a 7-10 cm kerb, then 4%), and hedges and shrub beds line it (SemanticKITTI's frame:
     vegetation is the first object in 111 of its 161 directions that have one)."""
 
-    low_share: float  # share of curbed worlds whose curbs are drawn within LOW_CURBS
+    low_share: float  # share of curbed worlds whose curbs are drawn within low_heights
     max_cross_slope: float  # street sidewalks rise away from the road by up to this, uniform per world
     max_hedges: float = 0.0  # share of a street's sidewalk edge lined by hedges, uniform per world up to this
+    low_heights: tuple[float, float] = LOW_CURBS  # m: the low curbs' heights, uniform per world
 
     def apply(self, config, rng: np.random.Generator):
         """The sequence config with this world's kerb and yards (an unchanged one outside CURBED)."""
@@ -78,7 +79,7 @@ class StreetVariety:
             return config
         params = dict(config.params)
         if rng.random() < self.low_share:
-            height = round(float(rng.uniform(*LOW_CURBS)), 3)
+            height = round(float(rng.uniform(*self.low_heights)), 3)
             params["curb_height"] = (height, height)
         if config.scenario == "street" and self.max_cross_slope > 0:
             params["sidewalk_cross_slope"] = round(float(rng.uniform(0.0, self.max_cross_slope)), 4)
