@@ -958,7 +958,9 @@ def test_a_ray_3_cm_beside_an_upright_goes_on_near_and_stops_far_where_returns_l
     wy, wz = np.meshgrid(np.arange(-3.0, 3.0, 0.05), np.arange(0.0, 2.0, 0.1))
     wall = np.stack([np.full(wy.size, wall_x), wy.ravel(), wz.ravel()], 1)
     cloud = np.concatenate([ground, upright, wall])
-    static = build_static_map(poses, [cloud] * len(poses), UGV, 15.0, MapSettings())
+    # the same returns from every pose, the wall's behind the upright too: beams no LiDAR could cast,
+    # so no beam is kept to say where they went (MapSettings.passing_beams; the test below casts them)
+    static = build_static_map(poses, [cloud] * len(poses), UGV, 15.0, MapSettings(passing_beams=False))
     grid = GridSpec(radius=15.0, num_directions=2880)
     angles = grid.direction_angles()
     label = label_frame(static, poses[0], grid, UGV, Mount(height=0.8))
@@ -967,6 +969,77 @@ def test_a_ray_3_cm_beside_an_upright_goes_on_near_and_stops_far_where_returns_l
     assert close.any()
     expected = wall_x / np.cos(angles[close]) if goes_on else np.full(close.sum(), distance - radius)
     assert np.allclose(label.depths[close], expected, atol=0.3)
+
+
+def upright_and_table_scene(passing_beams: bool):
+    """A 16-ring LiDAR 0.8 m up driving 1 m along x past a rack's upright (8 cm across, 10 m ahead)
+    and a table's top (0.6-0.7 m up, its near edge 6 m ahead at y = -1 to -2), a wall at x = 14:
+    the frame-0 label on 5760 directions (1.1 cm apart at the upright)."""
+    poses = driving_along_x(10, 0.1, 0.8)
+    for k, pose in enumerate(poses):
+        pose[1, 3] = 0.004 * k  # the azimuth steps fall elsewhere on the upright each frame
+    upright = ((9.96, -0.04, 0.0), (10.04, 0.04, 4.5))
+    table = ((6.0, -2.0, 0.6), (7.0, -1.0, 0.7))
+    wall = ((14.0, -6.0, 0.0), (14.2, 6.0, 3.0))
+    clouds = ringed_scene(poses, lambda k: [upright, table, wall])
+    static = build_static_map(poses, clouds, UGV, 15.0, MapSettings(passing_beams=passing_beams))
+    grid = GridSpec(radius=15.0, num_directions=5760)
+    return grid.direction_angles(), label_frame(static, poses[0], grid, UGV, Mount(height=0.8))
+
+
+@pytest.mark.parametrize("passing_beams", [True, False])
+def test_a_ray_2_to_5_cm_beside_an_upright_goes_on_where_other_beams_went_on_and_a_table_top_stops(passing_beams):
+    """cad-sim's truth runs a ray that passes 2-5 cm beside a rack's upright 10 m away on to the wall
+    behind; there the LiDAR's returns lie 3.5 cm apart and the ray meets the edge's returns (within
+    0.5% of the range). Beams of the other frames that went on through the ray's point, at the
+    return's height, say it is free (label/passing_beams.py); without them the ray stops at the
+    upright. A ray through the upright, and those to the table's top edge that beams passed
+    beneath, stop in both."""
+    angles, label = upright_and_table_scene(passing_beams)
+    off = np.abs(np.sin(angles)) * 10.0 - 0.04  # each ray's distance from the upright's side at x = 10
+    ahead = np.cos(angles) > 0.99
+    beside, through = ahead & (off > 0.02) & (off < 0.05), ahead & (off < -0.01)
+    assert beside.sum() >= 4 and through.any()
+    expected = 14.0 / np.cos(angles[beside]) if passing_beams else np.full(beside.sum(), 9.96)
+    assert np.allclose(label.depths[beside], expected, atol=0.3)
+    assert np.allclose(label.depths[through], 9.96, atol=0.15)
+    bearing = np.arctan2(np.sin(angles), np.cos(angles))
+    under_the_table = (bearing < np.arctan2(-1.1, 6.0)) & (bearing > np.arctan2(-1.9, 6.0))
+    assert np.allclose(label.depths[under_the_table], 6.0 / np.cos(angles[under_the_table]), atol=0.3)
+
+
+def test_the_beams_counted_through_a_point_are_those_a_brute_force_count_finds():
+    """PassingBeams.counts against a loop over every beam: its angle to the point's bearing within
+    `within` / distance, its return more than `beyond` past the point, its height there in the span.
+    Points sit on both sides of the -pi / +pi seam."""
+    from cad_train.label.passing_beams import PassingBeams
+
+    rng = np.random.default_rng(4)
+    origins = [np.array([0.0, 0.0, 0.8]), np.array([1.0, -0.5, 0.7])]
+    clouds = [np.column_stack([rng.uniform(-12, 12, (40000, 2)), rng.uniform(-1, 2, 40000)]) for _ in origins]
+    clouds[0][:5000, 1] = rng.uniform(-0.05, 0.05, 5000)  # returns behind the sensor along the seam
+    clouds[0][:5000, 0] = -np.abs(clouds[0][:5000, 0])
+    beams = PassingBeams(origins, clouds)
+    x = np.concatenate([rng.uniform(-6, 6, 200), rng.uniform(-6, -1, 50)])
+    y = np.concatenate([rng.uniform(-6, 6, 200), rng.uniform(-0.01, 0.01, 50)])
+    low, high = rng.uniform(-0.5, 0.5, 250), rng.uniform(0.5, 1.5, 250)
+    within, beyond = 0.02, 0.3
+    expected = np.zeros(250, int)
+    for o, c in zip(origins, clouds, strict=True):
+        d = c - o
+        reach = np.hypot(d[:, 0], d[:, 1])
+        for q in range(250):
+            v = np.array([x[q] - o[0], y[q] - o[1]])
+            distance = np.hypot(*v)
+            if distance < 0.5:  # passing_beams.NEAREST: a sensor's own surroundings are not counted
+                continue
+            angle = np.abs(np.arctan2(d[:, 1] * v[0] - d[:, 0] * v[1], d[:, 0] * v[0] + d[:, 1] * v[1]))
+            z = o[2] + d[:, 2] * distance / reach
+            ok = (reach > 0.5) & (angle <= within / distance) & (reach > distance + beyond)
+            expected[q] += int((ok & (z > low[q]) & (z < high[q])).sum())
+    got = beams.counts(x, y, low, high, within, beyond)
+    assert expected[200:].sum() > 0 and expected[:200].sum() > 50  # the seam and the rest are both tested
+    np.testing.assert_array_equal(got, expected)
 
 
 def test_a_walker_keeping_pace_inside_the_blind_ring_is_an_obstacle_of_each_frame():

@@ -236,7 +236,8 @@ def label_frame(
     ends = np.flatnonzero((obstacle_depth <= ground_depth) & (obstacle_depth < radius))
     movers = static.moving[index] if 0 <= index < len(static.moving) else np.zeros((0, 2))
     rays = _Rays(ox, oy, dx, dy, r)
-    obstacle_depth[ends], beside_mover, met_mover = _face_hits(static, rays, blocked, first, ends, movers)
+    band = (vehicle.step_height, vehicle.vehicle_height)
+    obstacle_depth[ends], beside_mover, met_mover = _face_hits(static, rays, blocked, first, ends, movers, band)
     depth = np.minimum(np.minimum(ground_depth, obstacle_depth), radius)
     free = ~(depth < radius)
     is_obstacle = obstacle_depth <= ground_depth
@@ -253,7 +254,13 @@ def label_frame(
 
 
 def _face_hits(
-    static: StaticMap, rays: _Rays, blocked: np.ndarray, first: np.ndarray, ends: np.ndarray, movers: np.ndarray
+    static: StaticMap,
+    rays: _Rays,
+    blocked: np.ndarray,
+    first: np.ndarray,
+    ends: np.ndarray,
+    movers: np.ndarray,
+    band: tuple[float, float],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For the rays `ends` (indices) that an obstacle cell ends at sample first[i] (`blocked`: the
     samples in the frame's obstacle cells), the range where each meets a return (within FACE_SHARE
@@ -261,8 +268,9 @@ def _face_hits(
     of the static obstacles or of this frame's `movers` (xy) in the cells it crosses within
     FACE_REACH. A ray that meets none there passed beside the mover or the static obstacle whose
     cells it clips (`_beside`): its border is the next obstacle cell beyond (inf: none); else it
-    keeps the first cell's edge. Also returns which of them went on beside a mover, and which met
-    a mover's return."""
+    keeps the first cell's edge. A static return is not met where other beams went on through the
+    ray's point beside it (`_drop_passed_through`). Also returns which of them went on beside a
+    mover, and which met a mover's return."""
     ox, oy, dx, dy, r = rays
     reach = int(round(FACE_REACH / (r[1] - r[0])))
     out = r[first[ends]].astype(np.float64)
@@ -270,27 +278,110 @@ def _face_hits(
     nx = static.obstacle.shape[1]
     mover_row, mover_col, _ = static.cells(movers[:, 0], movers[:, 1])
     mover_flat = mover_row * nx + mover_col
-    for k, i in enumerate(ends):
+    rays_met = []
+    for i in ends:
         j = np.arange(first[i], min(first[i] + reach, len(r)))
         j = j[blocked[i, j]]
         row, col, _ = static.cells(ox + dx[i] * r[j], oy + dy[i] * r[j])
         cells = np.unique(row * nx + col)
-        fixed = static.obstacle_points_in(cells)
-        along, side = _along_side(rays, i, np.concatenate([fixed, movers[np.isin(mover_flat, cells)]]))
+        fixed = static.obstacle_points_in(cells, with_height=True)
+        along, side = _along_side(rays, i, np.concatenate([fixed[:, :2], movers[np.isin(mover_flat, cells)]]))
         across = np.abs(side)
         width = np.clip(FACE_SHARE * along, FACE_TIGHT, FACE_WIDTH)
         met = (across <= width) & (along >= r[first[i]] - static.cell)
-        if met.any():  # the nearest return the ray passes within FACE_TIGHT of, else within `width`
-            tight = met & (across <= FACE_TIGHT)
-            pick = tight if tight.any() else met
-            nearest = int(np.flatnonzero(pick)[np.argmin(along[pick])])
-            out[k] = max(float(along[nearest]), 0.0)
-            met_mover[k] = nearest >= len(fixed)
-        elif not static.obstacle.reshape(-1)[cells].any() or _beside(static, rays, i, cells, r[first[i]]):
+        rays_met.append(_Met(i, cells, along, side, met, fixed[:, 2]))
+    _drop_passed_through(static, rays, rays_met, band)
+    for k, m in enumerate(rays_met):
+        i = m.ray
+        if m.met.any():
+            nearest = m.pick()
+            out[k] = max(float(m.along[nearest]), 0.0)
+            met_mover[k] = nearest >= len(m.heights)
+        elif not static.obstacle.reshape(-1)[m.cells].any() or _beside(static, rays, i, m.cells, r[first[i]]):
             beyond = np.flatnonzero(blocked[i, first[i] + reach :])
             out[k] = r[first[i] + reach + beyond[0]] if len(beyond) else np.inf
-            beside_mover[k] = np.isin(mover_flat, cells).any()
+            beside_mover[k] = np.isin(mover_flat, m.cells).any()
     return out, beside_mover, met_mover
+
+
+INSIDE_BY = 0.01  # m
+INSIDE_REACH = 0.1  # m along and across the ray around a return
+
+
+@dataclass
+class _Met:
+    """The returns one ray crosses in the obstacle cells where it ends: the static map's first
+    (`heights`: theirs), then this frame's movers."""
+
+    ray: int
+    cells: np.ndarray  # the flat cells it crosses within FACE_REACH
+    along: np.ndarray  # each return's range along the ray
+    side: np.ndarray  # and its offset from it, left positive
+    met: np.ndarray  # bool: within the ray's width
+    heights: np.ndarray  # z of the static returns
+
+    @property
+    def across(self) -> np.ndarray:
+        return np.abs(self.side)
+
+    def inside(self, p: int) -> bool:
+        """Whether static returns lie INSIDE_BY or more to both sides of the ray around return p:
+        the ray crosses a face there (a wall), and no beam can have gone on through it."""
+        static = slice(0, len(self.heights))
+        near = (np.abs(self.along[static] - self.along[p]) <= INSIDE_REACH) & (self.across[static] <= INSIDE_REACH)
+        side = self.side[static][near]
+        return bool((side > INSIDE_BY).any() and (side < -INSIDE_BY).any())
+
+    def order(self) -> np.ndarray:
+        """The met returns in the order `pick` takes them as each is unmet: those within FACE_TIGHT
+        by range, then the rest by range."""
+        met = np.flatnonzero(self.met)
+        return met[np.lexsort((self.along[met], self.across[met] > FACE_TIGHT))]
+
+    def pick(self) -> int:
+        """The nearest return the ray passes within FACE_TIGHT of, else within its width."""
+        tight = self.met & (self.across <= FACE_TIGHT)
+        chosen = tight if tight.any() else self.met
+        return int(np.flatnonzero(chosen)[np.argmin(self.along[chosen])])
+
+
+PASS_PICKS = 64  # a ray's picks searched for, at most
+
+
+def _drop_passed_through(static: StaticMap, rays: _Rays, rays_met: list[_Met], band: tuple[float, float]) -> None:
+    """Unmeets each ray's pick while other beams of the recording went on through the ray's point
+    beside it, at its height (PassingBeams.passed): a ray 1-5 cm beside a rack's upright passes it
+    as the truth does. A mover's return stays met (other frames' beams say nothing of this frame's),
+    and so does one where the ray lies inside a face (`_Met.inside`: a wall, whose returns are not
+    searched for). The picks of all rays are searched for at once."""
+    if static.beams is None:
+        return
+    ox, oy, dx, dy, _ = rays
+    asked = []  # (a ray's _Met, its static picks in the order taken)
+    for m in rays_met:
+        if m.met.any():
+            order = m.order()[:PASS_PICKS]
+            order = order[: np.argmax(order >= len(m.heights))] if (order >= len(m.heights)).any() else order
+            if len(order) and not m.inside(order[0]):
+                asked.append((m, order))
+    if not asked:
+        return
+    i = np.concatenate([np.full(len(order), m.ray) for m, order in asked])
+    distance = np.concatenate([m.along[order] for m, order in asked])
+    z = np.concatenate([m.heights[order] for m, order in asked])
+    x, y = ox + dx[i] * distance, oy + dy[i] * distance
+    ground = static.height_at(x, y)
+    known = np.isfinite(ground)
+    went_on = np.zeros(len(i), bool)
+    went_on[known] = static.beams.passed(x[known], y[known], z[known], ground[known], band)
+    start = 0
+    for m, order in asked:
+        passed = went_on[start : start + len(order)]
+        start += len(order)
+        for p, through in zip(order, passed, strict=True):
+            if not through or m.inside(p):
+                break
+            m.met[p] = False
 
 
 def _beside(static: StaticMap, rays: _Rays, i: int, cells: np.ndarray, start: float) -> bool:

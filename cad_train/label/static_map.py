@@ -33,6 +33,7 @@ from cad_train.label.beams import (
     missing_rays,
     sensor_axes,
 )
+from cad_train.label.passing_beams import PassingBeams
 from cad_train.label.porous import PorousSettings, RayPasses, porous_points
 
 VOID_LOOKS = 3  # frames whose rings crossed a cell without a return before it is a void
@@ -69,6 +70,9 @@ class MapSettings:
     meadow_noise: bool = True  # in grass a cell's ground noise is at least its grass neighbours' (_meadow_noise)
     gap_slope: float = 0.1  # a change of ground height across unseen ground may be this slope, beside a step
     void_edges: bool = True  # a cell beams went on past, beside a patch no frame saw, is a void too (_edge_voids)
+    # keep the beams, so that a ray that meets a return only within a few cm goes on where other beams
+    # went on through the same point (autolabel._drop_passed_through: a rack's uprights)
+    passing_beams: bool = True
 
 
 @dataclass
@@ -95,13 +99,20 @@ class StaticMap:
     # are obstacle_xy[obstacle_starts[c]:obstacle_starts[c + 1]] (where a ray meets them, not the cell)
     obstacle_xy: np.ndarray | None = None
     obstacle_starts: np.ndarray | None = None
+    obstacle_z: np.ndarray | None = None  # (P,) their heights
+    beams: PassingBeams | None = None  # the mapped frames' beams (MapSettings.passing_beams)
 
-    def obstacle_points_in(self, flat_cells: np.ndarray) -> np.ndarray:
-        """(P, 2) the obstacle points of these flat cells; none where the map keeps no points."""
+    def obstacle_points_in(self, flat_cells: np.ndarray, with_height: bool = False) -> np.ndarray:
+        """(P, 2) the obstacle points of these flat cells, (P, 3) `with_height`; none where the map
+        keeps no points."""
         if self.obstacle_xy is None or len(flat_cells) == 0:
-            return np.zeros((0, 2))
+            return np.zeros((0, 3 if with_height else 2))
+        xy = self._in_cells(self.obstacle_xy, flat_cells)
+        return np.column_stack([xy, self._in_cells(self.obstacle_z, flat_cells)]) if with_height else xy
+
+    def _in_cells(self, values: np.ndarray, flat_cells: np.ndarray) -> np.ndarray:
         starts, ends = self.obstacle_starts[flat_cells], self.obstacle_starts[flat_cells + 1]
-        return np.concatenate([self.obstacle_xy[a:b] for a, b in zip(starts, ends, strict=True)])
+        return np.concatenate([values[a:b] for a, b in zip(starts, ends, strict=True)])
 
     def cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(row, col, inside) of positions; row and col are clipped where outside."""
@@ -156,6 +167,8 @@ def build_static_map(
     # Rays to returns beyond the map still carve what they passed on the way (a walker who left,
     # before a wall 20 m off); only the map's points are mapped.
     rays = [c[np.isfinite(c).all(axis=1)] for c in clouds]
+    if s.passing_beams:
+        m.beams = PassingBeams(origins, rays)
     keep = [_inside(m, c) for c in clouds]
     clouds = [c[k] for c, k in zip(clouds, keep, strict=True)]
     points = np.concatenate(clouds)
@@ -243,7 +256,7 @@ def build_static_map(
     m.moving = [points[(dynamic | transient) & (frame_of == k), :2] for k in range(len(clouds))]
     kept = obstacle_point & m.obstacle.reshape(-1)[flat]
     order = np.argsort(flat[kept], kind="stable")
-    m.obstacle_xy = points[kept][order, :2]
+    m.obstacle_xy, m.obstacle_z = points[kept][order, :2], points[kept][order, 2]
     m.obstacle_starts = np.concatenate([[0], np.cumsum(np.bincount(flat[kept], minlength=ny * nx))])
     _path_ground(m, poses, vehicle, s.footprint)
     m.looked, passed, went_past = _looked(m, poses, clouds, s, vehicle, blind)
