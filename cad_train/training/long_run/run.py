@@ -106,7 +106,7 @@ class RunSettings(Strict):
         0.0, ge=0.0, le=0.9,
         description="training worlds' foliage lets a share of the beams through to what lies behind, drawn up to this",
     )  # fmt: skip
-    low_curb_share: float = _share("share of training streets and parking lots whose curbs are low (low_curb_heights_m)")
+    low_curb_share: float = _share("share of training streets and parking lots with low curbs (low_curb_heights_m)")
     low_curb_heights_m: tuple[float, float] = Field(
         LOW_CURBS, description="the low curbs' heights (m), uniform per world within this range"
     )
