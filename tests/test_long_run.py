@@ -427,7 +427,8 @@ def test_a_branch_starts_from_a_model_files_weights_on_unseen_worlds_and_goes_on
     monkeypatch.setattr(run_module, "semi_supervised_loss",
                         lambda output, labels, labeled, epoch, *a, **k: epochs.append(epoch) or real_loss(
                             output, labels, labeled, epoch, *a, **k))  # fmt: skip
-    row = train("from_export", config, SessionLimits(hours=3 / 3600, threads=1), root)
+    # two batches whatever the machine's load (a 3 s session trained one beside a training run)
+    row = train("from_export", config, SessionLimits(hours=1.0, threads=1, max_samples=4), root)
     state = torch.load(root / "from_export" / "state.pt", weights_only=False)
     assert state["counters"]["cursor"] > 500 and row["worlds"] == state["counters"]["cursor"] - 500
     assert epochs[:2] == pytest.approx([24000 / 2400, (24000 + 2) / 2400])  # 24,000 before, then a batch of 2
