@@ -361,7 +361,8 @@ def _drop_passed_through(static: StaticMap, rays: _Rays, rays_met: list[_Met], b
     for m in rays_met:
         if m.met.any():
             order = m.order()[:PASS_PICKS]
-            order = order[: np.argmax(order >= len(m.heights))] if (order >= len(m.heights)).any() else order
+            movers = np.flatnonzero(order >= len(m.heights))  # picks from the first mover on stay met
+            order = order[: movers[0]] if len(movers) else order
             if len(order) and not m.inside(order[0]):
                 asked.append((m, order))
     if not asked:
