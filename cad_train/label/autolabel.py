@@ -340,9 +340,7 @@ class _Met:
 
     def pick(self) -> int:
         """The nearest return the ray passes within FACE_TIGHT of, else within its width."""
-        tight = self.met & (self.across <= FACE_TIGHT)
-        chosen = tight if tight.any() else self.met
-        return int(np.flatnonzero(chosen)[np.argmin(self.along[chosen])])
+        return int(self.order()[0])
 
 
 PASS_PICKS = 64  # a ray's picks searched for, at most
