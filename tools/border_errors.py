@@ -17,13 +17,14 @@ import numpy as np
 
 from cad_train.data.kitti import Sequence
 from cad_train.data.labels import read_depths
+from cad_train.data.metrics import CORRECT_WITHIN
 from cad_train.data.observability import observable_directions
+from cad_train.evaluation.runner import OBSERVABLE_HISTORY
 
-TOLERANCE = 0.5  # m, as the accuracy's
 RADIUS = 15.0  # m, the paper grid's: a free direction's truth
 
 
-def observable_per_frame(sequence: Sequence, history: int = 4) -> list[np.ndarray]:
+def observable_per_frame(sequence: Sequence, history: int = OBSERVABLE_HISTORY) -> list[np.ndarray]:
     """Each frame's observable directions, with the history the models get (the first frame repeated)."""
     flags = []
     for i in range(len(sequence)):
@@ -36,7 +37,8 @@ def observable_per_frame(sequence: Sequence, history: int = 4) -> list[np.ndarra
 def split(predicted: np.ndarray, truth: np.ndarray) -> tuple[float, float, float]:
     """(right, long, short) shares."""
     error = predicted - truth
-    return tuple(float(m.mean()) for m in (np.abs(error) <= TOLERANCE, error > TOLERANCE, error < -TOLERANCE))
+    within = CORRECT_WITHIN
+    return tuple(float(m.mean()) for m in (np.abs(error) <= within, error > within, error < -within))
 
 
 def main() -> None:
@@ -46,7 +48,7 @@ def main() -> None:
     args = parser.parse_args()
     sequence = Sequence(args.sequence)
     observable = observable_per_frame(sequence)
-    truth = np.concatenate([sequence.depths(i) for i in range(len(sequence))])
+    truth = np.minimum(np.concatenate([sequence.depths(i) for i in range(len(sequence))]), RADIUS)  # as cad-eval
     flags = np.concatenate(observable)
     free = truth >= RADIUS - 0.1
     print(f"{len(sequence)} frames, {flags.sum()} observable directions ({(flags & free).sum()} free)")
